@@ -1,0 +1,43 @@
+"""Calibrations that produce settings: Weinberg's k (section 3.1.2) and the compass (2.2.4)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import settings as settings_mod
+from .errors import PipelineError
+from .formats import read_recording
+from .pipeline import compass
+from .pipeline.analyze import analyze
+from .pipeline.step_length import fit_k
+from .settings import Settings
+
+
+def calibrate_step_length(path: str | Path, distance_m: float, base: Settings,
+                          fmt: str = "auto") -> tuple[Settings, str]:
+    """Fit k on a walk of known length; returns the updated settings and a report line."""
+    recording = read_recording(path, fmt)
+    result = analyze(recording, base)
+    amplitudes = [s.a_max - s.a_min for s in result.steps]
+    k = fit_k([amplitudes], [distance_m])
+    updated = settings_mod.with_changes(base, {"step_length": {"k": k}})
+    return updated, (f"k = {k:.4f} from {len(amplitudes)} steps over {distance_m:g} m "
+                     f"(was {base.step_length.k:.4f}, which gave {result.distance_m:.1f} m)")
+
+
+def calibrate_compass(path: str | Path, method: str, base: Settings,
+                      fmt: str = "auto") -> tuple[Settings, str]:
+    """Fit hard and soft iron from a recording of the device turned through 360°.
+
+    ``caruso`` (eqs. 2.11-2.14) assumes the turn was about the device's z axis, held level;
+    ``ellipsoid`` needs the device turned through many orientations.
+    """
+    recording = read_recording(path, fmt)
+    if recording.mag is None:
+        raise PipelineError(f"{path}: the recording has no magnetometer")
+    fitted = compass.fit_caruso(recording.mag) if method == "caruso" \
+        else compass.fit_ellipsoid(recording.mag)
+    updated = settings_mod.with_changes(base, {"compass": fitted.as_settings()})
+    hard = ", ".join(f"{v:.2f}" for v in fitted.hard_iron_uT)
+    return updated, (f"{fitted.method} fit on {len(recording)} samples: hard iron ({hard}) µT,"
+                     f" field {fitted.field_uT:.1f} µT")

@@ -1,0 +1,174 @@
+"""The ``pdr`` command: analyse, calibrate, evaluate and benchmark.
+
+Every error a user can cause ends as one line on stderr and exit status 2, never a
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from . import settings as settings_mod
+from .errors import PdrError
+from .settings import Settings
+
+
+def _parse_xy(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    return x, y
+
+
+def _load_settings(args: argparse.Namespace) -> Settings:
+    if getattr(args, "settings", None):
+        loaded = settings_mod.load(args.settings)
+        if args.preset:
+            return settings_mod.from_dict(
+                _without_preset(json.loads(Path(args.settings).read_text(encoding="utf-8"))),
+                preset=args.preset)
+        return loaded
+    return settings_mod.preset(args.preset or "default")
+
+
+def _without_preset(data: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in data.items() if k != "preset"}
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .formats import read_recording
+    from .pipeline.analyze import analyze, to_json
+
+    recording = read_recording(args.path, args.format)
+    result = analyze(recording, _load_settings(args), start=args.start or (0.0, 0.0),
+                     heading_deg=args.heading)
+    data = to_json(result)
+    if args.json:
+        json.dump(data, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        _print_summary(data)
+    return 0
+
+
+def _print_summary(data: dict[str, Any]) -> None:
+    rec, summ = data["recording"], data["summary"]
+    print(f"recording  {rec['source']} ({rec['format']}), {rec['duration_s']:.1f} s at "
+          f"{rec['sample_rate_hz']:.1f} Hz, sensors: {', '.join(rec['sensors'])}")
+    print(f"preset     {data['settings']['preset']}")
+    print(f"steps      {summ['steps']}  ({summ['cadence_steps_per_min']:.0f} per minute)")
+    print(f"distance   {summ['distance_m']:.1f} m  (mean step {summ['mean_step_length_m']:.2f} m)")
+    print(f"end        x {summ['end'][0]:.1f} m, y {summ['end'][1]:.1f} m")
+    levels = summ["levels"]
+    print(f"disturbed  {summ['disturbed_steps']} steps gated; m2 levels low {levels['low']}, "
+          f"medium {levels['medium']}, high {levels['high']}")
+    for note in summ["notes"]:
+        print(f"note       {note}")
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .calibration import calibrate_compass, calibrate_step_length
+
+    base = settings_mod.load(args.profile) if args.profile and Path(args.profile).exists() \
+        else settings_mod.preset(args.preset or "default")
+    if args.distance is not None:
+        updated, message = calibrate_step_length(args.recording, args.distance, base,
+                                                 args.format)
+    else:
+        updated, message = calibrate_compass(args.recording, args.method, base, args.format)
+    print(message)
+    if args.profile:
+        settings_mod.save(updated, args.profile)
+        print(f"saved to {args.profile}")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from .evaluate.runner import evaluate, print_report
+
+    report = evaluate(Path(args.datasets), settings_mod.preset(args.preset))
+    if args.json:
+        json.dump(report, sys.stdout, indent=1, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print_report(report)
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+
+    figures = run_bench(hours=args.hours, devices=args.devices)
+    if args.json:
+        json.dump({k: figures[k] for k in ("batch_samples_per_s", "stream_samples_per_s")},
+                  sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        for key, value in figures.items():
+            print(f"{key:28s} {value:,.0f}" if isinstance(value, float) else f"{key:28s} {value}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pdr", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"pdr {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("analyze", help="run the pipeline over a recording")
+    p.add_argument("path", help="recording file, or folder for multi-file formats")
+    p.add_argument("--format", default="auto", help="recording format (default: auto)")
+    p.add_argument("--settings", help="settings JSON (a partial tree over its preset)")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
+    p.add_argument("--start", type=_parse_xy, help="start position X,Y in metres")
+    p.add_argument("--heading", type=float, help="initial heading, degrees clockwise from +y")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("calibrate", help="fit Weinberg's k or the compass, into a profile")
+    p.add_argument("recording")
+    group = p.add_mutually_exclusive_group(required=True)
+    group.add_argument("--distance", type=float, help="known length of the walk (m)")
+    group.add_argument("--compass", action="store_true", help="fit hard/soft iron from a "
+                       "recording of the device turned through 360°")
+    p.add_argument("--method", choices=("caruso", "ellipsoid"), default="ellipsoid")
+    p.add_argument("--profile", help="settings JSON to update (created if missing)")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
+    p.add_argument("--format", default="auto")
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("evaluate", help="score the pipeline on the shared datasets")
+    p.add_argument("datasets", help="folder holding the dataset folders")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
+    p.add_argument("--hours", type=float, default=1.0)
+    p.add_argument("--devices", type=int, default=200)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except PdrError as error:
+        print(f"pdr: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

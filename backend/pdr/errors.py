@@ -1,0 +1,37 @@
+"""The project's own error types: everything a user can cause ends in one of these."""
+
+from __future__ import annotations
+
+
+class PdrError(Exception):
+    """Base class of every error the project raises on purpose, with a readable message."""
+
+
+class FormatError(PdrError):
+    """A recording could not be read; says where (line, column) when it knows."""
+
+    def __init__(self, message: str, *, path: str | None = None, line: int | None = None,
+                 column: int | None = None) -> None:
+        self.reason = message
+        self.path = path
+        self.line = line
+        self.column = column
+        super().__init__(self._render())
+
+    def _render(self) -> str:
+        where = []
+        if self.path:
+            where.append(self.path)
+        if self.line is not None:
+            where.append(f"line {self.line}")
+        if self.column is not None:
+            where.append(f"column {self.column}")
+        return f"{', '.join(where)}: {self.reason}" if where else self.reason
+
+
+class SettingsError(PdrError):
+    """Settings that name an unknown key or hold a value outside its allowed range."""
+
+
+class PipelineError(PdrError):
+    """The pipeline cannot run on the given input (for example no accelerometer)."""

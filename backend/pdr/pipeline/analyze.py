@@ -1,0 +1,131 @@
+"""Whole-recording analysis: the streaming tracker fed one chunk, and its summary.
+
+``analyze`` is what ``pdr analyze`` prints; :func:`to_json` gives the documented JSON.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import PipelineError
+from ..samples import Recording
+from ..settings import Settings
+from .mounting import mounting_matrix
+from .step_detection import Candidate
+from .tracker import DisturbanceEvent, StepEvent, Tracker
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Steps, the candidates behind them, and what could not be computed."""
+
+    recording: Recording
+    settings: Settings
+    steps: list[StepEvent]
+    disturbances: list[DisturbanceEvent]
+    candidates: list[Candidate]
+    start: tuple[float, float]
+    notes: tuple[str, ...]
+
+    @property
+    def distance_m(self) -> float:
+        return float(sum(s.length_m for s in self.steps))
+
+
+def make_tracker(recording: Recording, settings: Settings, *,
+                 start: tuple[float, float] = (0.0, 0.0),
+                 heading_deg: float | None = None) -> Tracker:
+    """A tracker set up for ``recording``'s sensors, rate and declared mounting."""
+    if len(recording) < 2:
+        raise PipelineError("the recording has fewer than two samples")
+    declared = recording.meta.get("mounting")
+    matrix = mounting_matrix(settings.mounting, declared if isinstance(declared, str) else None)
+    return Tracker(settings, recording.sample_rate_hz, matrix,
+                   has_gyro=recording.gyro is not None, has_mag=recording.mag is not None,
+                   start=start, heading_deg=heading_deg)
+
+
+def analyze(recording: Recording, settings: Settings, *, start: tuple[float, float] = (0.0, 0.0),
+            heading_deg: float | None = None) -> Analysis:
+    """Run the pipeline over a whole recording."""
+    tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg)
+    events = tracker.feed(recording.t, recording.acc, recording.gyro, recording.mag)
+    events += tracker.finish()
+    steps = [e for e in events if isinstance(e, StepEvent)]
+    disturbances = [e for e in events if isinstance(e, DisturbanceEvent)]
+    return Analysis(recording, settings, steps, disturbances, tracker.candidates, start,
+                    _notes(recording, settings, heading_deg, tracker.dropped_samples))
+
+
+def _notes(recording: Recording, settings: Settings, heading_deg: float | None,
+           dropped: int) -> tuple[str, ...]:
+    notes = list(recording.notes)
+    if recording.mag is None and recording.gyro is None:
+        notes.append("no magnetometer and no gyroscope: steps and distance only; the track "
+                     "runs straight along the initial heading")
+    elif recording.mag is None:
+        notes.append("no magnetometer: no compass heading and no disturbance detection; the "
+                     "heading is the integrated gyro from the initial heading")
+    elif recording.gyro is None:
+        notes.append("no gyroscope: the heading is the compass alone; the angular-rate "
+                     "disturbance detector cannot run")
+    if heading_deg is None and recording.mag is None:
+        notes.append("no initial heading given and no compass: the walk starts along the "
+                     "map's +y axis")
+    if dropped:
+        notes.append(f"{dropped} samples with non-finite values or out-of-order time stamps "
+                     "were dropped")
+    return tuple(notes)
+
+
+def summary(analysis: Analysis) -> dict[str, Any]:
+    """Totals over the walk."""
+    steps = analysis.steps
+    duration = steps[-1].t - steps[0].t_start if steps else 0.0
+    rejected: dict[str, int] = {}
+    for c in analysis.candidates:
+        if c.verdict in ("too_soon", "too_weak"):
+            rejected[c.verdict] = rejected.get(c.verdict, 0) + 1
+    last = steps[-1] if steps else None
+    return {
+        "steps": len(steps),
+        "distance_m": analysis.distance_m,
+        "walking_time_s": duration,
+        "cadence_steps_per_min": 60.0 * len(steps) / duration if duration > 0 else 0.0,
+        "mean_step_length_m": analysis.distance_m / len(steps) if steps else 0.0,
+        "disturbed_steps": sum(1 for s in steps if s.disturbed),
+        "levels": {lv: sum(1 for s in steps if s.disturbance_level == lv)
+                   for lv in ("low", "medium", "high")},
+        "rejected_candidates": rejected,
+        "end": [last.x, last.y] if last else list(analysis.start),
+        "notes": list(analysis.notes),
+    }
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def step_json(step: StepEvent) -> dict[str, Any]:
+    """One step as the JSON contract names it (plus the reasoning fields)."""
+    return {k: _finite(v) for k, v in dataclasses.asdict(step).items() if k != "type"}
+
+
+def to_json(analysis: Analysis) -> dict[str, Any]:
+    """The object printed by ``pdr analyze --json``."""
+    rec = analysis.recording
+    return {
+        "recording": {"format": rec.format, "source": rec.source, "t0": float(rec.t[0]),
+                      "duration_s": rec.duration_s, "sample_rate_hz": rec.sample_rate_hz,
+                      "sensors": rec.sensors, "samples": len(rec)},
+        "settings": analysis.settings.model_dump(mode="json"),
+        "summary": summary(analysis),
+        "steps": [step_json(s) for s in analysis.steps],
+        "candidates": [{"t": c.t, "verdict": c.verdict, "value": c.value}
+                       for c in analysis.candidates],
+    }

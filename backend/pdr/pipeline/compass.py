@@ -1,0 +1,105 @@
+"""Compass: static hard/soft-iron calibration (section 2.2.4) and heading (eq. 2.3).
+
+The calibration is stored as a hard-iron offset ``b`` and a soft-iron matrix ``W`` and
+applied in the device frame: ``m_cal = W (m − b)``. Caruso's 2-D method (eqs. 2.11-2.16)
+is one way to obtain them; a full ellipsoid fit is another.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import sqrtm
+
+from ..errors import PipelineError
+from ..samples import FloatArray
+from ..settings import Compass
+
+
+@dataclass(frozen=True)
+class IronCalibration:
+    """``m_cal = soft_iron @ (m − hard_iron)``; ``method`` says how it was fitted."""
+
+    hard_iron_uT: tuple[float, float, float]
+    soft_iron: tuple[tuple[float, float, float], tuple[float, float, float],
+                     tuple[float, float, float]]
+    method: str
+    field_uT: float
+
+    def as_settings(self) -> dict[str, object]:
+        """The ``compass`` part of a settings tree holding this calibration."""
+        return {"hard_iron_uT": list(self.hard_iron_uT),
+                "soft_iron": [list(row) for row in self.soft_iron]}
+
+
+def calibrate(mag: FloatArray, compass: Compass) -> FloatArray:
+    """Apply the stored calibration to device-frame field rows (eqs. 2.15-2.16 in 3-D)."""
+    offset = np.asarray(compass.hard_iron_uT, dtype=float)
+    matrix = np.asarray(compass.soft_iron, dtype=float)
+    if not offset.any() and np.array_equal(matrix, np.eye(3)):
+        return mag
+    return (mag - offset) @ matrix.T
+
+
+def heading(levelled: FloatArray) -> FloatArray:
+    """Magnetic heading of the body's forward axis, clockwise from north, in [0, 2π) (eq. 2.3).
+
+    With the levelled field ``(m_f, m_r)`` along forward and right, north lies at
+    ``m_f = B cos ψ`` and ``m_r = −B sin ψ``; the thesis writes eq. 2.3 as
+    ``arctan(m_y / m_x)`` for its sensor's sign of y.
+    """
+    return np.mod(np.arctan2(-levelled[:, 1], levelled[:, 0]), 2.0 * np.pi)
+
+
+def fit_caruso(mag: FloatArray) -> IronCalibration:
+    """Caruso's scale factors and offsets from a turn through 360° (eqs. 2.11-2.14)."""
+    _require_turn(mag)
+    x_max, x_min = float(mag[:, 0].max()), float(mag[:, 0].min())
+    y_max, y_min = float(mag[:, 1].max()), float(mag[:, 1].min())
+    x_sf = max(1.0, (y_max - y_min) / (x_max - x_min))  # eq. 2.11
+    y_sf = max(1.0, (x_max - x_min) / (y_max - y_min))  # eq. 2.12
+    x_off = ((x_max - x_min) / 2.0 - x_max) * x_sf  # eq. 2.13
+    y_off = ((y_max - y_min) / 2.0 - y_max) * y_sf  # eq. 2.14
+    # X_cal = X_sf m_x + X_off (eq. 2.15) = X_sf (m_x − b_x) with b_x = −X_off / X_sf
+    hard = (-x_off / x_sf, -y_off / y_sf, 0.0)
+    soft = ((x_sf, 0.0, 0.0), (0.0, y_sf, 0.0), (0.0, 0.0, 1.0))
+    radius = float(np.median(np.hypot(x_sf * mag[:, 0] + x_off, y_sf * mag[:, 1] + y_off)))
+    return IronCalibration(hard, soft, "caruso", radius)
+
+
+def fit_ellipsoid(mag: FloatArray) -> IronCalibration:
+    """Least-squares ellipsoid ``(m − b)ᵀ M (m − b) = 1``; ``W = B·√M`` maps it to a sphere."""
+    _require_turn(mag)
+    x, y, z = mag[:, 0], mag[:, 1], mag[:, 2]
+    design = np.column_stack((x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z,
+                              2 * x, 2 * y, 2 * z))
+    coef, *_ = np.linalg.lstsq(design, np.ones(len(mag)), rcond=None)
+    quad = np.array([[coef[0], coef[3], coef[4]], [coef[3], coef[1], coef[5]],
+                     [coef[4], coef[5], coef[2]]])
+    linear = coef[6:9]
+    if np.any(np.linalg.eigvalsh(quad) <= 0):
+        raise PipelineError("the magnetometer samples do not lie on an ellipsoid; turn the "
+                            "device through all orientations for a full calibration")
+    center = -np.linalg.solve(quad, linear)
+    shape = quad / (1.0 + center @ quad @ center)
+    field = float(np.linalg.det(shape) ** (-1.0 / 6.0))
+    soft = np.real(sqrtm(shape)) * field
+    return IronCalibration(_vec(center), _mat(soft), "ellipsoid", field)
+
+
+def _require_turn(mag: FloatArray) -> None:
+    if len(mag) < 10:
+        raise PipelineError("a compass calibration needs at least 10 magnetometer samples")
+    spans = mag[:, :2].max(axis=0) - mag[:, :2].min(axis=0)
+    if np.any(spans < 1e-6):
+        raise PipelineError("the magnetometer did not turn during the calibration recording")
+
+
+def _vec(v: FloatArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _mat(m: FloatArray) -> tuple[tuple[float, float, float], tuple[float, float, float],
+                                 tuple[float, float, float]]:
+    return (_vec(m[0]), _vec(m[1]), _vec(m[2]))

@@ -1,0 +1,82 @@
+"""Magnetic disturbance detectors (sections 2.3 and 3.3), evaluated once per step.
+
+- Angular-rate detector (eq. 2.17): the compass heading's rate between two steps is
+  compared with the gyro's over the same interval; a difference above
+  ``rate_threshold_dps`` means the compass is being pulled by a local field.
+- m2 detector: the step's mean field magnitude is compared with the undisturbed
+  magnitude; the deviation grades the step ``low``, ``medium`` or ``high``.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import insort
+from dataclasses import dataclass
+
+from ..settings import Disturbance
+
+LEVELS = ("low", "medium", "high")
+
+
+def compass_rate(heading_now: float, heading_before: float, dt: float) -> float:
+    """ω_compass = (ψ(t_k + Δt) − ψ(t_k)) / Δt (eq. 2.17), rad/s."""
+    return (heading_now - heading_before) / dt if dt > 0 else 0.0
+
+
+def rate_difference_dps(compass_delta: float, gyro_delta: float, dt: float) -> float:
+    """|ω_compass − ω_gyro| in deg/s over an interval of ``dt`` seconds."""
+    if dt <= 0:
+        return 0.0
+    return abs(math.degrees(compass_rate(compass_delta, 0.0, dt) - gyro_delta / dt))
+
+
+def m2_level(deviation_uT: float, settings: Disturbance) -> str:
+    """Grade a field-magnitude deviation (µT) as low, medium or high (section 3.3)."""
+    if deviation_uT >= settings.m2_high_uT:
+        return "high"
+    if deviation_uT >= settings.m2_medium_uT:
+        return "medium"
+    return "low"
+
+
+class MagnitudeReference:
+    """Undisturbed field magnitude: the setting, or the median of the steps seen so far."""
+
+    def __init__(self, settings: Disturbance) -> None:
+        self._fixed = settings.m2_reference_uT
+        self._seen: list[float] = []
+
+    def deviation(self, magnitude: float) -> float:
+        """|magnitude − reference| (µT); the magnitude then joins the history."""
+        reference = self._fixed if self._fixed is not None else self._median(magnitude)
+        if self._fixed is None:
+            insort(self._seen, magnitude)
+        return abs(magnitude - reference)
+
+    def _median(self, fallback: float) -> float:
+        n = len(self._seen)
+        if n == 0:
+            return fallback
+        mid = n // 2
+        return self._seen[mid] if n % 2 else 0.5 * (self._seen[mid - 1] + self._seen[mid])
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Both detectors' findings for one step, and whether the compass is gated out."""
+
+    rate_difference_dps: float
+    rate_flag: bool
+    m2_deviation_uT: float
+    level: str
+    disturbed: bool
+
+
+def judge(rate_diff_dps: float, deviation_uT: float, settings: Disturbance) -> Verdict:
+    """Combine the detectors as ``settings.gate`` says."""
+    rate_flag = rate_diff_dps > settings.rate_threshold_dps
+    level = m2_level(deviation_uT, settings)
+    m2_flag = LEVELS.index(level) >= LEVELS.index(settings.m2_gate_level)
+    gated = {"rate": rate_flag, "m2": m2_flag, "either": rate_flag or m2_flag,
+             "none": False}[settings.gate]
+    return Verdict(rate_diff_dps, rate_flag, deviation_uT, level, gated)

@@ -1,0 +1,58 @@
+"""Linear filters that carry their state from one chunk of samples to the next.
+
+A filter is started on its first input value (steady state, so there is no start-up
+transient) and then runs the same difference equation whatever the chunking, which is
+what makes the streaming tracker and the batch analysis agree sample for sample (to
+rounding: scipy's inner loop may order its additions differently at chunk edges).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import lfilter, lfilter_zi
+
+from ..samples import FloatArray
+
+
+class ChunkedFilter:
+    """``y = lfilter(b, a, x)`` along axis 0, resumable across chunks."""
+
+    def __init__(self, b: FloatArray, a: FloatArray, *, steady_start: bool = True) -> None:
+        self._b = np.asarray(b, dtype=float)
+        self._a = np.asarray(a, dtype=float)
+        self._order = max(len(self._a), len(self._b)) - 1
+        if self._order == 0:
+            self._zi_unit = np.zeros(0)
+        else:
+            self._zi_unit = lfilter_zi(self._b, self._a) if steady_start \
+                else np.zeros(self._order)
+        self._state: FloatArray | None = None
+
+    def __call__(self, x: FloatArray) -> FloatArray:
+        """Filter one chunk (1-D, or 2-D with samples along axis 0)."""
+        if len(x) == 0:
+            return np.asarray(x, dtype=float).copy()
+        if self._order == 0:
+            return np.asarray(x, dtype=float) * (self._b[0] / self._a[0])
+        if self._state is None:
+            first = x[0]
+            self._state = np.multiply.outer(self._zi_unit, first)
+        y, self._state = lfilter(self._b, self._a, x, axis=0, zi=self._state)
+        return np.asarray(y, dtype=float)
+
+
+def moving_average(samples: int) -> ChunkedFilter:
+    """Causal mean of the last ``samples`` samples (eq. 3.1)."""
+    n = max(1, int(samples))
+    return ChunkedFilter(np.full(n, 1.0 / n), np.array([1.0]))
+
+
+def first_order_low_pass(tau_s: float, rate_hz: float) -> ChunkedFilter:
+    """Exponential running mean with time constant ``tau_s``: y += α (x − y)."""
+    alpha = 1.0 - np.exp(-1.0 / (max(tau_s, 1e-9) * rate_hz))
+    return ChunkedFilter(np.array([alpha]), np.array([1.0, alpha - 1.0]))
+
+
+def integrator() -> ChunkedFilter:
+    """Running sum ``y[n] = y[n-1] + x[n]`` starting from zero."""
+    return ChunkedFilter(np.array([1.0]), np.array([1.0, -1.0]), steady_start=False)

@@ -1,0 +1,60 @@
+"""Device-to-body mounting: which device axis points forward, right and up.
+
+The body frame is the thesis's (section 2.2.2): x forward, y right, z up. Like the thesis's
+North-East-Up navigation frame it is left-handed, while every real sensor is right-handed,
+so a mounting matrix usually has determinant −1. Accelerations and fields are ordinary
+vectors (``v_body = M v_device``); angular rates are axial vectors and pick up the
+determinant (``ω_body = det(M) M ω_device``), which makes body-z rate the rate of turning
+right, the sign of the heading in eq. 3.2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SettingsError
+from ..samples import FloatArray
+from ..settings import Mounting
+
+#: Named mountings: rows are the body's forward, right and up axes written in device axes.
+#: Devices are right-handed (as every accelerometer/gyro/magnetometer triad is).
+MOUNTINGS: dict[str, tuple[tuple[float, ...], ...]] = {
+    # Device x forward, y left, z up: the iNEMO V2 board worn flat on the waist (thesis).
+    "flu": ((1, 0, 0), (0, -1, 0), (0, 0, 1)),
+    "inemo-waist": ((1, 0, 0), (0, -1, 0), (0, 0, 1)),
+    # Android phone held flat in front, screen up, top forward: x right, y forward, z up.
+    "android-flat": ((0, 1, 0), (1, 0, 0), (0, 0, 1)),
+    # Mobilise-D lower-back unit: x up, y right, z forward.
+    "mobgap-lowerback": ((0, 0, 1), (0, 1, 0), (1, 0, 0)),
+    # Orientation not declared: taken as "flu"; the default settings estimate tilt from
+    # gravity and align the compass to the start heading, so this matters little.
+    "unknown": ((1, 0, 0), (0, -1, 0), (0, 0, 1)),
+}
+
+
+def mounting_matrix(mounting: Mounting, declared: str | None = None) -> FloatArray:
+    """The device-to-body matrix chosen by the settings (or declared by the recording)."""
+    if mounting.preset == "matrix":
+        if mounting.matrix is None:
+            raise SettingsError("mounting.preset is 'matrix' but mounting.matrix is not set")
+        matrix = np.array(mounting.matrix, dtype=float)
+    else:
+        name = declared if mounting.preset == "auto" else mounting.preset
+        name = name or "unknown"
+        if name not in MOUNTINGS:
+            raise SettingsError(f"unknown mounting {name!r}; choose one of {sorted(MOUNTINGS)}"
+                                " or 'matrix'")
+        matrix = np.array(MOUNTINGS[name], dtype=float)
+    if not np.allclose(np.abs(np.linalg.det(matrix)), 1.0, atol=1e-6):
+        raise SettingsError("mounting.matrix must be a rotation or reflection (|det| = 1)")
+    return matrix
+
+
+def to_body(vectors: FloatArray, matrix: FloatArray) -> FloatArray:
+    """Ordinary vectors (acceleration, field), rows of ``vectors``, into the body frame."""
+    return vectors @ matrix.T
+
+
+def rates_to_body(rates: FloatArray, matrix: FloatArray) -> FloatArray:
+    """Angular rates (axial vectors) into the body frame: ``det(M) · M · ω``."""
+    return float(np.sign(np.linalg.det(matrix))) * (rates @ matrix.T)

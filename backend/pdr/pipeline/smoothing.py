@@ -1,0 +1,43 @@
+"""The vertical acceleration, smoothed (eq. 3.1) and with its offset removed (section 3.1.1).
+
+Which acceleration is vertical is a setting: the body z axis as in the thesis (the board
+sat upright on the waist), the projection on the running gravity estimate (a phone at any
+tilt), or the norm of the 3-axis vector. The 8-sample moving average of eq. 3.1 is set in
+seconds (``window_s``; 8 samples at the thesis's 50 Hz) and converted to samples once. The
+offset, which is g plus any sensor bias, is a slow running mean that is subtracted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..samples import FloatArray
+from ..settings import Smoothing
+from .filters import first_order_low_pass, moving_average
+
+
+def window_samples(window_s: float, rate_hz: float) -> int:
+    """Moving-average length in samples (at least one)."""
+    return max(1, round(window_s * rate_hz))
+
+
+def vertical(acc: FloatArray, up: FloatArray, signal: str) -> FloatArray:
+    """The 'vertical' acceleration (m/s²) of body-frame rows, per ``Smoothing.signal``."""
+    if signal == "body_z":
+        return np.ascontiguousarray(acc[:, 2])
+    if signal == "gravity":
+        return np.einsum("ij,ij->i", acc, up)
+    return np.linalg.norm(acc, axis=1)
+
+
+class VerticalSignal:
+    """Smoothed, offset-free vertical acceleration, resumable across chunks."""
+
+    def __init__(self, settings: Smoothing, rate_hz: float) -> None:
+        self._signal = settings.signal
+        self._average = moving_average(window_samples(settings.window_s, rate_hz))  # eq. 3.1
+        self._offset = first_order_low_pass(settings.offset_tau_s, rate_hz)
+
+    def __call__(self, acc: FloatArray, up: FloatArray) -> FloatArray:
+        smoothed = self._average(vertical(acc, up, self._signal))
+        return smoothed - self._offset(smoothed)

@@ -1,0 +1,294 @@
+"""The streaming tracker: samples in, step/heading/disturbance events out.
+
+One object holds the whole pipeline's state. ``feed`` takes a chunk of samples (one or
+many) and returns the events it completed; ``finish`` closes the last step. The batch
+analysis (:mod:`.analyze`) is this same tracker fed the whole recording as one chunk, so
+the two cannot disagree in their math.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import PipelineError
+from ..samples import FloatArray
+from ..settings import Settings
+from . import compass, continuity, disturbance, step_length, tracking
+from .buffer import SampleBuffer
+from .filters import integrator
+from .gravity import GravityEstimate, unit_up
+from .kalman import HeadingFilter
+from .mounting import rates_to_body, to_body
+from .smoothing import VerticalSignal
+from .step_detection import SIGNAL, TIME, Candidate, Segment, StepDetector
+from .tilt import level_caruso, level_projection
+
+
+@dataclass(frozen=True)
+class StepEvent:
+    """A step and the pipeline's reasoning about it (headings in map degrees)."""
+
+    index: int
+    t: float
+    t_start: float
+    x: float
+    y: float
+    length_m: float
+    heading_deg: float
+    compass_deg: float | None
+    gyro_deg: float | None
+    a_max: float
+    a_min: float
+    closed_by: str
+    rate_difference_dps: float | None
+    m2_uT: float | None
+    m2_deviation_uT: float | None
+    disturbance_level: str
+    rate_flag: bool
+    disturbed: bool
+    kalman_gain: float
+
+    type: str = field(default="step", init=False)
+
+
+@dataclass(frozen=True)
+class DisturbanceEvent:
+    """The compass gate opened or closed at step ``index``."""
+
+    t: float
+    index: int
+    disturbed: bool
+    level: str
+
+    type: str = field(default="disturbance", init=False)
+
+
+Event = StepEvent | DisturbanceEvent
+
+
+def _deg2_to_rad2(variance_deg2: float) -> float:
+    return variance_deg2 * (math.pi / 180.0) ** 2
+
+
+class _SampleStage:
+    """Per-sample math: mounting, gravity, vertical signal, compass and gyro headings."""
+
+    def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray) -> None:
+        self._s = settings
+        self._mounting = mounting
+        self._gravity = GravityEstimate(settings.tilt, rate_hz)
+        self._vertical = VerticalSignal(settings.smoothing, rate_hz)
+        self._yaw_integral = integrator()
+        self._last_t: float | None = None
+
+    def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
+                 mag: FloatArray | None) -> dict[str, FloatArray]:
+        acc_b = to_body(acc, self._mounting)
+        gravity = self._gravity(t, acc_b)
+        up = unit_up(gravity)
+        out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
+        if mag is not None:
+            mag_b = to_body(compass.calibrate(mag, self._s.compass), self._mounting)
+            levelled = (level_caruso(mag_b, gravity) if self._s.tilt.method == "caruso"
+                        else level_projection(mag_b, up))
+            heading = compass.heading(levelled)
+            out["compass_sin"], out["compass_cos"] = np.sin(heading), np.cos(heading)
+            if self._s.continuity.method == "thesis":
+                out["compass"] = heading
+            out["field"] = np.sqrt(np.einsum("ij,ij->i", mag_b, mag_b))
+        if gyro is not None:
+            gyro_b = rates_to_body(gyro, self._mounting)
+            yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
+                np.einsum("ij,ij->i", gyro_b, up)
+            out["gyro"] = self._yaw_integral(yaw * self._intervals(t))
+        return out
+
+    def _intervals(self, t: FloatArray) -> FloatArray:
+        previous = t[0] if self._last_t is None else self._last_t
+        dt = np.diff(t, prepend=previous)
+        self._last_t = float(t[-1])
+        return dt
+
+
+class _StepStage:
+    """Per-step math: length, heading continuity, detectors, Kalman filter, position."""
+
+    def __init__(self, settings: Settings, start: tuple[float, float],
+                 heading_deg: float | None, has_gyro: bool, has_mag: bool) -> None:
+        self._s = settings
+        self._x, self._y = start
+        self._given = None if heading_deg is None else math.radians(heading_deg)
+        self._has_gyro, self._has_mag = has_gyro, has_mag
+        self._between = continuity.BetweenSteps(settings.continuity)
+        self._magnitude = disturbance.MagnitudeReference(settings.disturbance)
+        self._filter: HeadingFilter | None = None
+        self._offset = 0.0
+        self._heading0 = self._gyro0 = self._gyro_prev = 0.0
+        self._t_prev: float | None = None
+        self._previous: tuple[float, float, float] | None = None  # t_mid, compass, gyro
+        self._disturbed = False
+        self.count = 0
+
+    def __call__(self, seg: Segment, means: dict[str, float], buf: SampleBuffer) -> list[Event]:
+        """One step, given the means of the per-sample channels over it."""
+        s = self._s
+        length = step_length.weinberg(s.step_length.k, seg.a_max, seg.a_min)
+        t_mid = 0.5 * (seg.t_start + seg.t_end)
+        gyro = means.get("gyro", 0.0)
+        magnetic = self._compass_heading(seg, means, buf)
+        field_uT = means.get("field")
+        deviation = self._magnitude.deviation(field_uT) if field_uT is not None else None
+        measured = None
+        if magnetic is not None:
+            measured = tracking.compass_to_map(magnetic, s.compass.declination_deg,
+                                               s.tracking.north_deg)
+        heading_filter = self._heading_filter(measured, gyro)
+        rate_diff = None
+        if self._previous is not None and measured is not None and self._has_gyro:
+            t0, c0, g0 = self._previous
+            rate_diff = disturbance.rate_difference_dps(measured - c0, gyro - g0, t_mid - t0)
+        verdict = disturbance.judge(rate_diff or 0.0, deviation or 0.0, s.disturbance)
+        compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
+        self._x, self._y = tracking.advance(self._x, self._y, length, heading_filter.x)
+        events: list[Event] = []
+        if verdict.disturbed != self._disturbed:
+            self._disturbed = verdict.disturbed
+            events.append(DisturbanceEvent(seg.t_end, self.count, verdict.disturbed,
+                                           verdict.level))
+        events.insert(0, StepEvent(
+            index=self.count, t=seg.t_end, t_start=seg.t_start, x=self._x, y=self._y,
+            length_m=length, heading_deg=math.degrees(heading_filter.x),
+            compass_deg=None if compass_map is None else math.degrees(compass_map),
+            gyro_deg=math.degrees(self._gyro_only(gyro)) if self._has_gyro else None,
+            a_max=seg.a_max, a_min=seg.a_min, closed_by=seg.closed_by,
+            rate_difference_dps=rate_diff, m2_uT=field_uT, m2_deviation_uT=deviation,
+            disturbance_level=verdict.level if field_uT is not None else "low",
+            rate_flag=verdict.rate_flag, disturbed=verdict.disturbed,
+            kalman_gain=heading_filter.gain))
+        if measured is not None:
+            self._previous = (t_mid, measured, gyro)
+        self.count += 1
+        return events
+
+    def _compass_heading(self, seg: Segment, means: dict[str, float],
+                         buf: SampleBuffer) -> float | None:
+        if not self._has_mag:
+            return None
+        if self._s.continuity.method == "thesis":
+            raw = continuity.step_heading(buf.get("compass", seg.start, seg.stop),
+                                          self._s.continuity)  # step 1
+        else:
+            raw = continuity.circular_mean(means["compass_sin"], means["compass_cos"])  # step 1
+        return self._between(raw)  # step 2
+
+    def _heading_filter(self, measured: float | None, gyro: float) -> HeadingFilter:
+        if self._filter is None:
+            # a given heading holds at the first sample; the gyro has turned since then
+            given = None if self._given is None else self._given + gyro
+            start = given if given is not None else (measured or 0.0)
+            if given is not None and measured is not None and \
+                    self._s.tracking.align_compass_to_start:
+                self._offset = given - measured
+            self._heading0, self._gyro0, self._gyro_prev = start, gyro, gyro
+            self._filter = HeadingFilter(start, _deg2_to_rad2(self._s.kalman.initial_variance_deg2))
+        return self._filter
+
+    def _filter_step(self, kf: HeadingFilter, measured: float | None, gyro: float,
+                     t_mid: float, disturbed: bool) -> float | None:
+        k = self._s.kalman
+        if self._t_prev is not None:
+            q = _deg2_to_rad2(k.q_deg2_per_s * max(t_mid - self._t_prev, 0.0))
+            kf.predict(gyro - self._gyro_prev, q)  # eq. 3.2
+        self._gyro_prev, self._t_prev = gyro, t_mid
+        if measured is None:
+            return None
+        z = continuity.follow(measured + self._offset, kf.x)  # step 3
+        if not disturbed:
+            kf.update(z, _deg2_to_rad2(k.r_deg2))  # eq. 3.3
+        else:
+            kf.gain = 0.0
+        return z
+
+    def _gyro_only(self, gyro: float) -> float:
+        """Heading from the gyro alone: the initial heading plus the integrated rate."""
+        return self._heading0 + (gyro - self._gyro0)
+
+
+class Tracker:
+    """The whole pipeline for one device, fed chunk by chunk."""
+
+    def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray, *,
+                 has_gyro: bool, has_mag: bool, start: tuple[float, float] = (0.0, 0.0),
+                 heading_deg: float | None = None) -> None:
+        if not rate_hz > 0 or not math.isfinite(rate_hz):
+            raise PipelineError(f"sample rate must be a positive number, not {rate_hz}")
+        self.settings = settings
+        self.has_gyro, self.has_mag = has_gyro, has_mag
+        self._samples = _SampleStage(settings, rate_hz, mounting)
+        self._steps = _StepStage(settings, start, heading_deg, has_gyro, has_mag)
+        self._buffer = SampleBuffer()
+        self._detector = StepDetector(settings.steps)
+        self._last_t = -math.inf
+        self.candidates: list[Candidate] = []
+        self.dropped_samples = 0
+
+    def feed(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None = None,
+             mag: FloatArray | None = None) -> list[Event]:
+        """Process a chunk of samples (device frame, SI units); returns completed events."""
+        t, acc, gyro, mag = self._admit(t, acc, gyro, mag)
+        if len(t) == 0:
+            return []
+        self._buffer.append(self._samples(t, acc, gyro, mag))
+        segments, candidates = self._detector.scan(self._buffer)
+        return self._emit(segments, candidates)
+
+    def finish(self) -> list[Event]:
+        """Close the last step at the end of the data."""
+        if self._buffer.end == 0:
+            return []
+        segments, candidates = self._detector.finish(self._buffer)
+        return self._emit(segments, candidates)
+
+    def _emit(self, segments: list[Segment], candidates: list[Candidate]) -> list[Event]:
+        self.candidates.extend(candidates)
+        events: list[Event] = []
+        spans = [(seg.start, seg.stop) for seg in segments]
+        channels = [n for n in ("gyro", "field", "compass_sin", "compass_cos")
+                    if n in self._buffer.names]
+        columns = {name: self._buffer.means(name, spans) for name in channels}
+        for i, seg in enumerate(segments):
+            events.extend(self._steps(seg, {n: columns[n][i] for n in channels}, self._buffer))
+        self._buffer.drop_before(self._detector.keep_from)
+        return events
+
+    def _admit(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
+               mag: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray | None,
+                                                FloatArray | None]:
+        """Keep rows that are finite and later than everything before (counts the rest)."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        arrays = [np.asarray(a, dtype=float).reshape(len(t), 3) if a is not None else None
+                  for a in (acc, gyro, mag)]
+        if (gyro is None) == self.has_gyro or (mag is None) == self.has_mag:
+            raise PipelineError("the chunk's sensors differ from those the tracker was "
+                                "started with")
+        present = [a for a in arrays if a is not None]
+        if len(t) and t[0] > self._last_t and bool(np.all(t[1:] > t[:-1])) and all(
+                np.isfinite(a.sum()) for a in present) and np.isfinite(t[-1]):
+            self._last_t = float(t[-1])
+            return t, present[0], arrays[1], arrays[2]
+        ok = np.isfinite(t)
+        for a in arrays:
+            if a is not None:
+                ok &= np.isfinite(a).all(axis=1)
+        later = np.maximum.accumulate(np.where(ok, t, -np.inf))
+        ok &= t > np.concatenate(([self._last_t], later[:-1])).clip(min=self._last_t)
+        self.dropped_samples += int(len(t) - ok.sum())
+        if ok.any():
+            self._last_t = float(t[ok][-1])
+        acc_ok = arrays[0]
+        assert acc_ok is not None
+        return (t[ok], acc_ok[ok], None if arrays[1] is None else arrays[1][ok],
+                None if arrays[2] is None else arrays[2][ok])

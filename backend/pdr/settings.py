@@ -1,0 +1,360 @@
+"""The one settings tree: every threshold and constant of the pipeline, typed and frozen.
+
+Each field carries its unit in its description and its allowed range as bounds, so the
+tuning panel, the JSON files and the error messages all come from one place. Unknown keys
+are errors (``extra="forbid"``): a misspelt setting never silently falls back to a default.
+
+Two presets: ``thesis`` reproduces the choices of Quiroga Garcia & Li (2011); ``default``
+is the most accurate configuration on the real recordings in ``../shared/datasets`` (the
+README says what differs and why).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import SettingsError
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+
+
+class Mounting(_Frozen):
+    """How the device's axes sit on the body (body frame: x forward, y right, z up)."""
+
+    preset: str = Field(
+        default="auto",
+        description="Named device-to-body mounting, or 'auto' to use "
+        "what the recording declares, or 'matrix' to use `matrix`.",
+    )
+    matrix: (
+        tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+        | None
+    ) = Field(
+        default=None,
+        description="Device-to-body rotation (rows: body x, y, z in device axes); "
+        "used when preset is 'matrix'.",
+    )
+
+
+class Smoothing(_Frozen):
+    """Moving average of the vertical acceleration (eq. 3.1)."""
+
+    window_s: float = Field(
+        default=0.16,
+        ge=0.0,
+        le=1.0,
+        description="Moving-average length (s); the "
+        "thesis's 8 samples at its 50 Hz. Converted once to samples.",
+    )
+    signal: Literal["body_z", "gravity", "norm"] = Field(
+        default="gravity",
+        description="Which acceleration is 'vertical': body z (thesis), the "
+        "projection on a running gravity estimate, or the norm of the 3-axis vector.",
+    )
+    offset_tau_s: float = Field(
+        default=1.0,
+        gt=0.0,
+        le=30.0,
+        description="Time constant (s) of the running mean that is removed as the signal's offset.",
+    )
+
+
+class StepDetection(_Frozen):
+    """Negative-to-positive zero crossings and the checks that reject false ones (3.1.1)."""
+
+    min_interval_s: float = Field(
+        default=0.3,
+        ge=0.05,
+        le=2.0,
+        description="A crossing sooner than "
+        "this after the step's start is a fast false crossing (s).",
+    )
+    max_duration_s: float = Field(
+        default=1.5,
+        ge=0.2,
+        le=5.0,
+        description="A step longer than this is closed by time-out (s).",
+    )
+    min_amplitude: float = Field(
+        default=1.0,
+        ge=0.0,
+        le=50.0,
+        description="Least Amax-Amin of a step (m/s²); below it the body was not walking.",
+    )
+
+
+class StepLength(_Frozen):
+    """Weinberg's step length L = k (Amax - Amin)^(1/4) (eq. 2.1)."""
+
+    k: float = Field(
+        default=0.48,
+        gt=0.0,
+        le=3.0,
+        description="Weinberg constant (m per (m/s²)^(1/4)), fitted by `pdr calibrate`.",
+    )
+
+
+class Tilt(_Frozen):
+    """Tilt compensation of the magnetometer (eqs. 2.4-2.10)."""
+
+    mode: Literal["initial", "continuous"] = Field(
+        default="continuous",
+        description="'initial': roll and pitch from the first seconds at rest, "
+        "then fixed (thesis); 'continuous': from a running gravity estimate.",
+    )
+    method: Literal["caruso", "projection"] = Field(
+        default="projection",
+        description="'caruso': roll/pitch matrices of eqs. 2.5-2.10; "
+        "'projection': exact projection of the field on the horizontal plane.",
+    )
+    initial_s: float = Field(
+        default=1.0,
+        gt=0.0,
+        le=30.0,
+        description="Length of the initial rest period used by mode 'initial' (s).",
+    )
+    gravity_tau_s: float = Field(
+        default=0.5,
+        gt=0.0,
+        le=10.0,
+        description="Time constant of the running gravity estimate (s).",
+    )
+
+
+class Compass(_Frozen):
+    """Static hard/soft-iron calibration (eqs. 2.11-2.16) and heading (eq. 2.3)."""
+
+    declination_deg: float = Field(
+        default=0.0,
+        ge=-180.0,
+        le=180.0,
+        description="Magnetic declination (deg, east positive): true = magnetic + this.",
+    )
+    hard_iron_uT: tuple[float, float, float] = Field(
+        default=(0.0, 0.0, 0.0), description="Offset subtracted from the device-frame field (µT)."
+    )
+    soft_iron: tuple[
+        tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
+    ] = Field(
+        default=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+        description="Matrix applied after the offset (dimensionless).",
+    )
+
+
+class Continuity(_Frozen):
+    """The three-step heading adjustment of section 3.2.2."""
+
+    method: Literal["thesis", "circular"] = Field(
+        default="circular",
+        description="'thesis': variance tests with the thresholds below; "
+        "'circular': circular mean per step and nearest-turn unwrapping.",
+    )
+    within_step_variance_rad2: float = Field(
+        default=1.0,
+        gt=0.0,
+        le=20.0,
+        description="Step 1: a step whose heading variance exceeds this wraps across north (rad²).",
+    )
+    closeness_rad: float = Field(
+        default=1.5707963267948966,
+        gt=0.0,
+        le=6.3,
+        description="Step 1: values below this get 2π added (rad).",
+    )
+    between_step_variance_rad2: float = Field(
+        default=4.0,
+        gt=0.0,
+        le=40.0,
+        description="Step 2 (a): heading variance of neighbouring steps (rad²).",
+    )
+    between_step_sine_variance: float = Field(
+        default=0.1,
+        gt=0.0,
+        le=1.0,
+        description="Step 2 (b): variance of the sine of neighbouring steps.",
+    )
+
+
+class Disturbance(_Frozen):
+    """Magnetic disturbance detectors (eq. 2.17 and the m2 detector of section 3.3)."""
+
+    rate_threshold_dps: float = Field(
+        default=30.0,
+        gt=0.0,
+        le=1000.0,
+        description="Compass-vs-gyro angular-rate difference that flags a step (deg/s).",
+    )
+    m2_reference_uT: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=200.0,
+        description="Undisturbed field magnitude (µT); None: median of past steps.",
+    )
+    m2_medium_uT: float = Field(
+        default=5.0,
+        gt=0.0,
+        le=200.0,
+        description="Deviation of the step's mean field magnitude for level 'medium' (µT).",
+    )
+    m2_high_uT: float = Field(
+        default=10.0, gt=0.0, le=200.0, description="Deviation for level 'high' (µT)."
+    )
+    gate: Literal["rate", "m2", "either", "none"] = Field(
+        default="rate",
+        description="Which detector keeps the compass out of the filter (thesis: rate).",
+    )
+    m2_gate_level: Literal["medium", "high"] = Field(
+        default="high",
+        description="With gate 'm2' or 'either': the level from which a step counts as disturbed.",
+    )
+
+
+class Kalman(_Frozen):
+    """One-state heading filter (eqs. 3.2-3.3 with 2.22-2.26)."""
+
+    q_deg2_per_s: float = Field(
+        default=2.0,
+        gt=0.0,
+        le=1e4,
+        description="Process noise of the gyro heading per second of integration (deg²/s).",
+    )
+    r_deg2: float = Field(
+        default=100.0, gt=0.0, le=1e5, description="Compass measurement noise per step (deg²)."
+    )
+    initial_variance_deg2: float = Field(
+        default=1.0, gt=0.0, le=1e5, description="Variance of the initial heading (deg²)."
+    )
+
+
+class Gyro(_Frozen):
+    """Which angular rate drives the filter."""
+
+    yaw: Literal["body_z", "gravity"] = Field(
+        default="gravity",
+        description="'body_z': the single yaw gyro of the iNEMO (thesis); "
+        "'gravity': the 3-axis rate projected on the running gravity estimate.",
+    )
+
+
+class Tracking(_Frozen):
+    """Positions per step from a start position and heading (section 1.2)."""
+
+    north_deg: float = Field(
+        default=0.0,
+        ge=-360.0,
+        le=360.0,
+        description="Direction of true north in the map, clockwise from the map's +y axis (deg).",
+    )
+    align_compass_to_start: bool = Field(
+        default=True,
+        description="With a given initial heading: "
+        "treat the difference to the first compass heading "
+        "as the device-to-walking offset.",
+    )
+
+
+class Settings(_Frozen):
+    """Every setting of the pipeline."""
+
+    preset: str = Field(
+        default="default", description="Name of the preset these settings start from."
+    )
+    mounting: Mounting = Mounting()
+    smoothing: Smoothing = Smoothing()
+    steps: StepDetection = StepDetection()
+    step_length: StepLength = StepLength()
+    tilt: Tilt = Tilt()
+    compass: Compass = Compass()
+    continuity: Continuity = Continuity()
+    disturbance: Disturbance = Disturbance()
+    kalman: Kalman = Kalman()
+    gyro: Gyro = Gyro()
+    tracking: Tracking = Tracking()
+
+
+_THESIS_OVERRIDES: dict[str, Any] = {
+    "preset": "thesis",
+    "smoothing": {"signal": "body_z"},
+    "tilt": {"mode": "initial", "method": "caruso"},
+    "continuity": {"method": "thesis"},
+    "disturbance": {"gate": "rate"},
+    "gyro": {"yaw": "body_z"},
+}
+
+_DEFAULT_OVERRIDES: dict[str, Any] = {"preset": "default"}
+
+PRESETS: dict[str, dict[str, Any]] = {"default": _DEFAULT_OVERRIDES, "thesis": _THESIS_OVERRIDES}
+
+
+def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _describe(error: ValidationError) -> str:
+    parts = []
+    for item in error.errors():
+        where = ".".join(str(p) for p in item["loc"])
+        parts.append(f"{where}: {item['msg']}")
+    return "; ".join(parts)
+
+
+def from_dict(data: dict[str, Any], *, preset: str | None = None) -> Settings:
+    """Settings from a (partial) dict laid over a preset (its own ``preset`` key, or ``preset``)."""
+    name = preset or data.get("preset") or "default"
+    if name not in PRESETS:
+        raise SettingsError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+    base = Settings().model_dump(mode="json")
+    merged = _merge(_merge(base, PRESETS[name]), data)
+    merged["preset"] = name
+    try:
+        return Settings.model_validate(merged)
+    except ValidationError as error:
+        raise SettingsError(f"invalid settings: {_describe(error)}") from None
+
+
+def preset(name: str) -> Settings:
+    """The named preset."""
+    return from_dict({}, preset=name)
+
+
+def with_changes(settings: Settings, changes: dict[str, Any]) -> Settings:
+    """A copy of ``settings`` with a nested dict of changes applied and validated."""
+    merged = _merge(settings.model_dump(mode="json"), changes)
+    try:
+        return Settings.model_validate(merged)
+    except ValidationError as error:
+        raise SettingsError(f"invalid settings: {_describe(error)}") from None
+
+
+def load(path: str | Path) -> Settings:
+    """Settings from a JSON file (a partial tree is laid over its preset)."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise SettingsError(f"{path}: cannot read settings: {error}") from None
+    except json.JSONDecodeError as error:
+        raise SettingsError(
+            f"{path}: not JSON: {error.msg} at line {error.lineno}, column {error.colno}"
+        ) from None
+    if not isinstance(data, dict):
+        raise SettingsError(f"{path}: settings must be a JSON object")
+    return from_dict(data)
+
+
+def save(settings: Settings, path: str | Path) -> None:
+    """Write the full settings tree as JSON."""
+    Path(path).write_text(
+        json.dumps(settings.model_dump(mode="json"), indent=2) + "\n", encoding="utf-8"
+    )

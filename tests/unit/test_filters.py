@@ -1,0 +1,36 @@
+import numpy as np
+
+from pdr.pipeline.filters import first_order_low_pass, integrator, moving_average
+
+
+def test_moving_average_eq_3_1_on_a_step():
+    x = np.array([0.0, 0.0, 8.0, 8.0, 8.0, 8.0])
+    # starts in steady state on the first value (0), then averages the last 4 samples
+    assert np.allclose(moving_average(4)(x), [0, 0, 2, 4, 6, 8])
+
+
+def test_moving_average_of_one_sample_is_identity():
+    x = np.array([1.0, -2.0, 3.0])
+    assert np.array_equal(moving_average(1)(x), x)
+
+
+def test_steady_start_has_no_transient():
+    x = np.full(10, 9.81)
+    assert np.allclose(first_order_low_pass(1.0, 50.0)(x), 9.81)
+
+
+def test_integrator_starts_from_zero():
+    assert np.allclose(integrator()(np.array([1.0, 2.0, 3.0])), [1, 3, 6])
+
+
+def test_chunked_equals_whole_to_rounding():
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(500, 3))
+    whole = moving_average(8)(x)
+    chunked = moving_average(8)
+    parts = [chunked(x[a:a + 37]) for a in range(0, 500, 37)]
+    assert np.allclose(np.concatenate(parts), whole, rtol=0, atol=1e-12)
+
+
+def test_empty_chunk():
+    assert moving_average(8)(np.empty(0)).shape == (0,)

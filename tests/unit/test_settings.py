@@ -1,0 +1,56 @@
+import json
+
+import pytest
+
+from pdr import settings
+from pdr.errors import SettingsError
+
+
+def test_presets_differ_where_the_readme_says():
+    thesis, default = settings.preset("thesis"), settings.preset("default")
+    assert thesis.smoothing.signal == "body_z" and default.smoothing.signal == "gravity"
+    assert thesis.tilt.mode == "initial" and thesis.tilt.method == "caruso"
+    assert thesis.gyro.yaw == "body_z" and thesis.disturbance.gate == "rate"
+    assert thesis.continuity.method == "thesis"
+
+
+def test_unknown_key_is_an_error_naming_it():
+    with pytest.raises(SettingsError, match="steps.min_intervall_s"):
+        settings.from_dict({"steps": {"min_intervall_s": 0.3}})
+
+
+def test_out_of_range_value_names_field_and_bound():
+    with pytest.raises(SettingsError, match=r"steps.min_interval_s.*less than or equal to 2"):
+        settings.from_dict({"steps": {"min_interval_s": 5}})
+
+
+def test_unknown_preset():
+    with pytest.raises(SettingsError, match="unknown preset"):
+        settings.preset("fastest")
+
+
+def test_settings_are_frozen():
+    s = settings.preset("default")
+    with pytest.raises(Exception, match="frozen"):
+        s.steps.min_interval_s = 0.1  # type: ignore[misc]
+
+
+def test_json_round_trip(tmp_path):
+    s = settings.with_changes(settings.preset("thesis"), {"step_length": {"k": 0.61}})
+    path = tmp_path / "profile.json"
+    settings.save(s, path)
+    assert settings.load(path) == s
+
+
+def test_partial_file_lies_over_its_preset(tmp_path):
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"preset": "thesis", "kalman": {"r_deg2": 50}}))
+    s = settings.load(path)
+    assert s.kalman.r_deg2 == 50 and s.tilt.method == "caruso"
+
+
+def test_bad_json_says_where(tmp_path):
+    path = tmp_path / "p.json"
+    path.write_text('{"kalman": ')
+    with pytest.raises(SettingsError, match="line 1"):
+        settings.load(path)

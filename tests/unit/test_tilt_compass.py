@@ -1,0 +1,92 @@
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pdr.errors import PipelineError
+from pdr.pipeline import compass
+from pdr.pipeline.tilt import level_caruso, level_projection, roll_pitch
+from pdr.settings import Compass
+
+# World frame for these tests: forward-right-up of a level walker heading magnetic north.
+FIELD_WORLD = np.array([20.0, 0.0, -45.0])  # north, east(right), up: dips downwards
+
+
+def body_view(heading_deg, roll_deg, pitch_deg):
+    """Gravity reaction and field as a tilted FRU body sees them (built with scipy)."""
+    # heading turns right about up; pitch lifts the nose (about right); roll lifts the right
+    # side (about forward). FRU is left-handed, so build in FLU (right-handed) and flip y.
+    flip = np.diag([1.0, -1.0, 1.0])
+    r = Rotation.from_euler("ZYX", [-heading_deg, -pitch_deg, -roll_deg], degrees=True)
+    world_to_body = r.inv().as_matrix()
+    up = flip @ world_to_body @ np.array([0.0, 0.0, 9.81])
+    field = flip @ world_to_body @ flip @ FIELD_WORLD
+    return up[None, :], field[None, :]
+
+
+@pytest.mark.parametrize("heading", [0.0, 45.0, 135.0, 270.0])
+@pytest.mark.parametrize(("roll", "pitch"), [(0, 0), (20, 0), (0, -25), (15, 30), (-40, 10)])
+def test_projection_heading_is_exact_for_any_tilt(heading, roll, pitch):
+    up, field = body_view(heading, roll, pitch)
+    levelled = level_projection(field, up / np.linalg.norm(up))
+    error = (math.degrees(compass.heading(levelled)[0]) - heading + 180.0) % 360.0 - 180.0
+    assert error == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(("roll", "pitch"), [(20, 0), (0, -25), (35, 0)])
+def test_caruso_is_exact_for_single_axis_tilts(roll, pitch):
+    up, field = body_view(60.0, roll, pitch)
+    beta, alpha = roll_pitch(up)
+    assert math.degrees(beta[0]) == pytest.approx(roll)
+    assert math.degrees(alpha[0]) == pytest.approx(pitch)
+    levelled = level_caruso(field, up)
+    assert math.degrees(compass.heading(levelled)[0]) == pytest.approx(60.0, abs=1e-6)
+    assert levelled[0, 2] == pytest.approx(-45.0)
+
+
+def test_caruso_is_approximate_for_combined_tilts():
+    up, field = body_view(60.0, 25.0, 25.0)
+    error = math.degrees(compass.heading(level_caruso(field, up))[0]) - 60.0
+    assert 0.01 < abs(error) < 15.0
+
+
+def test_heading_is_clockwise_from_north():
+    # forward/right components of the field: north ahead -> 0; north on the left -> 90°
+    levelled = np.array([[1.0, 0.0], [0.0, -1.0], [-1.0, 0.0], [0.0, 1.0]])
+    assert np.degrees(compass.heading(levelled)) == pytest.approx([0, 90, 180, 270])
+
+
+def ring(center, scales, n=360):
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack((center[0] + scales[0] * np.cos(a), center[1] + scales[1] * np.sin(a),
+                            np.full(n, center[2])))
+
+
+def test_caruso_fit_eqs_2_11_to_2_16():
+    mag = ring((5.0, -3.0, 0.0), (20.0, 10.0))
+    fit = compass.fit_caruso(mag)
+    assert fit.hard_iron_uT[:2] == pytest.approx((5.0, -3.0))
+    assert fit.soft_iron[0][0] == 1.0 and fit.soft_iron[1][1] == pytest.approx(2.0)
+    calibrated = compass.calibrate(mag, Compass(**fit.as_settings()))
+    radii = np.hypot(calibrated[:, 0], calibrated[:, 1])
+    assert radii == pytest.approx(np.full(len(mag), 20.0))
+
+
+def test_ellipsoid_fit_recovers_hard_and_soft_iron():
+    rng = np.random.default_rng(0)
+    directions = rng.normal(size=(500, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    distortion = np.array([[1.2, 0.1, 0.0], [0.1, 0.9, 0.05], [0.0, 0.05, 1.05]])
+    offset = np.array([10.0, -4.0, 7.0])
+    mag = 50.0 * directions @ distortion.T + offset
+    fit = compass.fit_ellipsoid(mag)
+    assert fit.hard_iron_uT == pytest.approx(tuple(offset), abs=1e-6)
+    calibrated = compass.calibrate(mag, Compass(**fit.as_settings()))
+    norms = np.linalg.norm(calibrated, axis=1)
+    assert norms.std() / norms.mean() < 1e-6
+
+
+def test_a_device_that_did_not_turn_cannot_be_calibrated():
+    with pytest.raises(PipelineError, match="did not turn"):
+        compass.fit_caruso(np.tile([1.0, 2.0, 3.0], (50, 1)))

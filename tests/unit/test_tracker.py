@@ -1,0 +1,127 @@
+"""The streaming tracker and the batch analysis: same math, same results."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from pdr import settings
+from pdr.errors import PipelineError
+from pdr.pipeline.analyze import analyze, make_tracker, summary, to_json
+from pdr.pipeline.tracker import StepEvent
+from pdr.samples import Recording
+from pdr.synthetic import walk
+
+
+def stream(recording, preset, sizes):
+    """Feed the recording in chunks whose sizes cycle through ``sizes``."""
+    tracker = make_tracker(recording, settings.preset(preset))
+    events, begin, i = [], 0, 0
+    while begin < len(recording):
+        stop = min(begin + sizes[i % len(sizes)], len(recording))
+        events += tracker.feed(recording.t[begin:stop], recording.acc[begin:stop],
+                               recording.gyro[begin:stop], recording.mag[begin:stop])
+        begin, i = stop, i + 1
+    return [e for e in events + tracker.finish() if isinstance(e, StepEvent)]
+
+
+def assert_same_steps(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        for field in dataclasses.fields(x):
+            u, v = getattr(x, field.name), getattr(y, field.name)
+            if isinstance(u, float):
+                assert v == pytest.approx(u, abs=1e-9, rel=0), field.name
+            else:
+                assert u == v, field.name
+
+
+@pytest.mark.parametrize("preset", ["default", "thesis"])
+@pytest.mark.parametrize("sizes", [[1], [7], [3, 50, 1, 128, 17]])
+def test_streaming_equals_batch(preset, sizes):
+    rec = walk(duration_s=40.0, turn_rate_dps=9.0, noise=0.3, seed=2,
+               field_bump_uT=25.0).recording
+    batch = analyze(rec, settings.preset(preset)).steps
+    assert len(batch) > 60
+    assert_same_steps(batch, stream(rec, preset, sizes))
+
+
+def test_a_steady_walk_counts_its_steps_and_turns_with_the_gyro():
+    w = walk(duration_s=60.0, cadence_hz=1.9, turn_rate_dps=3.0, noise=0.1)
+    result = analyze(w.recording, settings.preset("default"))
+    assert abs(len(result.steps) - len(w.step_times)) <= 1
+    last = result.steps[-1]
+    assert last.heading_deg == pytest.approx(math.degrees(w.heading_rad[-1]), abs=3.0)
+    assert last.gyro_deg == pytest.approx(last.heading_deg, abs=3.0)
+
+
+def test_the_rate_detector_flags_a_disturbance_the_gyro_does_not_see():
+    w = walk(duration_s=60.0, turn_rate_dps=0.0, field_bump_uT=60.0)
+    result = analyze(w.recording, settings.preset("thesis"))
+    flagged = [s.t for s in result.steps if s.disturbed]
+    assert flagged and all(27.0 < t < 33.5 for t in flagged)
+    # gated at the swings, the filter strays far less than the compass (the plateau of the
+    # disturbance goes undetected by this detector, as in the thesis's figure 4.13)
+    def worst(values):
+        return max(abs((v - values[0] + 180.0) % 360.0 - 180.0) for v in values)
+
+    assert worst([s.compass_deg for s in result.steps]) > 60.0
+    assert worst([s.heading_deg for s in result.steps]) < 0.6 * 60.0
+
+
+def test_given_heading_and_start_are_used():
+    w = walk(duration_s=20.0)
+    result = analyze(w.recording, settings.preset("default"), start=(5.0, 2.0),
+                     heading_deg=90.0)
+    end = result.steps[-1]
+    assert end.y == pytest.approx(2.0, abs=0.5) and end.x > 10.0
+
+
+def test_accelerometer_only_still_counts_steps_and_says_what_it_cannot_do():
+    w = walk(duration_s=30.0)
+    rec = dataclasses.replace(w.recording, gyro=None, mag=None)
+    result = analyze(rec, settings.preset("default"))
+    data = to_json(result)
+    assert data["summary"]["steps"] > 50 and data["summary"]["distance_m"] > 20
+    assert any("no magnetometer and no gyroscope" in n for n in data["summary"]["notes"])
+    assert all(s["compass_deg"] is None and s["gyro_deg"] is None for s in data["steps"])
+
+
+def test_gyro_without_magnetometer_follows_the_gyro():
+    w = walk(duration_s=30.0, turn_rate_dps=5.0)
+    rec = dataclasses.replace(w.recording, mag=None)
+    result = analyze(rec, settings.preset("default"), heading_deg=0.0)
+    assert result.steps[-1].heading_deg == pytest.approx(math.degrees(w.heading_rad[-1]), abs=3)
+    assert any("no magnetometer" in n for n in result.notes)
+
+
+def test_non_finite_and_out_of_order_samples_are_dropped_and_counted():
+    w = walk(duration_s=10.0)
+    tracker = make_tracker(w.recording, settings.preset("default"))
+    rec = w.recording
+    acc = rec.acc.copy()
+    acc[5] = np.nan
+    tracker.feed(rec.t[:100], acc[:100], rec.gyro[:100], rec.mag[:100])
+    tracker.feed(rec.t[50:60], rec.acc[50:60], rec.gyro[50:60], rec.mag[50:60])
+    assert tracker.dropped_samples == 11
+
+
+def test_chunks_must_carry_the_sensors_the_tracker_started_with():
+    w = walk(duration_s=5.0)
+    tracker = make_tracker(w.recording, settings.preset("default"))
+    with pytest.raises(PipelineError, match="sensors differ"):
+        tracker.feed(w.recording.t, w.recording.acc)
+
+
+def test_too_short_recording_is_a_clear_error():
+    rec = Recording(t=np.array([0.0]), acc=np.zeros((1, 3)))
+    with pytest.raises(PipelineError, match="fewer than two"):
+        analyze(rec, settings.preset("default"))
+
+
+def test_summary_counts_candidates_and_levels():
+    w = walk(duration_s=20.0, noise=0.5)
+    s = summary(analyze(w.recording, settings.preset("default")))
+    assert s["steps"] > 30 and set(s["levels"]) == {"low", "medium", "high"}
+    assert s["cadence_steps_per_min"] == pytest.approx(114, abs=6)
