@@ -15,7 +15,7 @@ def test_presets_differ_where_the_readme_says():
 
 
 def test_unknown_key_is_an_error_naming_it():
-    with pytest.raises(SettingsError, match="steps.min_intervall_s"):
+    with pytest.raises(SettingsError, match=r"steps\.min_intervall_s"):
         settings.from_dict({"steps": {"min_intervall_s": 0.3}})
 
 

@@ -31,7 +31,7 @@ def test_two_crossings_make_one_step_with_its_extremes():
     #            0   1   2   3   4   5   6   7   8
     signal = [-1, 1, 2, 1, -1, -2, -1, 1, 1]
     steps, cands = detect(signal)
-    assert [(s.start, s.stop) for s in steps][0] == (1, 7)
+    assert (steps[0].start, steps[0].stop) == (1, 7)
     assert steps[0].a_max == 2 and steps[0].a_min == -2
     assert [c.verdict for c in cands][:2] == ["start", "step"]
 
@@ -54,7 +54,7 @@ def test_weak_stretch_is_no_step():
 
 def test_open_stretch_is_closed_by_time_out():
     signal = [-1, 1, 2, 1, -1, -2, -1] + [-0.5] * 30
-    steps, cands = detect(signal)
+    steps, _ = detect(signal)
     assert len(steps) == 1 and steps[0].closed_by == "timeout"
     assert steps[0].t_end == pytest.approx(1.5, abs=0.11)
 

@@ -39,7 +39,8 @@ def calibrate(mag: FloatArray, compass: Compass) -> FloatArray:
     matrix = np.asarray(compass.soft_iron, dtype=float)
     if not offset.any() and np.array_equal(matrix, np.eye(3)):
         return mag
-    return (mag - offset) @ matrix.T
+    calibrated: FloatArray = (mag - offset) @ matrix.T
+    return calibrated
 
 
 def heading(levelled: FloatArray) -> FloatArray:
@@ -49,7 +50,8 @@ def heading(levelled: FloatArray) -> FloatArray:
     ``m_f = B cos ψ`` and ``m_r = −B sin ψ``; the thesis writes eq. 2.3 as
     ``arctan(m_y / m_x)`` for its sensor's sign of y.
     """
-    return np.mod(np.arctan2(-levelled[:, 1], levelled[:, 0]), 2.0 * np.pi)
+    heading: FloatArray = np.mod(np.arctan2(-levelled[:, 1], levelled[:, 0]), 2.0 * np.pi)
+    return heading
 
 
 def fit_caruso(mag: FloatArray) -> IronCalibration:

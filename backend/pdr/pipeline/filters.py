@@ -33,7 +33,8 @@ class ChunkedFilter:
         if len(x) == 0:
             return np.asarray(x, dtype=float).copy()
         if self._order == 0:
-            return np.asarray(x, dtype=float) * (self._b[0] / self._a[0])
+            scaled: FloatArray = np.asarray(x, dtype=float) * (self._b[0] / self._a[0])
+            return scaled
         if self._state is None:
             first = x[0]
             self._state = np.multiply.outer(self._zi_unit, first)

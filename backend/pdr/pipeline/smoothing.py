@@ -25,9 +25,9 @@ def vertical(acc: FloatArray, up: FloatArray, signal: str) -> FloatArray:
     """The 'vertical' acceleration (m/s²) of body-frame rows, per ``Smoothing.signal``."""
     if signal == "body_z":
         return np.ascontiguousarray(acc[:, 2])
-    if signal == "gravity":
-        return np.einsum("ij,ij->i", acc, up)
-    return np.linalg.norm(acc, axis=1)
+    result: FloatArray = np.einsum("ij,ij->i", acc, up) if signal == "gravity" \
+        else np.linalg.norm(acc, axis=1)
+    return result
 
 
 class VerticalSignal:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -11,7 +12,8 @@ from ..errors import PipelineError
 
 def weinberg(k: float, a_max: float, a_min: float) -> float:
     """L_step = k · (A_max − A_min)^(1/4) (eq. 2.1); accelerations in m/s², length in m."""
-    return k * max(a_max - a_min, 0.0) ** 0.25
+    swing: float = max(a_max - a_min, 0.0)
+    return k * math.sqrt(math.sqrt(swing))  # fourth root
 
 
 def fit_k(amplitudes_per_walk: Sequence[Sequence[float]], distances_m: Sequence[float]) -> float:

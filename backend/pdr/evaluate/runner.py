@@ -1,0 +1,176 @@
+"""``pdr evaluate``: the pipeline scored on the shared real recordings, set by set.
+
+Each set is scored against its own independent ground truth (see :mod:`.groundtruth`):
+
+- ``oxford-step-counter``: step count per walk against the foot-pad steps, and precision
+  and recall of step times within ±0.25 s;
+- ``mobgap-lowerback``: steps and distance per walking bout of the INDIP reference;
+- ``msft-indoor-2020``: position error at the waypoints of the real floor-map walks,
+  started at the first waypoint, with the heading from the compass.
+
+Parameters are the preset's, shared across all recordings. What a data set declares
+about its site (the competition building's magnetic declination) is passed as such, like a
+map's north; it is not tuned.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import PdrError
+from ..formats import read_recording
+from ..pipeline.analyze import Analysis, analyze
+from ..settings import Settings, with_changes
+from . import groundtruth, metrics
+
+#: Site facts the data sets declare (README of ../shared/datasets): the competition site in
+#: Hangzhou had a magnetic declination of about −5° to −6° in 2019; its map is north-up.
+MSFT_SITE = {"compass": {"declination_deg": -5.5}, "tracking": {"north_deg": 0.0}}
+
+#: Tolerance of step-time matching (s).
+STEP_TOLERANCE_S = 0.25
+
+
+def _timed(recording_path: Path, settings: Settings, **kwargs: Any) -> tuple[Analysis, float]:
+    started = time.perf_counter()
+    recording = read_recording(recording_path)
+    result = analyze(recording, settings, **kwargs)
+    return result, time.perf_counter() - started
+
+
+def evaluate_oxford(folder: Path, settings: Settings) -> dict[str, Any]:
+    """Step counts and step-time matching on the Oxford walks."""
+    rows = []
+    for walk in sorted(p for p in (folder / "data").iterdir() if p.is_dir()):
+        result, seconds = _timed(walk, settings)
+        truth = groundtruth.oxford_steps(walk)
+        detected = np.array([s.t_start for s in result.steps])
+        match = metrics.match_step_times(detected, truth.times_s, STEP_TOLERANCE_S)
+        rows.append({"walk": walk.name, "steps": len(result.steps), "true_steps": truth.count,
+                     "count_error": metrics.step_count_error(len(result.steps), truth.count),
+                     "precision": match.precision, "recall": match.recall,
+                     "seconds": seconds})
+    errors = np.abs(np.array([r["count_error"] for r in rows], dtype=float))
+    return {"rows": rows, "mean_abs_count_error": float(errors.mean()),
+            "max_abs_count_error": float(errors.max()),
+            "mean_precision": float(np.mean([r["precision"] for r in rows])),
+            "mean_recall": float(np.mean([r["recall"] for r in rows]))}
+
+
+def evaluate_mobgap(folder: Path, settings: Settings) -> dict[str, Any]:
+    """Steps and distance per INDIP walking bout of the lower-back recordings."""
+    rows = []
+    for reference in sorted(folder.glob("*_reference.json")):
+        result, seconds = _timed(groundtruth.mobgap_imu_for(reference), settings)
+        starts = np.array([s.t_start for s in result.steps])
+        ends = np.array([s.t for s in result.steps])
+        lengths = np.array([s.length_m for s in result.steps])
+        for bout in groundtruth.mobgap_bouts(reference, "INDIP"):
+            inside = (starts >= bout.start_s - STEP_TOLERANCE_S) & \
+                (ends <= bout.end_s + STEP_TOLERANCE_S)
+            true_steps = len(bout.initial_contacts_s) - 1  # steps join successive contacts
+            steps, distance = int(inside.sum()), float(lengths[inside].sum())
+            rows.append({"recording": reference.name.removesuffix("_reference.json"),
+                         "bout": [bout.start_s, bout.end_s], "steps": steps,
+                         "true_steps": true_steps,
+                         "count_error": metrics.step_count_error(steps, true_steps),
+                         "distance_m": distance, "true_distance_m": bout.length_m,
+                         "distance_error": (distance - bout.length_m) / bout.length_m
+                         if bout.length_m > 0 else math.nan, "seconds": seconds})
+    count = np.abs(np.array([r["count_error"] for r in rows], dtype=float))
+    dist = np.array([r["distance_error"] for r in rows], dtype=float)
+    dist = dist[np.isfinite(dist)]
+    return {"rows": rows, "mean_abs_count_error": float(count.mean()),
+            "bouts_within_3pct_steps": int(np.sum(count <= 0.03)),
+            "mean_abs_distance_error": float(np.abs(dist).mean()),
+            "bouts_within_8pct_distance": int(np.sum(np.abs(dist) <= 0.08)),
+            "bouts": len(rows)}
+
+
+def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
+    """Waypoint errors of the competition walks on the real floor map."""
+    site_settings = with_changes(settings, MSFT_SITE)
+    rows, all_errors = [], []
+    for path in sorted((folder / "site1-F1" / "path_data_files").glob("*.txt")):
+        waypoints = groundtruth.msft_waypoints(path)
+        result, seconds = _timed(path, site_settings,
+                                 start=(float(waypoints[0, 1]), float(waypoints[0, 2])))
+        steps = [s for s in result.steps if s.t >= waypoints[0, 0]]
+        errors = metrics.waypoint_errors(waypoints, [s.t for s in steps], [s.x for s in steps],
+                                         [s.y for s in steps])
+        true_distance = metrics.path_length(waypoints[:, 1:3])
+        walked = sum(s.length_m for s in steps if s.t <= waypoints[-1, 0])
+        stats = metrics.error_stats(errors[1:])
+        row = {"walk": path.stem, "waypoints": len(waypoints), "steps": len(steps),
+               **metrics.table_row(true_distance, walked, errors), **stats,
+               "end_error_rate": float(errors[-1] / true_distance), "seconds": seconds}
+        rows.append(row)
+        all_errors.extend(errors[1:].tolist())
+    return {"rows": rows, **{f"overall_{k}": v for k, v in
+                             metrics.error_stats(np.array(all_errors)).items()}}
+
+
+SETS = {"oxford-step-counter": evaluate_oxford, "mobgap-lowerback": evaluate_mobgap,
+        "msft-indoor-2020": evaluate_msft}
+
+
+def evaluate(datasets: Path, settings: Settings) -> dict[str, Any]:
+    """Every known set found under ``datasets``; sets that are absent are listed as such."""
+    if not datasets.is_dir():
+        raise PdrError(f"{datasets}: no such folder of data sets")
+    report: dict[str, Any] = {"preset": settings.preset, "sets": {}, "missing": []}
+    for name, scorer in SETS.items():
+        if (datasets / name).is_dir():
+            report["sets"][name] = scorer(datasets / name, settings)
+        else:
+            report["missing"].append(name)
+    if not report["sets"]:
+        raise PdrError(f"{datasets}: none of the data sets {sorted(SETS)} is there")
+    return report
+
+
+def print_report(report: dict[str, Any]) -> None:
+    """Tables like the thesis's Table 4.2, set by set."""
+    print(f"preset: {report['preset']}")
+    sets = report["sets"]
+    if "oxford-step-counter" in sets:
+        ox = sets["oxford-step-counter"]
+        print("\nOxford step counter (foot-pad truth)")
+        print(f"{'walk':36s} {'steps':>6s} {'true':>6s} {'error':>7s} {'prec':>5s} {'rec':>5s}")
+        for r in ox["rows"]:
+            print(f"{r['walk']:36s} {r['steps']:6d} {r['true_steps']:6d} "
+                  f"{100 * r['count_error']:+6.1f}% {r['precision']:5.2f} {r['recall']:5.2f}")
+        print(f"mean absolute step-count error {100 * ox['mean_abs_count_error']:.2f} %, "
+              f"precision {ox['mean_precision']:.2f}, recall {ox['mean_recall']:.2f}")
+    if "mobgap-lowerback" in sets:
+        mg = sets["mobgap-lowerback"]
+        print("\nMobilise-D lower back (INDIP bouts)")
+        print(f"{'recording':36s} {'bout (s)':>13s} {'steps':>5s} {'true':>5s} "
+              f"{'dist':>6s} {'true':>6s} {'error':>7s}")
+        for r in mg["rows"]:
+            print(f"{r['recording'][:36]:36s} {r['bout'][0]:6.1f}-{r['bout'][1]:6.1f} "
+                  f"{r['steps']:5d} {r['true_steps']:5d} {r['distance_m']:6.1f} "
+                  f"{r['true_distance_m']:6.1f} {100 * r['distance_error']:+6.1f}%")
+        print(f"mean absolute step-count error {100 * mg['mean_abs_count_error']:.1f} % "
+              f"({mg['bouts_within_3pct_steps']}/{mg['bouts']} bouts within 3 %); distance "
+              f"{100 * mg['mean_abs_distance_error']:.1f} % "
+              f"({mg['bouts_within_8pct_distance']}/{mg['bouts']} within 8 %)")
+    if "msft-indoor-2020" in sets:
+        ms = sets["msft-indoor-2020"]
+        print("\nMicrosoft indoor 2020, site1 F1 (waypoints; Table 4.2 columns)")
+        print(f"{'walk':26s} {'dist':>6s} {'est':>6s} {'d.err':>6s} {'mean':>5s} "
+              f"{'p75':>5s} {'max':>5s} {'max%':>5s} {'end%':>5s}")
+        for r in ms["rows"]:
+            print(f"{r['walk']:26s} {r['distance_m']:6.1f} {r['estimated_distance_m']:6.1f} "
+                  f"{100 * r['distance_error_rate']:5.1f}% {r['mean']:5.2f} {r['p75']:5.2f} "
+                  f"{r['max_position_error_m']:5.2f} {100 * r['max_position_error_rate']:4.1f}%"
+                  f" {100 * r['end_error_rate']:4.1f}%")
+        print(f"waypoint error: mean {ms['overall_mean']:.2f} m, 75th percentile "
+              f"{ms['overall_p75']:.2f} m, max {ms['overall_max']:.2f} m")
+    for name in report["missing"]:
+        print(f"\n{name}: not found, skipped")

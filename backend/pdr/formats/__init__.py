@@ -1,0 +1,110 @@
+"""Readers for recordings, behind one function: :func:`read_recording`.
+
+Every format is a module of this package defining ``FORMAT = FormatSpec(name, summary,
+read, sniff)``; :data:`_FORMAT_MODULES` lists them, in the order detection tries them.
+Adding a format (say ``inemo_log.py``) is one line: its module name in that tuple.
+
+Every reader returns a :class:`~pdr.samples.Recording` in SI units, cleaned by the shared
+rules of :mod:`.validate`, with ``format`` set to the format's name, ``source`` to the path
+given, and ``notes`` saying what the reader assumed and repaired. Anything wrong with the
+input is a :class:`~pdr.errors.FormatError` with a one-line message.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+from ..samples import Recording
+from .pdr_csv import write_pdr_csv
+from .spec import FormatSpec, Probe
+from .validate import clean_samples
+
+__all__ = ["FORMAT_NAMES", "FormatSpec", "Probe", "clean_samples", "detect_format",
+           "read_recording", "write_pdr_csv"]
+
+#: Format modules, most specific sniffer first.
+_FORMAT_MODULES: tuple[str, ...] = (
+    "pdr_csv",
+    "mobgap_csv",
+    "msft_txt",
+    "oxford_csv",
+    "tyrex_dir",
+)
+
+
+def _load_registry() -> dict[str, FormatSpec]:
+    """Import each format module and collect its ``FORMAT``, keyed by name."""
+    registry: dict[str, FormatSpec] = {}
+    for module_name in _FORMAT_MODULES:
+        spec = importlib.import_module(f"{__name__}.{module_name}").FORMAT
+        if not isinstance(spec, FormatSpec) or spec.name in registry:
+            raise TypeError(f"{module_name}.FORMAT must be a FormatSpec with a new name")
+        registry[spec.name] = spec
+    return registry
+
+
+_REGISTRY = _load_registry()
+
+#: Names accepted by ``read_recording(format=...)``, besides ``"auto"``.
+FORMAT_NAMES: tuple[str, ...] = tuple(_REGISTRY)
+
+
+def read_recording(path: str | Path, format: str = "auto") -> Recording:
+    """Read the recording at ``path`` (a file or folder) in ``format``, or detect it."""
+    target = Path(path)
+    spec = _spec_for(format)
+    probe = _probe(target)
+    if spec is None:
+        spec = _REGISTRY[_detect(probe)]
+    with np.errstate(all="ignore"):  # bad values are caught by validate, not by warnings
+        return spec.read(target)
+
+
+def detect_format(path: str | Path) -> str:
+    """The name of the format of ``path``, found from its content (folder listing, first lines).
+
+    Raises FormatError when the path cannot be read or matches no format.
+    """
+    return _detect(_probe(Path(path)))
+
+
+def _spec_for(name: str) -> FormatSpec | None:
+    """The registered format ``name``, or None for ``"auto"``."""
+    if name == "auto":
+        return None
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        valid = ", ".join(("auto", *FORMAT_NAMES))
+        raise FormatError(f"unknown format {name!r}; valid names: {valid}") from None
+
+
+def _probe(path: Path) -> Probe:
+    """A first look at ``path``: FormatError if it is missing, empty or unreadable."""
+    source = str(path)
+    try:
+        if not path.exists():
+            raise FormatError("no such file or folder", path=source)
+        if path.is_file() and path.stat().st_size == 0:
+            raise FormatError("the file is empty", path=source)
+        probe = Probe.of(path)
+    except OSError as exc:
+        raise FormatError(f"cannot read ({exc.strerror or exc})", path=source) from None
+    if probe.is_dir and not probe.folder_names:
+        raise FormatError("the folder is empty", path=source)
+    return probe
+
+
+def _detect(probe: Probe) -> str:
+    """The first registered format whose sniffer accepts ``probe``."""
+    for spec in _REGISTRY.values():
+        if spec.sniff(probe):
+            return spec.name
+    kind = "folder" if probe.is_dir else "file"
+    known = "; ".join(f"{spec.name}: {spec.summary}" for spec in _REGISTRY.values())
+    raise FormatError(f"cannot tell the format of this {kind} from its content; pass format= "
+                      f"one of {', '.join(FORMAT_NAMES)} ({known})", path=str(probe.path))

@@ -1,0 +1,104 @@
+"""Text files to numeric tables, with errors that name the line and column.
+
+Numbers are parsed with Python's ``float`` semantics (so ``nan`` and ``inf`` are read as
+such and left to :mod:`.validate`); line and column numbers in messages count from 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import FormatError
+from ..samples import FloatArray
+
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class Table:
+    """Rows of numbers and the file line each row came from."""
+
+    values: FloatArray
+    lines: IntArray
+
+    def __len__(self) -> int:
+        return len(self.lines)
+
+
+def read_text(path: Path) -> str:
+    """The whole file as text (UTF-8; undecodable bytes become U+FFFD, caught as non-numeric).
+
+    Raises FormatError when the file is missing, is a folder, cannot be read or is empty.
+    """
+    try:
+        data = path.read_bytes()
+    except IsADirectoryError:
+        raise FormatError("is a folder, but this format reads a file", path=str(path)) from None
+    except FileNotFoundError:
+        raise FormatError("no such file", path=str(path)) from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise FormatError(f"cannot read the file ({reason})", path=str(path)) from None
+    text = data.decode("utf-8-sig", errors="replace")
+    if not text.strip():
+        raise FormatError("the file is empty", path=str(path))
+    return text
+
+
+def numbered_lines(text: str) -> list[tuple[int, str]]:
+    """The non-blank lines of ``text`` with their 1-based line numbers, line ends removed."""
+    return [(no, line.rstrip("\r"))
+            for no, line in enumerate(text.split("\n"), start=1) if line.strip()]
+
+
+def parse_table(lines: Sequence[tuple[int, str]], *, sep: str | None, ncols: int,
+                path: str) -> Table:
+    """Split each numbered line at ``sep`` (None: any whitespace) into exactly ``ncols`` numbers."""
+    rows: list[list[str]] = []
+    for no, line in lines:
+        fields = line.split(sep)
+        if len(fields) != ncols:
+            raise FormatError(f"expected {ncols} fields separated by {_sep_name(sep)}, "
+                              f"found {len(fields)}", path=path, line=no)
+        rows.append(fields)
+    line_numbers = np.array([no for no, _ in lines], dtype=np.int64)
+    return Table(parse_rows(rows, line_numbers, ncols=ncols, path=path), line_numbers)
+
+
+def parse_rows(rows: list[list[str]], line_numbers: IntArray, *, ncols: int, path: str,
+               columns: Sequence[int] | None = None) -> FloatArray:
+    """Convert equal-length rows of number strings to an ``(N, ncols)`` float array.
+
+    ``columns`` gives the file column (1-based) of each field, for messages; by default
+    field ``i`` is column ``i + 1``. The first field that is not a number is reported.
+    """
+    if not rows:
+        return np.empty((0, ncols))
+    try:
+        return np.array(rows, dtype=np.float64).reshape(len(rows), ncols)
+    except ValueError:
+        pass
+    cols = list(columns) if columns is not None else list(range(1, ncols + 1))
+    for row, no in zip(rows, line_numbers.tolist(), strict=True):
+        for field, col in zip(row, cols, strict=False):
+            try:
+                float(field)
+            except ValueError:
+                raise FormatError(f"not a number: {_quote(field)}", path=path, line=no,
+                                  column=col) from None
+    raise FormatError("the numbers could not be read", path=path)  # pragma: no cover
+
+
+def _sep_name(sep: str | None) -> str:
+    return {None: "white space", ",": "commas", "\t": "tabs"}.get(sep, repr(sep))
+
+
+def _quote(field: str, limit: int = 30) -> str:
+    """``field`` quoted for a message, shortened when long."""
+    text = field.strip()
+    return repr(text if len(text) <= limit else text[:limit] + "...")

@@ -1,0 +1,260 @@
+"""The one place where readers' arrays are checked and repaired before becoming a Recording.
+
+:func:`clean_samples` applies these rules, in this order, and says what it did in notes
+(plain sentences that end up in ``Recording.notes``):
+
+1. fewer than 2 samples: FormatError;
+2. rows with NaN or infinite values (in the time or any sensor) are dropped and counted;
+   more than half of the rows bad: FormatError;
+3. time stamps that go backwards: when under 1 % of the steps go back and none by more
+   than 1 s, the samples are sorted (stably); otherwise FormatError naming the first line;
+4. repeated time stamps: the first sample of each is kept, the rest dropped and counted;
+5. median sample rate below 5 Hz or above 2000 Hz: FormatError (wrong time unit, usually);
+6. gaps (a step longer than 1 s or than 10 median steps) are kept but listed (at most 5);
+7. implausible magnitudes: median |acc| over 50 g, |gyro| over 35 rad/s or |mag| over
+   5000 µT are FormatErrors suggesting wrong units; a median |acc| under 2 m/s² or |mag|
+   under 1 µT gets a note.
+
+:func:`clean_stream` applies rules 1-4 to a sensor stream with its own time stamps,
+before the reader interpolates it onto the accelerometer's (``samples.resample_onto``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..errors import FormatError
+from ..samples import STANDARD_GRAVITY, FloatArray, Recording, resample_onto
+from .textio import IntArray
+
+MAX_BAD_SHARE = 0.5
+MAX_BACKWARD_SHARE = 0.01
+MAX_BACKWARD_JUMP_S = 1.0
+MIN_RATE_HZ = 5.0
+MAX_RATE_HZ = 2000.0
+GAP_S = 1.0
+GAP_STEPS = 10
+LISTED_GAPS = 5
+MAX_ACC_MEDIAN = 50 * STANDARD_GRAVITY  # m/s²
+MAX_GYRO_MEDIAN = 35.0  # rad/s, about 2000 °/s
+MAX_MAG_MEDIAN = 5000.0  # µT, 100 times the Earth's field
+
+
+class Cleaned(NamedTuple):
+    """What :func:`clean_samples` returns; unpacks as ``t, acc, gyro, mag, notes``."""
+
+    t: FloatArray
+    acc: FloatArray
+    gyro: FloatArray | None
+    mag: FloatArray | None
+    notes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """Time stamps, aligned sensor arrays and (when known) the file line of each row."""
+
+    t: FloatArray
+    arrays: tuple[FloatArray | None, ...]
+    lines: IntArray | None
+    path: str
+    label: str  # "" for a whole recording, else a stream name like "gyroscope"
+
+    def take(self, index: Any) -> _Rows:
+        """The rows selected by a boolean mask or an index array."""
+        return replace(self, t=self.t[index],
+                       arrays=tuple(None if a is None else a[index] for a in self.arrays),
+                       lines=None if self.lines is None else self.lines[index])
+
+    def where(self, i: int) -> str:
+        """Where row ``i`` is, for a message: its file line, else its index."""
+        return f"line {int(self.lines[i])}" if self.lines is not None else f"sample {i}"
+
+    def error(self, message: str, i: int | None = None) -> FormatError:
+        """A FormatError for this stream, at row ``i``'s line when known."""
+        line = int(self.lines[i]) if i is not None and self.lines is not None else None
+        if i is not None and self.lines is None:
+            message += f" (at sample {i})"
+        return FormatError(self.prefix() + message, path=self.path, line=line)
+
+    def prefix(self) -> str:
+        return f"{self.label}: " if self.label else ""
+
+
+def clean_samples(t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
+                  mag: FloatArray | None, *, path: str,
+                  lines: IntArray | None = None) -> Cleaned:
+    """Check and repair one recording's aligned arrays (rules 1-7 of the module docstring).
+
+    ``lines`` (optional) gives each row's 1-based line in the file, so that errors and
+    notes can point at it.
+    """
+    with np.errstate(all="ignore"):
+        rows = _Rows(np.asarray(t, dtype=np.float64), (acc, gyro, mag), lines, path, "")
+        rows, notes = _repair_time(rows)
+        _check_rate(rows)
+        notes += _gap_notes(rows)
+        notes += _magnitude_checks(rows)
+    acc_out, gyro_out, mag_out = rows.arrays
+    assert acc_out is not None
+    return Cleaned(rows.t, acc_out, gyro_out, mag_out, tuple(notes))
+
+
+def clean_stream(label: str, t: FloatArray, values: FloatArray, *, path: str,
+                 lines: IntArray | None = None) -> tuple[FloatArray, FloatArray, tuple[str, ...]]:
+    """Rules 1-4 for one sensor stream (named ``label`` in messages) before resampling."""
+    with np.errstate(all="ignore"):
+        rows = _Rows(np.asarray(t, dtype=np.float64), (values,), lines, path, label)
+        rows, notes = _repair_time(rows)
+    assert rows.arrays[0] is not None
+    return rows.t, rows.arrays[0], tuple(notes)
+
+
+def align_stream(t: FloatArray, ts: FloatArray, values: FloatArray) -> tuple[FloatArray, str]:
+    """A cleaned stream (``ts``, ``values``) on the time base ``t``, and how, for a note.
+
+    Uses :func:`~pdr.samples.resample_onto`: linear interpolation, the nearest value held
+    outside the stream's time span.
+    """
+    with np.errstate(all="ignore"):
+        on_t = resample_onto(t, ts, values)
+        outside = int(np.count_nonzero((t < ts[0]) | (t > ts[-1])))
+    if len(ts) == len(t) and bool(np.array_equal(ts, t)):
+        return on_t, "shares the accelerometer's time stamps"
+    how = "interpolated linearly onto the accelerometer's time stamps"
+    if outside:
+        how += f" ({outside} samples outside its time span hold its nearest value)"
+    return on_t, how
+
+
+def make_recording(*, fmt: str, source: str, t: FloatArray, acc: FloatArray,
+                   gyro: FloatArray | None = None, mag: FloatArray | None = None,
+                   meta: dict[str, Any], notes: Sequence[str],
+                   lines: IntArray | None = None) -> Recording:
+    """Clean the arrays with :func:`clean_samples` and build the Recording.
+
+    The reader's own ``notes`` (its assumptions) come first, then the repairs.
+    """
+    cleaned = clean_samples(t, acc, gyro, mag, path=source, lines=lines)
+    return Recording(t=cleaned.t, acc=cleaned.acc, gyro=cleaned.gyro, mag=cleaned.mag,
+                     format=fmt, source=source, meta=meta,
+                     notes=tuple(notes) + cleaned.notes)
+
+
+def _repair_time(rows: _Rows) -> tuple[_Rows, list[str]]:
+    """Rules 1-4: enough rows, finite values, increasing and distinct time stamps."""
+    _require_two(rows)
+    rows, notes = _drop_non_finite(rows)
+    _require_two(rows)
+    rows, sort_notes = _sort_if_slightly_unordered(rows)
+    rows, dup_notes = _drop_repeated(rows)
+    _require_two(rows)
+    return rows, notes + sort_notes + dup_notes
+
+
+def _require_two(rows: _Rows) -> None:
+    if len(rows.t) < 2:
+        found = "no samples" if len(rows.t) == 0 else "only 1 sample"
+        raise rows.error(f"{found} with valid values; need at least 2")
+
+
+def _drop_non_finite(rows: _Rows) -> tuple[_Rows, list[str]]:
+    """Rule 2: drop rows holding NaN or infinity anywhere."""
+    good = np.isfinite(rows.t)
+    for arr in rows.arrays:
+        if arr is not None:
+            good &= np.isfinite(arr).all(axis=1)
+    n, bad = len(good), int(np.count_nonzero(~good))
+    if bad == 0:
+        return rows, []
+    first = int(np.flatnonzero(~good)[0])
+    if bad > MAX_BAD_SHARE * n:
+        raise rows.error(f"{bad} of {n} rows hold NaN or infinite values, more than half "
+                         "(the first is here)", first)
+    note = (f"{rows.prefix()}Dropped {bad} of {n} samples holding NaN or infinite values "
+            f"(first at {rows.where(first)}).")
+    return rows.take(good), [note]
+
+
+def _sort_if_slightly_unordered(rows: _Rows) -> tuple[_Rows, list[str]]:
+    """Rule 3: sort a few small backward steps; refuse many or large ones."""
+    steps = np.diff(rows.t)
+    back = np.flatnonzero(steps < 0) + 1
+    if len(back) == 0:
+        return rows, []
+    first = int(back[0])
+    jump = float(np.max(-steps[back - 1]))
+    if len(back) >= MAX_BACKWARD_SHARE * len(steps) or jump > MAX_BACKWARD_JUMP_S:
+        raise rows.error(
+            f"time stamps go backwards ({rows.t[first]:.6f} s after {rows.t[first - 1]:.6f} s; "
+            f"{len(back)} of {len(steps)} steps go back, by up to {jump:.3g} s)", first)
+    order = np.argsort(rows.t, kind="stable")
+    note = (f"{rows.prefix()}Sorted the samples by time: {len(back)} time stamps went "
+            f"backwards, by up to {jump:.3g} s (first at {rows.where(first)}).")
+    return rows.take(order), [note]
+
+
+def _drop_repeated(rows: _Rows) -> tuple[_Rows, list[str]]:
+    """Rule 4: keep the first sample of each repeated time stamp."""
+    keep = np.concatenate(([True], np.diff(rows.t) != 0))
+    dropped = int(np.count_nonzero(~keep))
+    if dropped == 0:
+        return rows, []
+    first = int(np.flatnonzero(~keep)[0])
+    note = (f"{rows.prefix()}Dropped {dropped} samples whose time stamp repeated the one "
+            f"before (kept the first; first at {rows.where(first)}).")
+    return rows.take(keep), [note]
+
+
+def _check_rate(rows: _Rows) -> None:
+    """Rule 5: a median rate outside 5-2000 Hz means the time unit is wrong."""
+    step = float(np.median(np.diff(rows.t)))
+    rate = 1.0 / step
+    if MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
+        return
+    hint = ("; are the time stamps in milliseconds instead of seconds?"
+            if 1.0 <= step <= 1000.0 else "; are the time stamps in seconds?")
+    side = f"below {MIN_RATE_HZ:g}" if rate < MIN_RATE_HZ else f"above {MAX_RATE_HZ:g}"
+    raise rows.error(f"median sample rate {rate:.3g} Hz (step {step:.3g} s) is {side} Hz{hint}")
+
+
+def _gap_notes(rows: _Rows) -> list[str]:
+    """Rule 6: list the first gaps (steps over 1 s or over 10 median steps)."""
+    steps = np.diff(rows.t)
+    limit = min(GAP_S, GAP_STEPS * float(np.median(steps)))
+    gaps = np.flatnonzero(steps > limit)
+    if len(gaps) == 0:
+        return []
+    listed = ", ".join(
+        f"{steps[i]:.3g} s after {rows.t[i] - rows.t[0]:.3f} s ({rows.where(int(i) + 1)})"
+        for i in gaps[:LISTED_GAPS])
+    more = f", and {len(gaps) - LISTED_GAPS} more" if len(gaps) > LISTED_GAPS else ""
+    return [f"Kept {len(gaps)} gaps longer than {limit:.3g} s in the time stamps: "
+            f"{listed}{more}."]
+
+
+def _magnitude_checks(rows: _Rows) -> list[str]:
+    """Rule 7: medians of the sensor magnitudes that suggest the wrong units."""
+    acc, gyro, mag = (None if a is None else float(np.median(np.linalg.norm(a, axis=1)))
+                      for a in rows.arrays)
+    if acc is not None and acc > MAX_ACC_MEDIAN:
+        raise rows.error(f"median |acc| is {acc:.3g} m/s², over 50 g: the accelerometer is "
+                         "probably not in m/s² (mg? raw counts?)")
+    if gyro is not None and gyro > MAX_GYRO_MEDIAN:
+        raise rows.error(f"median |gyro| is {gyro:.3g} rad/s: the gyroscope is probably in "
+                         "degrees per second, not rad/s")
+    if mag is not None and mag > MAX_MAG_MEDIAN:
+        raise rows.error(f"median |mag| is {mag:.3g} µT: the magnetometer is probably not "
+                         "in µT (nT? raw counts?)")
+    notes = []
+    if acc is not None and acc < 2.0:
+        notes.append(f"Median |acc| is only {acc:.3g} m/s² (gravity is 9.81): the values may "
+                     "be in g, or have gravity removed.")
+    if mag is not None and mag < 1.0:
+        notes.append(f"Median |mag| is only {mag:.3g} µT (the Earth's field is 25-65 µT): "
+                     "the values may be in gauss, or the magnetometer may be off.")
+    return notes
