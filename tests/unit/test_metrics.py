@@ -120,7 +120,8 @@ def test_match_rejects_bad_input() -> None:
 def test_positions_at_interpolates_and_holds_the_ends() -> None:
     xy = positions_at([-1.0, 0.0, 0.5, 1.0, 1.5, 2.0, 5.0], step_t=[1.0, 2.0],
                       step_x=[1.0, 1.0], step_y=[0.0, 1.0], start_xy=[0.0, 0.0], start_t=0.0)
-    assert np.array_equal(xy, [[0, 0], [0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [1, 1]])
+    expected = np.array([[0, 0], [0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [1, 1]])
+    assert np.array_equal(xy, expected)
 
 
 def test_positions_at_without_steps_is_the_start() -> None:

@@ -114,12 +114,8 @@ def oxford_steps(walk_dir: Path) -> StepTruth:
     """
     file = walk_dir / "stepcounter.csv" if walk_dir.is_dir() else walk_dir
     rows = _split_lines(file, ",", 3)
-    try:
-        ns = np.array([int(fields[0]) for _, fields in rows], dtype=np.int64)
-    except ValueError:
-        raise _first_bad(file, rows, 0, int) from None
-    pads = np.array([[_pad(file, no, f, col) for col, f in ((2, fields[1]), (3, fields[2]))]
-                     for no, fields in rows], dtype=np.int8).reshape(len(rows), 2)
+    table = np.array([_pad_row(file, no, fields) for no, fields in rows], dtype=np.int64)
+    ns, pads = table[:, 0], table[:, 1:]
     if np.any(np.diff(ns) < 0):
         at = int(np.flatnonzero(np.diff(ns) < 0)[0]) + 1
         raise FormatError("time stamps go backwards", path=str(file), line=rows[at][0])
@@ -147,13 +143,19 @@ def oxford_stats(stats_csv: Path) -> dict[str, int]:
     return counts
 
 
-def _pad(file: Path, no: int, field: str, column: int) -> int:
-    """A foot-pad value, 0 or 1."""
-    value = field.strip()
-    if value not in ("0", "1"):
-        raise FormatError(f"a foot pad must be 0 or 1, not {value!r}", path=str(file), line=no,
-                          column=column)
-    return int(value)
+def _pad_row(file: Path, no: int, fields: list[str]) -> tuple[int, int, int]:
+    """``timestamp_ns, left_pad, right_pad`` of one line: an integer and two 0/1 values."""
+    try:
+        ns = int(fields[0])
+    except ValueError:
+        raise FormatError(f"the time stamp is not an integer: {fields[0].strip()!r}",
+                          path=str(file), line=no, column=1) from None
+    pads = [f.strip() for f in fields[1:]]
+    for column, value in enumerate(pads, start=2):
+        if value not in ("0", "1"):
+            raise FormatError(f"a foot pad must be 0 or 1, not {value!r}", path=str(file),
+                              line=no, column=column)
+    return ns, int(pads[0]), int(pads[1])
 
 
 # --- Mobilise-D lower back ----------------------------------------------------------------
@@ -373,19 +375,6 @@ def _split_lines(path: Path, sep: str, ncols: int) -> list[tuple[int, list[str]]
     if not rows:
         raise FormatError("no data lines", path=str(path))
     return rows
-
-
-def _first_bad(path: Path, rows: list[tuple[int, list[str]]], index: int,
-               kind: type[int] | type[float]) -> FormatError:
-    """The error naming the first row whose field ``index`` does not parse as ``kind``."""
-    for no, fields in rows:
-        try:
-            kind(fields[index])
-        except ValueError:
-            return FormatError(f"not {'an integer' if kind is int else 'a number'}: "
-                               f"{fields[index].strip()!r}", path=str(path), line=no,
-                               column=index + 1)
-    return FormatError("the numbers could not be read", path=str(path))  # pragma: no cover
 
 
 def _finite(field: str, path: Path, no: int, column: int) -> float:
