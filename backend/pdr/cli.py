@@ -116,6 +116,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_settings(args: argparse.Namespace) -> int:
+    if args.markdown:
+        print(settings_mod.markdown_table())
+    else:
+        print(json.dumps(settings_mod.preset(args.preset).model_dump(mode="json"), indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pdr", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"pdr {__version__}")
@@ -148,6 +156,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("settings", help="print a preset's full settings, or the settings table")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default")
+    p.add_argument("--markdown", action="store_true", help="the table of every setting")
+    p.set_defaults(func=cmd_settings)
 
     p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
     p.add_argument("--hours", type=float, default=1.0)

@@ -46,7 +46,7 @@ class Smoothing(_Frozen):
     """Moving average of the vertical acceleration (eq. 3.1)."""
 
     window_s: float = Field(
-        default=0.16,
+        default=0.25,
         ge=0.0,
         le=1.0,
         description="Moving-average length (s); the "
@@ -93,7 +93,7 @@ class StepLength(_Frozen):
     """Weinberg's step length L = k (Amax - Amin)^(1/4) (eq. 2.1)."""
 
     k: float = Field(
-        default=0.48,
+        default=0.42,
         gt=0.0,
         le=3.0,
         description="Weinberg constant (m per (m/s²)^(1/4)), fitted by `pdr calibrate`.",
@@ -120,7 +120,7 @@ class Tilt(_Frozen):
         description="Length of the initial rest period used by mode 'initial' (s).",
     )
     gravity_tau_s: float = Field(
-        default=0.5,
+        default=2.0,
         gt=0.0,
         le=10.0,
         description="Time constant of the running gravity estimate (s).",
@@ -219,16 +219,20 @@ class Kalman(_Frozen):
     """One-state heading filter (eqs. 3.2-3.3 with 2.22-2.26)."""
 
     q_deg2_per_s: float = Field(
-        default=2.0,
+        default=0.3,
         gt=0.0,
         le=1e4,
         description="Process noise of the gyro heading per second of integration (deg²/s).",
     )
     r_deg2: float = Field(
-        default=100.0, gt=0.0, le=1e5, description="Compass measurement noise per step (deg²)."
+        default=400.0, gt=0.0, le=1e5, description="Compass measurement noise per step (deg²)."
     )
     initial_variance_deg2: float = Field(
-        default=1.0, gt=0.0, le=1e5, description="Variance of the initial heading (deg²)."
+        default=1.0,
+        gt=0.0,
+        le=1e5,
+        description="Variance of a given initial heading (deg²); one taken from the compass "
+        "has the variance r_deg2.",
     )
 
 
@@ -280,7 +284,7 @@ class Settings(_Frozen):
 
 _THESIS_OVERRIDES: dict[str, Any] = {
     "preset": "thesis",
-    "smoothing": {"signal": "body_z"},
+    "smoothing": {"signal": "body_z", "window_s": 0.16},
     "tilt": {"mode": "initial", "method": "caruso"},
     "continuity": {"method": "thesis"},
     "disturbance": {"gate": "rate"},
@@ -358,3 +362,34 @@ def save(settings: Settings, path: str | Path) -> None:
     Path(path).write_text(
         json.dumps(settings.model_dump(mode="json"), indent=2) + "\n", encoding="utf-8"
     )
+
+
+def markdown_table() -> str:
+    """Every setting with its default, the thesis preset's value, range and description."""
+    default, thesis = preset("default").model_dump(), preset("thesis").model_dump()
+    lines = ["| setting | default | thesis | range | meaning |", "|---|---|---|---|---|"]
+    for group_name, group_field in Settings.model_fields.items():
+        annotation = group_field.annotation
+        if not (isinstance(annotation, type) and issubclass(annotation, BaseModel)):
+            continue
+        for name, field in annotation.model_fields.items():
+            lines.append(f"| `{group_name}.{name}` | {_cell(default[group_name][name])} | "
+                         f"{_cell(thesis[group_name][name])} | {_range(field)} | "
+                         f"{field.description or ''} |")
+    return "\n".join(lines)
+
+
+def _cell(value: Any) -> str:
+    text = json.dumps(value)
+    return f"`{text}`" if len(text) < 40 else "(matrix)"
+
+
+def _range(field: Any) -> str:
+    low = high = None
+    for item in field.metadata:
+        low = getattr(item, "ge", None) if getattr(item, "ge", None) is not None else low
+        low = getattr(item, "gt", None) if getattr(item, "gt", None) is not None else low
+        high = getattr(item, "le", None) if getattr(item, "le", None) is not None else high
+    if low is None and high is None:
+        return ""
+    return f"{'' if low is None else low} … {'' if high is None else high}"

@@ -4,7 +4,8 @@ Each set is scored against its own independent ground truth (see :mod:`.groundtr
 
 - ``oxford-step-counter``: step count per walk against the foot-pad steps, and precision
   and recall of step times within ±0.25 s;
-- ``mobgap-lowerback``: steps and distance per walking bout of the INDIP reference;
+- ``mobgap-lowerback``: steps (from one initial contact to the next) and distance per
+  walking bout of the INDIP reference;
 - ``msft-indoor-2020``: position error at the waypoints of the real floor-map walks,
   started at the first waypoint, with the heading from the compass.
 
@@ -49,7 +50,7 @@ def evaluate_oxford(folder: Path, settings: Settings) -> dict[str, Any]:
     for walk in sorted(p for p in (folder / "data").iterdir() if p.is_dir()):
         result, seconds = _timed(walk, settings)
         truth = groundtruth.oxford_steps(walk)
-        detected = np.array([s.t_start for s in result.steps])
+        detected = np.array([s.t for s in result.steps])  # a step ends at its footfall
         match = metrics.match_step_times(detected, truth.times_s, STEP_TOLERANCE_S)
         rows.append({"walk": walk.name, "steps": len(result.steps), "true_steps": truth.count,
                      "count_error": metrics.step_count_error(len(result.steps), truth.count),
@@ -67,13 +68,14 @@ def evaluate_mobgap(folder: Path, settings: Settings) -> dict[str, Any]:
     rows = []
     for reference in sorted(folder.glob("*_reference.json")):
         result, seconds = _timed(groundtruth.mobgap_imu_for(reference), settings)
-        starts = np.array([s.t_start for s in result.steps])
         ends = np.array([s.t for s in result.steps])
         lengths = np.array([s.length_m for s in result.steps])
         for bout in groundtruth.mobgap_bouts(reference, "INDIP"):
-            inside = (starts >= bout.start_s - STEP_TOLERANCE_S) & \
+            # a step runs from one initial contact to the next and ends at a footfall: count
+            # the steps ending at the second to the last contact of the bout
+            inside = (ends > bout.start_s + STEP_TOLERANCE_S) & \
                 (ends <= bout.end_s + STEP_TOLERANCE_S)
-            true_steps = len(bout.initial_contacts_s) - 1  # steps join successive contacts
+            true_steps = len(bout.initial_contacts_s) - 1  # contacts, timed or not, minus one
             steps, distance = int(inside.sum()), float(lengths[inside].sum())
             rows.append({"recording": reference.name.removesuffix("_reference.json"),
                          "bout": [bout.start_s, bout.end_s], "steps": steps,

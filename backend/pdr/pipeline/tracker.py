@@ -193,7 +193,11 @@ class _StepStage:
                     self._s.tracking.align_compass_to_start:
                 self._offset = given - measured
             self._heading0, self._gyro0, self._gyro_prev = start, gyro, gyro
-            self._filter = HeadingFilter(start, _deg2_to_rad2(self._s.kalman.initial_variance_deg2))
+            # a given heading is as sure as the setting says; one from the compass, as one
+            # compass measurement (R)
+            variance = self._s.kalman.initial_variance_deg2 if given is not None \
+                else self._s.kalman.r_deg2
+            self._filter = HeadingFilter(start, _deg2_to_rad2(variance))
         return self._filter
 
     def _filter_step(self, kf: HeadingFilter, measured: float | None, gyro: float,

@@ -1,0 +1,56 @@
+"""Regression guard: the default preset on the shared real recordings must not get worse."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from pdr import settings
+from pdr.evaluate import runner
+
+BASELINE = json.loads((Path(__file__).with_name("accuracy_baseline.json")).read_text())
+
+
+@pytest.fixture(scope="module")
+def default_settings():
+    return settings.preset("default")
+
+
+def test_oxford_step_counts(datasets, default_settings):
+    result = runner.evaluate_oxford(datasets / "oxford-step-counter", default_settings)
+    assert result["mean_abs_count_error"] <= BASELINE["oxford_mean_abs_count_error_max"]
+    assert result["mean_recall"] >= BASELINE["oxford_mean_recall_min"]
+
+
+def test_lower_back_bouts(datasets, default_settings):
+    result = runner.evaluate_mobgap(datasets / "mobgap-lowerback", default_settings)
+    assert result["mean_abs_count_error"] <= BASELINE["mobgap_mean_abs_count_error_max"]
+    assert result["mean_abs_distance_error"] <= BASELINE["mobgap_mean_abs_distance_error_max"]
+
+
+def test_competition_waypoints(datasets, default_settings):
+    result = runner.evaluate_msft(datasets / "msft-indoor-2020", default_settings)
+    assert result["overall_mean"] <= BASELINE["msft_mean_waypoint_error_m_max"]
+    assert result["overall_p75"] <= BASELINE["msft_p75_waypoint_error_m_max"]
+
+
+def test_streaming_equals_batch_on_a_real_walk(datasets, default_settings):
+    """The live path over a real phone recording gives the batch result to 1e-9."""
+    from pdr.formats import read_recording
+    from pdr.pipeline.analyze import analyze, make_tracker
+    from pdr.pipeline.tracker import StepEvent
+
+    path = next((datasets / "msft-indoor-2020" / "site1-F1" / "path_data_files").glob("*.txt"))
+    rec = read_recording(path)
+    batch = analyze(rec, default_settings).steps
+    tracker = make_tracker(rec, default_settings)
+    live = []
+    for begin in range(0, len(rec), 10):
+        stop = begin + 10
+        live += tracker.feed(rec.t[begin:stop], rec.acc[begin:stop], rec.gyro[begin:stop],
+                             rec.mag[begin:stop])
+    live = [e for e in live + tracker.finish() if isinstance(e, StepEvent)]
+    assert len(live) == len(batch) > 20
+    for a, b in zip(batch, live, strict=True):
+        assert (a.x, a.y, a.heading_deg, a.length_m) == pytest.approx(
+            (b.x, b.y, b.heading_deg, b.length_m), abs=1e-9)
