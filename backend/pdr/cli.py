@@ -47,15 +47,34 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .pipeline.analyze import analyze, to_json
 
     recording = read_recording(args.path, args.format)
-    result = analyze(recording, _load_settings(args), start=args.start or (0.0, 0.0),
+    waypoints = _declared_waypoints(recording.meta)
+    start = args.start
+    if start is None and waypoints is not None:
+        start = (float(waypoints[0, 1]), float(waypoints[0, 2]))
+    result = analyze(recording, _load_settings(args), start=start or (0.0, 0.0),
                      heading_deg=args.heading)
     data = to_json(result)
+    if waypoints is not None and len(waypoints) >= 2:
+        from .evaluate.runner import waypoint_score
+
+        data["table_4_2"], _ = waypoint_score(result, waypoints)
     if args.json:
         json.dump(data, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         _print_summary(data)
     return 0
+
+
+def _declared_waypoints(meta: dict[str, Any]) -> Any:
+    """Ground-truth waypoints ``[[t, x, y], …]`` a recording carries, as an array, or None."""
+    import numpy as np
+
+    points = meta.get("waypoints")
+    if not points:
+        return None
+    array = np.asarray(points, dtype=float)
+    return array if array.ndim == 2 and array.shape[1] == 3 else None
 
 
 def _print_summary(data: dict[str, Any]) -> None:
@@ -69,6 +88,13 @@ def _print_summary(data: dict[str, Any]) -> None:
     levels = summ["levels"]
     print(f"disturbed  {summ['disturbed_steps']} steps gated; m2 levels low {levels['low']}, "
           f"medium {levels['medium']}, high {levels['high']}")
+    row = data.get("table_4_2")
+    if row:
+        print(f"truth      {row['waypoints']} waypoints: distance {row['distance_m']:.1f} m, "
+              f"estimated {row['estimated_distance_m']:.1f} m "
+              f"({100 * row['distance_error_rate']:.1f} %), max position error "
+              f"{row['max_position_error_m']:.1f} m "
+              f"({100 * row['max_position_error_rate']:.1f} %), mean {row['mean']:.1f} m")
     for note in summ["notes"]:
         print(f"note       {note}")
 
@@ -112,7 +138,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     else:
         for key, value in figures.items():
-            print(f"{key:28s} {value:,.0f}" if isinstance(value, float) else f"{key:28s} {value}")
+            print(f"{key:28s} {value:,.3f}" if isinstance(value, float) and value < 100
+                  else f"{key:28s} {value:,.0f}" if isinstance(value, float)
+                  else f"{key:28s} {value}")
     return 0
 
 

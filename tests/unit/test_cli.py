@@ -106,3 +106,37 @@ def test_readme_names_the_commands_ci_runs():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert "scripts/test.sh" in readme and "scripts/test.sh" in ci
     assert "scripts/demo.sh" in readme
+
+
+def test_a_recording_with_waypoints_gets_a_table_4_2_row(tmp_path, capsys):
+    """A walk that carries true waypoints starts at the first and is scored against them."""
+    import numpy as np
+
+    from pdr.synthetic import walk
+
+    w = walk(duration_s=30.0, rate_hz=50.0)
+    rec = w.recording
+    lines = ["#\tstartTime:0"]
+    for t, a, g, m in zip(rec.t, rec.acc, rec.gyro, rec.mag, strict=True):
+        ms = round(1000 * (t + 1.0))
+        # the synthetic board is x forward, y left, z up; the phone log is x right, y forward
+        lines.append(f"{ms}\tTYPE_ACCELEROMETER\t{-a[1]}\t{a[0]}\t{a[2]}\t3")
+        lines.append(f"{ms}\tTYPE_GYROSCOPE\t{-g[1]}\t{g[0]}\t{g[2]}\t3")
+        lines.append(f"{ms}\tTYPE_MAGNETIC_FIELD\t{-m[1]}\t{m[0]}\t{m[2]}\t3")
+    speed = 0.70 * 1.9  # metres per second of the synthetic walker, heading north
+    for t in (1.0, 15.0, 29.0):
+        lines.append(f"{int(1000 * (t + 0.5))}\tTYPE_WAYPOINT\t10.0\t{20.0 + speed * (t - 1.0)}")
+    path = tmp_path / "walk.txt"
+    path.write_text("\n".join(sorted(lines[1:], key=lambda s: int(s.split("\t")[0]))) + "\n")
+    assert main(["analyze", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    row = data["table_4_2"]
+    assert row["waypoints"] == 3
+    assert row["distance_m"] == pytest.approx(speed * 28.0)
+    walked = sum(s["length_m"] for s in data["steps"] if 1.5 <= s["t"] <= 29.5)
+    assert row["estimated_distance_m"] == pytest.approx(walked)
+    assert row["distance_error_rate"] == pytest.approx(abs(walked - row["distance_m"])
+                                                       / row["distance_m"])
+    assert 0.0 < row["max_position_error_m"] < 0.3 * row["distance_m"]
+    assert data["steps"][0]["x"] == pytest.approx(10.0, abs=0.5)
+    assert np.isfinite(row["mean"])

@@ -94,6 +94,24 @@ def evaluate_mobgap(folder: Path, settings: Settings) -> dict[str, Any]:
             "bouts": len(rows)}
 
 
+def waypoint_score(result: Analysis, waypoints: np.ndarray) -> tuple[dict[str, Any], list[float]]:
+    """Table 4.2 row and error statistics of a track started at the first waypoint.
+
+    ``waypoints`` are rows ``[t_s, x_m, y_m]``; the true distance is the polyline through
+    them, the estimated distance the steps walked between the first and the last.
+    """
+    steps = [s for s in result.steps if s.t >= waypoints[0, 0]]
+    errors = metrics.waypoint_errors(waypoints, [s.t for s in steps], [s.x for s in steps],
+                                     [s.y for s in steps])
+    true_distance = metrics.path_length(waypoints[:, 1:3])
+    walked = sum(s.length_m for s in steps if s.t <= waypoints[-1, 0])
+    row = {"waypoints": len(waypoints), "steps": len(steps),
+           **metrics.table_row(true_distance, walked, errors),
+           **metrics.error_stats(errors[1:]),
+           "end_error_rate": float(errors[-1] / true_distance)}
+    return row, errors[1:].tolist()
+
+
 def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
     """Waypoint errors of the competition walks on the real floor map."""
     site_settings = with_changes(settings, MSFT_SITE)
@@ -102,17 +120,9 @@ def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
         waypoints = groundtruth.msft_waypoints(path)
         result, seconds = _timed(path, site_settings,
                                  start=(float(waypoints[0, 1]), float(waypoints[0, 2])))
-        steps = [s for s in result.steps if s.t >= waypoints[0, 0]]
-        errors = metrics.waypoint_errors(waypoints, [s.t for s in steps], [s.x for s in steps],
-                                         [s.y for s in steps])
-        true_distance = metrics.path_length(waypoints[:, 1:3])
-        walked = sum(s.length_m for s in steps if s.t <= waypoints[-1, 0])
-        stats = metrics.error_stats(errors[1:])
-        row = {"walk": path.stem, "waypoints": len(waypoints), "steps": len(steps),
-               **metrics.table_row(true_distance, walked, errors), **stats,
-               "end_error_rate": float(errors[-1] / true_distance), "seconds": seconds}
-        rows.append(row)
-        all_errors.extend(errors[1:].tolist())
+        row, errors = waypoint_score(result, waypoints)
+        rows.append({"walk": path.stem, **row, "seconds": seconds})
+        all_errors.extend(errors)
     return {"rows": rows, **{f"overall_{k}": v for k, v in
                              metrics.error_stats(np.array(all_errors)).items()}}
 
