@@ -1,6 +1,11 @@
 import numpy as np
 
-from pdr.pipeline.filters import first_order_low_pass, integrator, moving_average
+from pdr.pipeline.filters import (
+    Integrator,
+    first_order_low_pass,
+    moving_average,
+    moving_average_minus_running_mean,
+)
 
 
 def test_moving_average_eq_3_1_on_a_step():
@@ -20,7 +25,22 @@ def test_steady_start_has_no_transient():
 
 
 def test_integrator_starts_from_zero():
-    assert np.allclose(integrator()(np.array([1.0, 2.0, 3.0])), [1, 3, 6])
+    assert np.allclose(Integrator()(np.array([1.0, 2.0, 3.0])), [1, 3, 6])
+
+
+def test_integrator_makes_the_same_additions_whatever_the_chunks():
+    x = np.random.default_rng(2).normal(size=1000)
+    chunked = Integrator()
+    parts = np.concatenate([chunked(x[a:a + 33]) for a in range(0, 1000, 33)])
+    assert np.array_equal(parts, Integrator()(x))
+
+
+def test_combined_filter_is_the_average_less_its_running_mean():
+    x = np.random.default_rng(5).normal(size=400) + 9.81
+    averaged = moving_average(8)(x)
+    expected = averaged - first_order_low_pass(1.0, 50.0)(averaged)
+    assert np.allclose(moving_average_minus_running_mean(8, 1.0, 50.0)(x), expected,
+                       rtol=0, atol=1e-9)
 
 
 def test_chunked_equals_whole_to_rounding():

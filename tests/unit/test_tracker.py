@@ -8,13 +8,13 @@ import pytest
 
 from pdr import settings
 from pdr.errors import PipelineError
-from pdr.pipeline.analyze import analyze, make_tracker, summary, to_json
-from pdr.pipeline.tracker import StepEvent
+from pdr.pipeline.analyze import analyze, join_headings, make_tracker, summary, to_json
+from pdr.pipeline.tracker import HeadingSeries, StepEvent
 from pdr.samples import Recording
 from pdr.synthetic import walk
 
 
-def stream(recording, preset, sizes):
+def stream_events(recording, preset, sizes):
     """Feed the recording in chunks whose sizes cycle through ``sizes``."""
     tracker = make_tracker(recording, settings.preset(preset))
     events, begin, i = [], 0, 0
@@ -23,7 +23,11 @@ def stream(recording, preset, sizes):
         events += tracker.feed(recording.t[begin:stop], recording.acc[begin:stop],
                                recording.gyro[begin:stop], recording.mag[begin:stop])
         begin, i = stop, i + 1
-    return [e for e in events + tracker.finish() if isinstance(e, StepEvent)]
+    return events + tracker.finish()
+
+
+def stream(recording, preset, sizes):
+    return [e for e in stream_events(recording, preset, sizes) if isinstance(e, StepEvent)]
 
 
 def assert_same_steps(a, b):
@@ -45,6 +49,28 @@ def test_streaming_equals_batch(preset, sizes):
     batch = analyze(rec, settings.preset(preset)).steps
     assert len(batch) > 60
     assert_same_steps(batch, stream(rec, preset, sizes))
+
+
+@pytest.mark.parametrize("sizes", [[1], [3, 50, 1, 128, 17]])
+def test_heading_series_streaming_equals_batch(sizes):
+    rec = walk(duration_s=30.0, turn_rate_dps=12.0, noise=0.3, seed=4,
+               field_bump_uT=25.0).recording
+    batch = analyze(rec, settings.preset("default")).headings
+    parts = [e for e in stream_events(rec, "default", sizes) if isinstance(e, HeadingSeries)]
+    live = join_headings(parts, True, True)
+    assert len(batch.t) > 250 and live.t == batch.t
+    for name in ("heading_deg", "compass_deg", "gyro_deg"):
+        assert np.allclose(getattr(live, name), getattr(batch, name), rtol=0, atol=1e-9)
+
+
+def test_heading_series_follows_the_turn_at_ten_hertz():
+    w = walk(duration_s=30.0, turn_rate_dps=6.0, noise=0.0)
+    series = analyze(w.recording, settings.preset("default")).headings
+    assert np.diff(series.t) == pytest.approx(0.1, abs=0.021)
+    truth = np.degrees(np.interp(series.t, w.recording.t, w.heading_rad))
+    assert np.abs(np.array(series.heading_deg) - truth).max() < 3.0
+    assert np.abs(np.array(series.gyro_deg) - truth).max() < 3.0
+    assert np.abs(np.array(series.compass_deg) - truth).max() < 3.0
 
 
 def test_a_steady_walk_counts_its_steps_and_turns_with_the_gyro():

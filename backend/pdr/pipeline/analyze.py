@@ -15,7 +15,7 @@ from ..samples import Recording
 from ..settings import Settings
 from .mounting import mounting_matrix
 from .step_detection import Candidate
-from .tracker import DisturbanceEvent, StepEvent, Tracker
+from .tracker import DisturbanceEvent, HeadingSeries, StepEvent, Tracker
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class Analysis:
     steps: list[StepEvent]
     disturbances: list[DisturbanceEvent]
     candidates: list[Candidate]
+    headings: HeadingSeries
     start: tuple[float, float]
     notes: tuple[str, ...]
 
@@ -56,8 +57,22 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
     events += tracker.finish()
     steps = [e for e in events if isinstance(e, StepEvent)]
     disturbances = [e for e in events if isinstance(e, DisturbanceEvent)]
-    return Analysis(recording, settings, steps, disturbances, tracker.candidates, start,
+    headings = join_headings([e for e in events if isinstance(e, HeadingSeries)],
+                             recording.gyro is not None, recording.mag is not None)
+    return Analysis(recording, settings, steps, disturbances, tracker.candidates, headings, start,
                     _notes(recording, settings, heading_deg, tracker.dropped_samples))
+
+
+def join_headings(parts: list[HeadingSeries], has_gyro: bool, has_mag: bool) -> HeadingSeries:
+    """One series from the pieces the tracker emitted chunk by chunk."""
+    def column(name: str, present: bool) -> list[float] | None:
+        if not present:
+            return None
+        return [v for p in parts for v in (getattr(p, name) or [])]
+
+    return HeadingSeries([v for p in parts for v in p.t], [v for p in parts for v in
+                                                           p.heading_deg],
+                         column("compass_deg", has_mag), column("gyro_deg", has_gyro))
 
 
 def _notes(recording: Recording, settings: Settings, heading_deg: float | None,
@@ -128,4 +143,7 @@ def to_json(analysis: Analysis) -> dict[str, Any]:
         "steps": [step_json(s) for s in analysis.steps],
         "candidates": [{"t": c.t, "verdict": c.verdict, "value": c.value}
                        for c in analysis.candidates],
+        "headings": {"t": analysis.headings.t, "heading_deg": analysis.headings.heading_deg,
+                     "compass_deg": analysis.headings.compass_deg,
+                     "gyro_deg": analysis.headings.gyro_deg},
     }

@@ -54,6 +54,29 @@ def first_order_low_pass(tau_s: float, rate_hz: float) -> ChunkedFilter:
     return ChunkedFilter(np.array([alpha]), np.array([1.0, alpha - 1.0]))
 
 
-def integrator() -> ChunkedFilter:
-    """Running sum ``y[n] = y[n-1] + x[n]`` starting from zero."""
-    return ChunkedFilter(np.array([1.0]), np.array([1.0, -1.0]), steady_start=False)
+def moving_average_minus_running_mean(samples: int, tau_s: float,
+                                      rate_hz: float) -> ChunkedFilter:
+    """The moving average (eq. 3.1) less its exponential running mean, as one filter.
+
+    With the running mean ``L(z) = α / (1 − (1 − α) z⁻¹)``, ``(1 − L) = (1 − α)(1 − z⁻¹) /
+    (1 − (1 − α) z⁻¹)``; applied after the moving average ``M(z)`` this is one IIR filter,
+    cheaper on the small chunks of a live stream than two.
+    """
+    n = max(1, int(samples))
+    alpha = 1.0 - np.exp(-1.0 / (max(tau_s, 1e-9) * rate_hz))
+    b = (1.0 - alpha) * np.convolve(np.full(n, 1.0 / n), [1.0, -1.0])
+    return ChunkedFilter(b, np.array([1.0, alpha - 1.0]))
+
+
+class Integrator:
+    """Running sum ``y[n] = y[n-1] + x[n]`` from zero; the same additions whatever the chunks."""
+
+    def __init__(self) -> None:
+        self._total = 0.0
+
+    def __call__(self, x: FloatArray) -> FloatArray:
+        if len(x) == 0:
+            return np.empty(0)
+        sums: FloatArray = np.add.accumulate(np.concatenate(([self._total], x)))[1:]
+        self._total = float(sums[-1])
+        return sums

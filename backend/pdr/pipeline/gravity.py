@@ -59,8 +59,10 @@ class GravityEstimate:
 
 def unit_up(gravity: FloatArray) -> FloatArray:
     """Unit up vectors from gravity estimates (rows); a zero estimate gives body z."""
-    norm = np.linalg.norm(gravity, axis=1, keepdims=True)
-    safe = np.where(norm > 1e-9, norm, 1.0)
-    up = gravity / safe
+    norm = np.sqrt(np.einsum("ij,ij->i", gravity, gravity))[:, None]
+    if np.all(norm > 1e-9):
+        up: FloatArray = gravity / norm
+        return up
+    up = gravity / np.where(norm > 1e-9, norm, 1.0)
     up[norm[:, 0] <= 1e-9] = (0.0, 0.0, 1.0)
     return up

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..samples import FloatArray
 from ..settings import Smoothing
-from .filters import first_order_low_pass, moving_average
+from .filters import moving_average_minus_running_mean
 
 
 def window_samples(window_s: float, rate_hz: float) -> int:
@@ -35,9 +35,9 @@ class VerticalSignal:
 
     def __init__(self, settings: Smoothing, rate_hz: float) -> None:
         self._signal = settings.signal
-        self._average = moving_average(window_samples(settings.window_s, rate_hz))  # eq. 3.1
-        self._offset = first_order_low_pass(settings.offset_tau_s, rate_hz)
+        # eq. 3.1 followed by the offset removal, in one filter
+        self._filter = moving_average_minus_running_mean(
+            window_samples(settings.window_s, rate_hz), settings.offset_tau_s, rate_hz)
 
     def __call__(self, acc: FloatArray, up: FloatArray) -> FloatArray:
-        smoothed = self._average(vertical(acc, up, self._signal))
-        return smoothed - self._offset(smoothed)
+        return self._filter(vertical(acc, up, self._signal))

@@ -18,7 +18,7 @@ from ..samples import FloatArray
 from ..settings import Settings
 from . import compass, continuity, disturbance, step_length, tracking
 from .buffer import SampleBuffer
-from .filters import integrator
+from .filters import Integrator
 from .gravity import GravityEstimate, unit_up
 from .kalman import HeadingFilter
 from .mounting import rates_to_body, to_body
@@ -66,7 +66,42 @@ class DisturbanceEvent:
     type: str = field(default="disturbance", init=False)
 
 
-Event = StepEvent | DisturbanceEvent
+@dataclass(frozen=True)
+class HeadingSeries:
+    """Headings (map degrees) at a decimated rate, columnar, for plotting.
+
+    ``heading_deg`` is the filter's heading carried forward by the gyro between steps; a
+    column is None when its sensor is missing.
+    """
+
+    t: list[float]
+    heading_deg: list[float]
+    compass_deg: list[float] | None
+    gyro_deg: list[float] | None
+
+    type: str = field(default="heading", init=False)
+
+
+Event = StepEvent | DisturbanceEvent | HeadingSeries
+
+
+@dataclass(frozen=True)
+class _HeadingState:
+    """The filter's heading after a step, and the gyro integral it refers to."""
+
+    t_end: float
+    heading: float
+    gyro: float
+
+
+def _series(t: FloatArray, columns: tuple[FloatArray, FloatArray | None, FloatArray | None]
+            ) -> HeadingSeries:
+    def degrees(values: FloatArray | None) -> list[float] | None:
+        return None if values is None else np.degrees(values).tolist()
+
+    filtered = degrees(columns[0])
+    assert filtered is not None
+    return HeadingSeries(t.tolist(), filtered, degrees(columns[1]), degrees(columns[2]))
 
 
 def _deg2_to_rad2(variance_deg2: float) -> float:
@@ -81,7 +116,7 @@ class _SampleStage:
         self._mounting = mounting
         self._gravity = GravityEstimate(settings.tilt, rate_hz)
         self._vertical = VerticalSignal(settings.smoothing, rate_hz)
-        self._yaw_integral = integrator()
+        self._yaw_integral = Integrator()
         self._last_t: float | None = None
 
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
@@ -131,6 +166,7 @@ class _StepStage:
         self._previous: tuple[float, float, float] | None = None  # t_mid, compass, gyro
         self._disturbed = False
         self.count = 0
+        self.states: list[_HeadingState] = []  # one per step, taken by the tracker
 
     def __call__(self, seg: Segment, means: dict[str, float], buf: SampleBuffer) -> list[Event]:
         """One step, given the means of the per-sample channels over it."""
@@ -170,8 +206,31 @@ class _StepStage:
             kalman_gain=heading_filter.gain))
         if measured is not None:
             self._previous = (t_mid, measured, gyro)
+        self.states.append(_HeadingState(seg.t_end, heading_filter.x, gyro))
         self.count += 1
         return events
+
+    def headings_at(self, after_step: FloatArray, gyro_at_step: FloatArray,
+                    gyro: FloatArray | None, magnetic: FloatArray | None
+                    ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+        """Filter, compass and gyro-only headings (rad) at samples.
+
+        ``after_step`` is the filter's heading after the last step before each sample and
+        ``gyro_at_step`` the integrated yaw it refers to; ``gyro`` is the integrated yaw and
+        ``magnetic`` the compass heading at the samples.
+        """
+        filtered = after_step.copy()
+        if gyro is not None:
+            filtered += gyro - gyro_at_step
+        gyro_only = None if gyro is None else self._heading0 + (gyro - self._gyro0)
+        compass_map = None
+        if magnetic is not None:
+            s = self._s
+            raw = tracking.compass_to_map(0.0, s.compass.declination_deg, s.tracking.north_deg)
+            unwrapped = magnetic + raw + self._offset
+            compass_map = unwrapped + np.round((filtered - unwrapped) / continuity.TWO_PI) \
+                * continuity.TWO_PI  # step 3, per sample
+        return filtered, compass_map, gyro_only
 
     def _compass_heading(self, seg: Segment, means: dict[str, float],
                          buf: SampleBuffer) -> float | None:
@@ -226,7 +285,7 @@ class Tracker:
 
     def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray, *,
                  has_gyro: bool, has_mag: bool, start: tuple[float, float] = (0.0, 0.0),
-                 heading_deg: float | None = None) -> None:
+                 heading_deg: float | None = None, heading_interval_s: float = 0.1) -> None:
         if not rate_hz > 0 or not math.isfinite(rate_hz):
             raise PipelineError(f"sample rate must be a positive number, not {rate_hz}")
         self.settings = settings
@@ -238,6 +297,10 @@ class Tracker:
         self._last_t = -math.inf
         self.candidates: list[Candidate] = []
         self.dropped_samples = 0
+        self._heading_interval = heading_interval_s
+        self._t0: float | None = None
+        self._last_bin = -1
+        self._state: _HeadingState | None = None
 
     def feed(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None = None,
              mag: FloatArray | None = None) -> list[Event]:
@@ -245,18 +308,20 @@ class Tracker:
         t, acc, gyro, mag = self._admit(t, acc, gyro, mag)
         if len(t) == 0:
             return []
+        first_new = self._buffer.end
         self._buffer.append(self._samples(t, acc, gyro, mag))
         segments, candidates = self._detector.scan(self._buffer)
-        return self._emit(segments, candidates)
+        return self._emit(segments, candidates, first_new)
 
     def finish(self) -> list[Event]:
         """Close the last step at the end of the data."""
         if self._buffer.end == 0:
             return []
         segments, candidates = self._detector.finish(self._buffer)
-        return self._emit(segments, candidates)
+        return self._emit(segments, candidates, self._buffer.end)
 
-    def _emit(self, segments: list[Segment], candidates: list[Candidate]) -> list[Event]:
+    def _emit(self, segments: list[Segment], candidates: list[Candidate],
+              first_new: int) -> list[Event]:
         self.candidates.extend(candidates)
         events: list[Event] = []
         spans = [(seg.start, seg.stop) for seg in segments]
@@ -265,8 +330,54 @@ class Tracker:
         columns = {name: self._buffer.means(name, spans) for name in channels}
         for i, seg in enumerate(segments):
             events.extend(self._steps(seg, {n: columns[n][i] for n in channels}, self._buffer))
+        series = self._heading_series(first_new)
+        if series is not None:
+            events.append(series)
         self._buffer.drop_before(self._detector.keep_from)
         return events
+
+    def _heading_series(self, first_new: int) -> HeadingSeries | None:
+        """Headings at the first sample of each ``heading_interval_s`` among the new samples.
+
+        A sample takes the state of the last step that ended strictly before it, which every
+        chunking has processed by then, so live and batch series agree.
+        """
+        states, self._steps.states = self._steps.states, []
+        end = self._buffer.end
+        if first_new >= end or self._heading_interval <= 0:
+            return None
+        t = self._buffer.get(TIME, first_new, end)
+        if self._t0 is None:
+            self._t0 = float(t[0])
+        bins = np.floor((t - self._t0) / self._heading_interval).astype(np.int64)
+        previous = np.concatenate(([self._last_bin], bins[:-1]))
+        picked = np.flatnonzero(bins != previous)
+        self._last_bin = int(bins[-1])
+        ends = np.array([st.t_end for st in states])
+        which = np.searchsorted(ends, t[picked], side="left")  # 0: the state before the chunk
+        known = [self._state, *states]
+        if states:
+            self._state = states[-1]
+        if known[0] is None:
+            picked, which = picked[which > 0], which[which > 0]
+        if len(picked) == 0:
+            return None
+        after_step = np.array([st.heading if st else 0.0 for st in known])[which]
+        gyro_at_step = np.array([st.gyro if st else 0.0 for st in known])[which]
+        columns = self._steps.headings_at(after_step, gyro_at_step,
+                                          *self._channels_at(picked + first_new))
+        return _series(t[picked], columns)
+
+    def _channels_at(self, index: np.ndarray) -> tuple[FloatArray | None, FloatArray | None]:
+        base = self._buffer.base
+        gyro = self._buffer.get("gyro", base, self._buffer.end)[index - base] \
+            if self.has_gyro else None
+        magnetic = None
+        if self.has_mag:
+            sin = self._buffer.get("compass_sin", base, self._buffer.end)[index - base]
+            cos = self._buffer.get("compass_cos", base, self._buffer.end)[index - base]
+            magnetic = np.arctan2(sin, cos)
+        return gyro, magnetic
 
     def _admit(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
                mag: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray | None,
