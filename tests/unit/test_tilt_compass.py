@@ -26,7 +26,8 @@ def body_view(heading_deg, roll_deg, pitch_deg):
 
 
 @pytest.mark.parametrize("heading", [0.0, 45.0, 135.0, 270.0])
-@pytest.mark.parametrize(("roll", "pitch"), [(0, 0), (20, 0), (0, -25), (15, 30), (-40, 10)])
+@pytest.mark.parametrize(("roll", "pitch"), [(0, 0), (20, 0), (0, -25), (15, 30), (-40, 10),
+                                             (150, 0), (-120, 30), (90, 20), (180, -40)])
 def test_projection_heading_is_exact_for_any_tilt(heading, roll, pitch):
     up, field = body_view(heading, roll, pitch)
     levelled = level_projection(field, up / np.linalg.norm(up))

@@ -127,8 +127,40 @@ def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
                              metrics.error_stats(np.array(all_errors)).items()}}
 
 
+def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
+    """Walking-heading error of the pocket walks against the optical track.
+
+    At each step (its middle), the step's heading is compared with the direction of
+    horizontal motion of the optical track over ±0.6 s; the RMSE is taken after removing the
+    constant phone-to-body offset, for the filter, the compass alone and the gyro alone.
+    """
+    rows = []
+    for walk in sorted(p for p in folder.iterdir() if p.is_dir() and "Dist" in p.name):
+        result, seconds = _timed(walk, settings)
+        track = groundtruth.tyrex_optical(walk)
+        mids = np.array([0.5 * (s.t_start + s.t) for s in result.steps])
+        truth = metrics.walking_direction_deg(track, mids)
+        row: dict[str, Any] = {"walk": walk.name, "disturbed": "_Dist_" in walk.name,
+                               "steps": len(result.steps),
+                               "scored_steps": int(np.isfinite(truth).sum()),
+                               "seconds": seconds}
+        for key, attr in (("filter", "heading_deg"), ("compass", "compass_deg"),
+                          ("gyro", "gyro_deg")):
+            values = np.array([getattr(s, attr) for s in result.steps], dtype=float)
+            row[f"{key}_rmse_deg"] = metrics.heading_rmse_deg(values, truth)
+        rows.append(row)
+
+    def mean_of(key: str, disturbed: bool) -> float:
+        values = [r[key] for r in rows if r["disturbed"] == disturbed]
+        return float(np.mean(values)) if values else math.nan
+
+    summary = {f"{kind}_{key}_rmse_deg": mean_of(f"{key}_rmse_deg", kind == "dist")
+               for kind in ("dist", "nodist") for key in ("filter", "compass", "gyro")}
+    return {"rows": rows, **summary}
+
+
 SETS = {"oxford-step-counter": evaluate_oxford, "mobgap-lowerback": evaluate_mobgap,
-        "msft-indoor-2020": evaluate_msft}
+        "msft-indoor-2020": evaluate_msft, "tyrex-pocket": evaluate_tyrex}
 
 
 def evaluate(datasets: Path, settings: Settings) -> dict[str, Any]:
@@ -184,5 +216,15 @@ def print_report(report: dict[str, Any]) -> None:
                   f" {100 * r['end_error_rate']:4.1f}%")
         print(f"waypoint error: mean {ms['overall_mean']:.2f} m, 75th percentile "
               f"{ms['overall_p75']:.2f} m, max {ms['overall_max']:.2f} m")
+    if "tyrex-pocket" in sets:
+        ty = sets["tyrex-pocket"]
+        print("\nTyrex pocket walks (walking heading vs optical track, RMSE after offset, deg)")
+        print(f"{'walk':36s} {'steps':>5s} {'filter':>7s} {'compass':>8s} {'gyro':>6s}")
+        for r in ty["rows"]:
+            print(f"{r['walk']:36s} {r['scored_steps']:5d} {r['filter_rmse_deg']:7.1f} "
+                  f"{r['compass_rmse_deg']:8.1f} {r['gyro_rmse_deg']:6.1f}")
+        for kind, label in (("dist", "with disturbance"), ("nodist", "without")):
+            print(f"{label:17s} filter {ty[f'{kind}_filter_rmse_deg']:.1f}, compass "
+                  f"{ty[f'{kind}_compass_rmse_deg']:.1f}, gyro {ty[f'{kind}_gyro_rmse_deg']:.1f}")
     for name in report["missing"]:
         print(f"\n{name}: not found, skipped")

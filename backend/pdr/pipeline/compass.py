@@ -71,23 +71,28 @@ def fit_caruso(mag: FloatArray) -> IronCalibration:
 
 
 def fit_ellipsoid(mag: FloatArray) -> IronCalibration:
-    """Least-squares ellipsoid ``(m − b)ᵀ M (m − b) = 1``; ``W = B·√M`` maps it to a sphere."""
+    """Least-squares ellipsoid ``(m − b)ᵀ M (m − b) = 1``; ``W = B·√M`` maps it to a sphere.
+
+    The samples are centred and scaled before the algebraic fit (a raw phone magnetometer
+    can sit hundreds of µT from zero), and the result is mapped back.
+    """
     _require_turn(mag)
-    x, y, z = mag[:, 0], mag[:, 1], mag[:, 2]
+    mean = mag.mean(axis=0)
+    scale = float(np.abs(mag - mean).max()) or 1.0
+    x, y, z = ((mag - mean) / scale).T
     design = np.column_stack((x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z,
                               2 * x, 2 * y, 2 * z))
     coef, *_ = np.linalg.lstsq(design, np.ones(len(mag)), rcond=None)
     quad = np.array([[coef[0], coef[3], coef[4]], [coef[3], coef[1], coef[5]],
                      [coef[4], coef[5], coef[2]]])
-    linear = coef[6:9]
     if np.any(np.linalg.eigvalsh(quad) <= 0):
         raise PipelineError("the magnetometer samples do not lie on an ellipsoid; turn the "
                             "device through all orientations for a full calibration")
-    center = -np.linalg.solve(quad, linear)
-    shape = quad / (1.0 + center @ quad @ center)
+    center_scaled = -np.linalg.solve(quad, coef[6:9])
+    shape = quad / (1.0 + center_scaled @ quad @ center_scaled) / scale**2
     field = float(np.linalg.det(shape) ** (-1.0 / 6.0))
     soft = np.real(sqrtm(shape)) * field
-    return IronCalibration(_vec(center), _mat(soft), "ellipsoid", field)
+    return IronCalibration(_vec(mean + scale * center_scaled), _mat(soft), "ellipsoid", field)
 
 
 def _require_turn(mag: FloatArray) -> None:

@@ -8,8 +8,8 @@ direction projected on the horizontal plane and whose second is the body's right
   The matrices' signs are written for this project's body frame (x forward, y right,
   z up), in which a positive roll lifts the right side; for a tilt about one axis the
   method is exact, for combined tilts it is Caruso's approximation.
-- ``projection``: exact for any tilt: the forward and right axes are projected on the plane
-  normal to gravity (Gram-Schmidt) and the field is read along them.
+- ``projection``: exact for any tilt: the field is read along the forward axis projected
+  on the plane normal to gravity and along the horizontal right axis perpendicular to it.
 """
 
 from __future__ import annotations
@@ -45,17 +45,15 @@ def level_caruso(mag: FloatArray, gravity: FloatArray) -> FloatArray:
 def level_projection(mag: FloatArray, up: FloatArray) -> FloatArray:
     """Field along the levelled forward and right axes, by projection (exact for any tilt).
 
-    With unit up ``u``, the levelled forward axis is ``x̂ − u_x u`` (length ``f = √(1 − u_x²)``)
-    and Gram-Schmidt gives the levelled right axis, of length ``|u_z| / f``; written out, the
-    two components need no per-sample matrices. Returns rows ``(m_forward, m_right)``.
+    With unit up ``u`` and body forward ``x̂``, the levelled forward axis is ``x̂ − u_x u`` and
+    the levelled right axis is perpendicular to it and to ``u``. Along them the field reads
+    ``m_f = (m_x − (m·u) u_x) / f`` and ``m_r = (m_y u_z − m_z u_y) / f`` with
+    ``f = √(1 − u_x²)``: a triple product, well defined at any roll, even upside down; only
+    a forward axis that points straight up or down has no heading. Returns rows
+    ``(m_forward, m_right)``.
     """
     ux, uy, uz = up[:, 0], up[:, 1], up[:, 2]
     mx, my, mz = mag[:, 0], mag[:, 1], mag[:, 2]
     along_up = mx * ux + my * uy + mz * uz
-    a = mx - ux * along_up  # m · (x̂ − u_x u)
-    b = my - uy * along_up  # m · (ŷ − u_y u)
-    f2 = np.maximum(1.0 - ux * ux, 1e-12)
-    f = np.sqrt(f2)
-    forward = a / f
-    right = (b * f2 + ux * uy * a) / np.maximum(np.abs(uz) * f, 1e-12)
-    return np.column_stack((forward, right))
+    f = np.sqrt(np.maximum(1.0 - ux * ux, 1e-12))
+    return np.column_stack(((mx - along_up * ux) / f, (my * uz - mz * uy) / f))
