@@ -34,6 +34,15 @@ def test_competition_waypoints(datasets, default_settings):
     assert result["overall_p75"] <= BASELINE["msft_p75_waypoint_error_m_max"]
 
 
+def test_pocket_walking_heading(datasets, default_settings):
+    result = runner.evaluate_tyrex(datasets / "tyrex-pocket", default_settings)
+    assert result["dist_filter_rmse_deg"] <= BASELINE["tyrex_dist_filter_rmse_deg_max"]
+    assert result["nodist_filter_rmse_deg"] <= BASELINE["tyrex_nodist_filter_rmse_deg_max"]
+    # the filter beats the compass alone, with and without disturbance
+    assert result["dist_filter_rmse_deg"] < result["dist_compass_rmse_deg"]
+    assert result["nodist_filter_rmse_deg"] < result["nodist_compass_rmse_deg"]
+
+
 def test_streaming_equals_batch_on_a_real_walk(datasets, default_settings):
     """The live path over a real phone recording gives the batch result to 1e-9."""
     from pdr.formats import read_recording
