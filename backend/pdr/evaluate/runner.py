@@ -121,7 +121,9 @@ def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
         result, seconds = _timed(path, site_settings,
                                  start=(float(waypoints[0, 1]), float(waypoints[0, 2])))
         row, errors = waypoint_score(result, waypoints)
-        rows.append({"walk": path.stem, **row, "seconds": seconds})
+        detail = {"track": [[s.t, s.x, s.y] for s in result.steps],
+                  "waypoints": waypoints.tolist()}
+        rows.append({"walk": path.stem, **row, "seconds": seconds, "detail": detail})
         all_errors.extend(errors)
     return {"rows": rows, **{f"overall_{k}": v for k, v in
                              metrics.error_stats(np.array(all_errors)).items()}}
@@ -144,10 +146,13 @@ def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
                                "steps": len(result.steps),
                                "scored_steps": int(np.isfinite(truth).sum()),
                                "seconds": seconds}
+        detail: dict[str, list[float]] = {"t": mids.tolist(), "truth": truth.tolist()}
         for key, attr in (("filter", "heading_deg"), ("compass", "compass_deg"),
                           ("gyro", "gyro_deg")):
             values = np.array([getattr(s, attr) for s in result.steps], dtype=float)
             row[f"{key}_rmse_deg"] = metrics.heading_rmse_deg(values, truth)
+            detail[key] = (values - _offset_deg(values, truth)).tolist()
+        row["detail"] = detail
         rows.append(row)
 
     def mean_of(key: str, disturbed: bool) -> float:
@@ -157,6 +162,15 @@ def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
     summary = {f"{kind}_{key}_rmse_deg": mean_of(f"{key}_rmse_deg", kind == "dist")
                for kind in ("dist", "nodist") for key in ("filter", "compass", "gyro")}
     return {"rows": rows, **summary}
+
+
+def _offset_deg(estimated: np.ndarray, truth: np.ndarray) -> float:
+    """Circular mean of estimated − true (the constant phone-to-body offset), degrees."""
+    keep = np.isfinite(estimated) & np.isfinite(truth)
+    if not keep.any():
+        return 0.0
+    diff = np.radians(estimated[keep] - truth[keep])
+    return math.degrees(math.atan2(float(np.sin(diff).mean()), float(np.cos(diff).mean())))
 
 
 SETS = {"oxford-step-counter": evaluate_oxford, "mobgap-lowerback": evaluate_mobgap,
@@ -175,7 +189,56 @@ def evaluate(datasets: Path, settings: Settings) -> dict[str, Any]:
             report["missing"].append(name)
     if not report["sets"]:
         raise PdrError(f"{datasets}: none of the data sets {sorted(SETS)} is there")
+    report["leave_one_out_k"] = leave_one_out_k(report["sets"], settings.step_length.k)
     return report
+
+
+def _known_distances(sets: dict[str, Any]) -> list[tuple[str, float, float]]:
+    """(walk, estimated, true) distances of every walk or bout with a known length."""
+    walks = []
+    for r in sets.get("msft-indoor-2020", {}).get("rows", []):
+        walks.append((r["walk"], r["estimated_distance_m"], r["distance_m"]))
+    for r in sets.get("mobgap-lowerback", {}).get("rows", []):
+        if math.isfinite(r["true_distance_m"]) and r["true_distance_m"] > 0:
+            walks.append((f"{r['recording']}@{r['bout'][0]:.0f}s", r["distance_m"],
+                          r["true_distance_m"]))
+    return walks
+
+
+def leave_one_out_k(sets: dict[str, Any], k: float) -> dict[str, Any]:
+    """Weinberg's k fitted by least squares (section 3.1.2) on all walks of known length but
+    one, and scored on that one, for every walk: the distance error a walker would see with a
+    k that never saw their walk. ``S_j`` (Σ of fourth roots) is the estimated distance / k.
+    """
+    walks = _known_distances(sets)
+    if len(walks) < 2:
+        return {"walks": len(walks)}
+    sums = np.array([est / k for _, est, _ in walks])
+    truth = np.array([true for _, _, true in walks])
+    errors_in, errors_out, ks = [], [], []
+    k_all = float(truth @ sums / (sums @ sums))
+    for j in range(len(walks)):
+        others = np.arange(len(walks)) != j
+        k_j = float(truth[others] @ sums[others] / (sums[others] @ sums[others]))
+        ks.append(k_j)
+        errors_out.append(abs(k_j * sums[j] - truth[j]) / truth[j])
+        errors_in.append(abs(k_all * sums[j] - truth[j]) / truth[j])
+    return {"walks": len(walks), "k_all": k_all, "k_min": min(ks), "k_max": max(ks),
+            "mean_abs_distance_error_fitted": float(np.mean(errors_in)),
+            "mean_abs_distance_error_left_out": float(np.mean(errors_out))}
+
+
+def without_detail(report: dict[str, Any]) -> dict[str, Any]:
+    """The report without the per-walk tracks and series (for a compact JSON)."""
+    def strip(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: strip(v) for k, v in value.items() if k != "detail"}
+        if isinstance(value, list):
+            return [strip(v) for v in value]
+        return value
+
+    stripped: dict[str, Any] = strip(report)
+    return stripped
 
 
 def print_report(report: dict[str, Any]) -> None:
@@ -226,5 +289,11 @@ def print_report(report: dict[str, Any]) -> None:
         for kind, label in (("dist", "with disturbance"), ("nodist", "without")):
             print(f"{label:17s} filter {ty[f'{kind}_filter_rmse_deg']:.1f}, compass "
                   f"{ty[f'{kind}_compass_rmse_deg']:.1f}, gyro {ty[f'{kind}_gyro_rmse_deg']:.1f}")
+    loo = report.get("leave_one_out_k", {})
+    if loo.get("walks", 0) >= 2:
+        print(f"\nWeinberg k over {loo['walks']} walks of known length: least squares "
+              f"{loo['k_all']:.3f} (leaving one out: {loo['k_min']:.3f} … {loo['k_max']:.3f}); "
+              f"distance error {100 * loo['mean_abs_distance_error_fitted']:.1f} % fitted, "
+              f"{100 * loo['mean_abs_distance_error_left_out']:.1f} % left out")
     for name in report["missing"]:
         print(f"\n{name}: not found, skipped")

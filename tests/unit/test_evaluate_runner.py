@@ -1,0 +1,73 @@
+"""Pieces of ``pdr evaluate`` that need no real data."""
+
+import json
+import math
+
+import pytest
+
+from pdr.evaluate import runner
+from pdr.evaluate.report import write_report
+
+
+def msft_rows(pairs):
+    return {"msft-indoor-2020": {"rows": [
+        {"walk": f"w{i}", "estimated_distance_m": est, "distance_m": true}
+        for i, (est, true) in enumerate(pairs)]}}
+
+
+def test_leave_one_out_k_recovers_a_consistent_constant():
+    # every walk over-estimated by 10 %: the fitted k is k / 1.1 and errors vanish
+    sets = msft_rows([(11.0, 10.0), (22.0, 20.0), (33.0, 30.0)])
+    loo = runner.leave_one_out_k(sets, 0.5)
+    assert loo["k_all"] == pytest.approx(0.5 / 1.1)
+    assert loo["mean_abs_distance_error_left_out"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_leave_one_out_is_worse_than_fitted_when_walks_disagree():
+    sets = msft_rows([(10.0, 10.0), (10.0, 12.0), (10.0, 8.0), (10.0, 11.0)])
+    loo = runner.leave_one_out_k(sets, 0.5)
+    assert loo["mean_abs_distance_error_left_out"] > loo["mean_abs_distance_error_fitted"]
+    assert loo["k_min"] < loo["k_all"] < loo["k_max"]
+
+
+def test_leave_one_out_needs_two_walks():
+    assert runner.leave_one_out_k(msft_rows([(1.0, 1.0)]), 0.5) == {"walks": 1}
+
+
+def test_mobgap_bouts_without_length_are_left_out():
+    sets = {"mobgap-lowerback": {"rows": [
+        {"recording": "a", "bout": [1.0, 2.0], "distance_m": 3.0, "true_distance_m": math.nan},
+        {"recording": "a", "bout": [5.0, 9.0], "distance_m": 3.0, "true_distance_m": 3.3}]}}
+    assert runner.leave_one_out_k(sets, 0.5) == {"walks": 1}
+
+
+def test_without_detail_drops_tracks():
+    report = {"sets": {"x": {"rows": [{"a": 1, "detail": {"track": [1, 2]}}]}}}
+    assert runner.without_detail(report) == {"sets": {"x": {"rows": [{"a": 1}]}}}
+
+
+def test_report_is_one_self_contained_page(tmp_path):
+    site = tmp_path / "data" / "msft-indoor-2020" / "site1-F1"
+    site.mkdir(parents=True)
+    (site / "floor_info.json").write_text(json.dumps({"map_info": {"width": 10, "height": 5}}))
+    (site / "floor_image.png").write_bytes(b"\x89PNG fake")
+    row = {"walk": "w1", "mean": 1.0, "max_position_error_m": 2.0,
+           "detail": {"track": [[0, 1, 1], [1, 2, 2]], "waypoints": [[0, 1, 1], [1, 3, 2]]}}
+    tyrex = {"walk": "p1", "filter_rmse_deg": 5.0, "compass_rmse_deg": 9.0,
+             "gyro_rmse_deg": 7.0, "detail": {"t": [0.0, 1.0], "truth": [10.0, math.nan],
+                                              "filter": [11.0, 12.0], "compass": [9.0, 8.0],
+                                              "gyro": [10.0, 10.5]}}
+    report = {"preset": "default", "missing": [],
+              "sets": {"msft-indoor-2020": {"rows": [row], "overall_mean": 1.0,
+                                            "overall_p75": 1.0, "overall_max": 2.0},
+                       "tyrex-pocket": {"rows": [tyrex], **{
+                           f"{k}_{s}_rmse_deg": 1.0 for k in ("dist", "nodist")
+                           for s in ("filter", "compass", "gyro")}}}}
+    row.update(distance_m=4.0, estimated_distance_m=4.2, distance_error_rate=0.05,
+               p75=1.0, max_position_error_rate=0.5, end_error_rate=0.1)
+    tyrex.update(scored_steps=2)
+    page = write_report(report, tmp_path / "data", tmp_path / "out")
+    text = page.read_text()
+    assert text.startswith("<!doctype html>") and text.count("data:image/png;base64,") == 1
+    assert text.count('<use href="#floor"') == 1 and "p1: RMSE filter 5.0°" in text
+    assert "http" not in text.replace("http-equiv", "")
