@@ -77,14 +77,19 @@ def _floor(site: Path) -> _Floor:
 
 def _track_figure(row: dict[str, Any], floor: _Floor) -> str:
     """The estimated track and the true waypoints over the floor image (metres, y up)."""
-    width, height = floor.width, floor.height
+    height = floor.height
     track = [(x, height - y) for _, x, y in row["detail"]["track"]]
     truth = [(x, height - y) for _, x, y in row["detail"]["waypoints"]]
-    marks = "".join(f'<circle cx="{x:.2f}" cy="{y:.2f}" r="1.2" fill="{COLOURS["truth"]}"/>'
+    marks = "".join(f'<circle cx="{x:.2f}" cy="{y:.2f}" r="0.6" fill="{COLOURS["truth"]}"/>'
                     for x, y in truth)
-    svg = (f'<svg viewBox="0 0 {width:.1f} {height:.1f}" width="520">'
+    xs = [x for x, _ in track + truth]
+    ys = [y for _, y in track + truth]
+    margin = 8.0  # metres around the walk, so the figure shows the corridors it used
+    left, top = min(xs) - margin, min(ys) - margin
+    span_x, span_y = max(xs) - min(xs) + 2 * margin, max(ys) - min(ys) + 2 * margin
+    svg = (f'<svg viewBox="{left:.1f} {top:.1f} {span_x:.1f} {span_y:.1f}" width="480">'
            f'<use href="#floor" opacity="0.6"/>'
-           f'{_polyline(truth, COLOURS["truth"], 0.6)}{_polyline(track, COLOURS["filter"], 0.6)}'
+           f'{_polyline(truth, COLOURS["truth"], 0.4)}{_polyline(track, COLOURS["filter"], 0.4)}'
            f"{marks}</svg>")
     caption = (f"{html.escape(row['walk'])}: mean waypoint error {row['mean']:.2f} m, max "
                f"{row['max_position_error_m']:.2f} m (black: waypoints, red: track)")
