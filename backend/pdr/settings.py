@@ -263,6 +263,49 @@ class Tracking(_Frozen):
     )
 
 
+class MapMatching(_Frozen):
+    """Particle filter against the map's walls (beyond the thesis; used when a map has walls)."""
+
+    enabled: bool = Field(
+        default=True, description="Match the track to the map's walls when the map has some."
+    )
+    particles: int = Field(default=300, ge=10, le=20000, description="Number of particles.")
+    start_spread_m: float = Field(
+        default=0.5,
+        ge=0.0,
+        le=20.0,
+        description="Spread of the particles around the start position (m).",
+    )
+    heading_offset_deg: float = Field(
+        default=5.0,
+        ge=0.0,
+        le=90.0,
+        description="Spread of each particle's constant heading offset (deg).",
+    )
+    heading_walk_deg: float = Field(
+        default=1.0,
+        ge=0.0,
+        le=30.0,
+        description="Per-step random walk of a particle's heading offset (deg).",
+    )
+    heading_noise_deg: float = Field(
+        default=5.0, ge=0.0, le=60.0, description="Heading noise of each particle's step (deg)."
+    )
+    length_scale_sigma: float = Field(
+        default=0.1,
+        ge=0.0,
+        le=1.0,
+        description="Spread of each particle's step-length scale (fraction).",
+    )
+    length_noise: float = Field(
+        default=0.1,
+        ge=0.0,
+        le=1.0,
+        description="Step-length noise of each particle's step (fraction).",
+    )
+    seed: int = Field(default=1, ge=0, le=2**31 - 1, description="Random seed (runs repeat).")
+
+
 class Settings(_Frozen):
     """Every setting of the pipeline."""
 
@@ -280,6 +323,7 @@ class Settings(_Frozen):
     kalman: Kalman = Kalman()
     gyro: Gyro = Gyro()
     tracking: Tracking = Tracking()
+    map_matching: MapMatching = MapMatching()
 
 
 _THESIS_OVERRIDES: dict[str, Any] = {
@@ -289,6 +333,7 @@ _THESIS_OVERRIDES: dict[str, Any] = {
     "continuity": {"method": "thesis"},
     "disturbance": {"gate": "rate"},
     "gyro": {"yaw": "body_z"},
+    "map_matching": {"enabled": False},
 }
 
 _DEFAULT_OVERRIDES: dict[str, Any] = {"preset": "default"}
@@ -373,9 +418,11 @@ def markdown_table() -> str:
         if not (isinstance(annotation, type) and issubclass(annotation, BaseModel)):
             continue
         for name, field in annotation.model_fields.items():
-            lines.append(f"| `{group_name}.{name}` | {_cell(default[group_name][name])} | "
-                         f"{_cell(thesis[group_name][name])} | {_range(field)} | "
-                         f"{field.description or ''} |")
+            lines.append(
+                f"| `{group_name}.{name}` | {_cell(default[group_name][name])} | "
+                f"{_cell(thesis[group_name][name])} | {_range(field)} | "
+                f"{field.description or ''} |"
+            )
     return "\n".join(lines)
 
 

@@ -32,6 +32,9 @@ def test_competition_waypoints(datasets, default_settings):
     result = runner.evaluate_msft(datasets / "msft-indoor-2020", default_settings)
     assert result["overall_mean"] <= BASELINE["msft_mean_waypoint_error_m_max"]
     assert result["overall_p75"] <= BASELINE["msft_p75_waypoint_error_m_max"]
+    matched = result["map_matched"]["overall_mean"]
+    assert matched <= BASELINE["msft_map_matched_mean_waypoint_error_m_max"]
+    assert matched < result["overall_mean"]
 
 
 def test_pocket_walking_heading(datasets, default_settings):

@@ -40,7 +40,10 @@ def write_report(report: dict[str, Any], datasets: Path, out_dir: Path) -> Path:
         parts.append("<h2>Competition walks on the floor map</h2>")
         floor = _floor(datasets / SITE)
         parts.append(floor.definition)
-        parts += [_track_figure(row, floor) for row in sets["msft-indoor-2020"]["rows"]]
+        matched = {r["walk"]: r for r in
+                   sets["msft-indoor-2020"].get("map_matched", {}).get("rows", [])}
+        parts += [_track_figure(row, floor, matched.get(row["walk"]))
+                  for row in sets["msft-indoor-2020"]["rows"]]
     if "tyrex-pocket" in sets:
         parts.append("<h2>Pocket walks: walking heading</h2>")
         parts += [_heading_figure(row) for row in sets["tyrex-pocket"]["rows"]]
@@ -75,10 +78,13 @@ def _floor(site: Path) -> _Floor:
     return _Floor(width, height, definition)
 
 
-def _track_figure(row: dict[str, Any], floor: _Floor) -> str:
-    """The estimated track and the true waypoints over the floor image (metres, y up)."""
+def _track_figure(row: dict[str, Any], floor: _Floor, matched: dict[str, Any] | None) -> str:
+    """The estimated tracks (dead reckoning, and matched to the walls when there is one) and
+    the true waypoints over the floor image (metres, y up)."""
     height = floor.height
     track = [(x, height - y) for _, x, y in row["detail"]["track"]]
+    snapped = [] if matched is None else [(x, height - y) for _, x, y in
+                                          matched["detail"]["track"]]
     truth = [(x, height - y) for _, x, y in row["detail"]["waypoints"]]
     marks = "".join(f'<circle cx="{x:.2f}" cy="{y:.2f}" r="0.6" fill="{COLOURS["truth"]}"/>'
                     for x, y in truth)
@@ -90,9 +96,13 @@ def _track_figure(row: dict[str, Any], floor: _Floor) -> str:
     svg = (f'<svg viewBox="{left:.1f} {top:.1f} {span_x:.1f} {span_y:.1f}" width="480">'
            f'<use href="#floor" opacity="0.6"/>'
            f'{_polyline(truth, COLOURS["truth"], 0.4)}{_polyline(track, COLOURS["filter"], 0.4)}'
+           f'{_polyline(snapped, COLOURS["gyro"], 0.4) if snapped else ""}'
            f"{marks}</svg>")
     caption = (f"{html.escape(row['walk'])}: mean waypoint error {row['mean']:.2f} m, max "
-               f"{row['max_position_error_m']:.2f} m (black: waypoints, red: track)")
+               f"{row['max_position_error_m']:.2f} m (black: waypoints, red: dead reckoning")
+    if matched is not None:
+        caption += f"; green: matched to the walls, mean {matched['mean']:.2f} m"
+    caption += ")"
     return f"<figure>{svg}<figcaption>{caption}</figcaption></figure>"
 
 

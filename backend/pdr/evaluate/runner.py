@@ -27,7 +27,7 @@ from ..errors import PdrError
 from ..formats import read_recording
 from ..pipeline.analyze import Analysis, analyze
 from ..settings import Settings, with_changes
-from . import groundtruth, metrics
+from . import groundtruth, metrics, sites
 
 #: Site facts the data sets declare (README of ../shared/datasets): the competition site in
 #: Hangzhou had a magnetic declination of about −5° to −6° in 2019; its map is north-up.
@@ -113,12 +113,28 @@ def waypoint_score(result: Analysis, waypoints: np.ndarray) -> tuple[dict[str, A
 
 
 def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
-    """Waypoint errors of the competition walks on the real floor map."""
+    """Waypoint errors of the competition walks, dead reckoning alone and matched to the
+    floor map's walls."""
+    plain = score_msft(folder, settings)
+    matched = score_msft(folder, settings, map_matching=True)
+    plain["map_matched"] = {
+        "rows": [{"walk": r["walk"], "mean": r["mean"], "p75": r["p75"],
+                  "max": r["max_position_error_m"], "detail": r["detail"]}
+                 for r in matched["rows"]],
+        **{k: v for k, v in matched.items() if k.startswith("overall_")}}
+    return plain
+
+
+def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
+               ) -> dict[str, Any]:
+    """Waypoint errors of the competition walks on the real floor map (optionally matched to
+    the map's walls)."""
     site_settings = with_changes(settings, MSFT_SITE)
+    walls = sites.msft_walls(folder / "site1-F1") if map_matching else None
     rows, all_errors = [], []
     for path in sorted((folder / "site1-F1" / "path_data_files").glob("*.txt")):
         waypoints = groundtruth.msft_waypoints(path)
-        result, seconds = _timed(path, site_settings,
+        result, seconds = _timed(path, site_settings, walls=walls,
                                  start=(float(waypoints[0, 1]), float(waypoints[0, 2])))
         row, errors = waypoint_score(result, waypoints)
         detail = {"track": [[s.t, s.x, s.y] for s in result.steps],
@@ -279,6 +295,10 @@ def print_report(report: dict[str, Any]) -> None:
                   f" {100 * r['end_error_rate']:4.1f}%")
         print(f"waypoint error: mean {ms['overall_mean']:.2f} m, 75th percentile "
               f"{ms['overall_p75']:.2f} m, max {ms['overall_max']:.2f} m")
+        mm = ms.get("map_matched")
+        if mm:
+            print(f"matched to the map's walls: mean {mm['overall_mean']:.2f} m, 75th "
+                  f"percentile {mm['overall_p75']:.2f} m, max {mm['overall_max']:.2f} m")
     if "tyrex-pocket" in sets:
         ty = sets["tyrex-pocket"]
         print("\nTyrex pocket walks (walking heading vs optical track, RMSE after offset, deg)")

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import PipelineError
-from ..samples import Recording
+from ..samples import FloatArray, Recording
 from ..settings import Settings
 from .mounting import mounting_matrix
 from .step_detection import Candidate
@@ -38,21 +38,23 @@ class Analysis:
 
 def make_tracker(recording: Recording, settings: Settings, *,
                  start: tuple[float, float] = (0.0, 0.0),
-                 heading_deg: float | None = None) -> Tracker:
-    """A tracker set up for ``recording``'s sensors, rate and declared mounting."""
+                 heading_deg: float | None = None, walls: FloatArray | None = None) -> Tracker:
+    """A tracker set up for ``recording``'s sensors, rate and declared mounting; ``walls``
+    (rows ``x0, y0, x1, y1`` in map metres) turn on map matching."""
     if len(recording) < 2:
         raise PipelineError("the recording has fewer than two samples")
     declared = recording.meta.get("mounting")
     matrix = mounting_matrix(settings.mounting, declared if isinstance(declared, str) else None)
     return Tracker(settings, recording.sample_rate_hz, matrix,
                    has_gyro=recording.gyro is not None, has_mag=recording.mag is not None,
-                   start=start, heading_deg=heading_deg)
+                   start=start, heading_deg=heading_deg, walls=walls)
 
 
 def analyze(recording: Recording, settings: Settings, *, start: tuple[float, float] = (0.0, 0.0),
-            heading_deg: float | None = None) -> Analysis:
-    """Run the pipeline over a whole recording."""
-    tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg)
+            heading_deg: float | None = None, walls: FloatArray | None = None) -> Analysis:
+    """Run the pipeline over a whole recording (matched to ``walls`` when given)."""
+    tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg,
+                           walls=walls)
     events = tracker.feed(recording.t, recording.acc, recording.gyro, recording.mag)
     events += tracker.finish()
     steps = [e for e in events if isinstance(e, StepEvent)]

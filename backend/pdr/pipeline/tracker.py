@@ -21,6 +21,7 @@ from .buffer import SampleBuffer
 from .filters import Integrator
 from .gravity import GravityEstimate, unit_up
 from .kalman import HeadingFilter
+from .map_matching import MapMatcher
 from .mounting import rates_to_body, to_body
 from .smoothing import VerticalSignal
 from .step_detection import SIGNAL, TIME, Candidate, Segment, StepDetector
@@ -36,6 +37,8 @@ class StepEvent:
     t_start: float
     x: float
     y: float
+    dr_x: float
+    dr_y: float
     length_m: float
     heading_deg: float
     compass_deg: float | None
@@ -152,9 +155,12 @@ class _StepStage:
     """Per-step math: length, heading continuity, detectors, Kalman filter, position."""
 
     def __init__(self, settings: Settings, start: tuple[float, float],
-                 heading_deg: float | None, has_gyro: bool, has_mag: bool) -> None:
+                 heading_deg: float | None, has_gyro: bool, has_mag: bool,
+                 walls: FloatArray | None) -> None:
         self._s = settings
         self._x, self._y = start
+        self._matcher = MapMatcher(settings.map_matching, walls, start) \
+            if walls is not None and len(walls) and settings.map_matching.enabled else None
         self._given = None if heading_deg is None else math.radians(heading_deg)
         self._has_gyro, self._has_mag = has_gyro, has_mag
         self._between = continuity.BetweenSteps(settings.continuity)
@@ -189,13 +195,16 @@ class _StepStage:
         verdict = disturbance.judge(rate_diff or 0.0, deviation or 0.0, s.disturbance)
         compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
         self._x, self._y = tracking.advance(self._x, self._y, length, heading_filter.x)
+        x, y = (self._x, self._y) if self._matcher is None else \
+            self._matcher.step(length, heading_filter.x)
         events: list[Event] = []
         if verdict.disturbed != self._disturbed:
             self._disturbed = verdict.disturbed
             events.append(DisturbanceEvent(seg.t_end, self.count, verdict.disturbed,
                                            verdict.level))
         events.insert(0, StepEvent(
-            index=self.count, t=seg.t_end, t_start=seg.t_start, x=self._x, y=self._y,
+            index=self.count, t=seg.t_end, t_start=seg.t_start, x=x, y=y, dr_x=self._x,
+            dr_y=self._y,
             length_m=length, heading_deg=math.degrees(heading_filter.x),
             compass_deg=None if compass_map is None else math.degrees(compass_map),
             gyro_deg=math.degrees(self._gyro_only(gyro)) if self._has_gyro else None,
@@ -285,13 +294,14 @@ class Tracker:
 
     def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray, *,
                  has_gyro: bool, has_mag: bool, start: tuple[float, float] = (0.0, 0.0),
-                 heading_deg: float | None = None, heading_interval_s: float = 0.1) -> None:
+                 heading_deg: float | None = None, heading_interval_s: float = 0.1,
+                 walls: FloatArray | None = None) -> None:
         if not rate_hz > 0 or not math.isfinite(rate_hz):
             raise PipelineError(f"sample rate must be a positive number, not {rate_hz}")
         self.settings = settings
         self.has_gyro, self.has_mag = has_gyro, has_mag
         self._samples = _SampleStage(settings, rate_hz, mounting)
-        self._steps = _StepStage(settings, start, heading_deg, has_gyro, has_mag)
+        self._steps = _StepStage(settings, start, heading_deg, has_gyro, has_mag, walls)
         self._buffer = SampleBuffer()
         self._detector = StepDetector(settings.steps)
         self._last_t = -math.inf

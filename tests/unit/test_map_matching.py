@@ -1,0 +1,72 @@
+"""Map matching: moves that cross walls die; the track stays in the corridor."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from pdr import settings
+from pdr.pipeline.analyze import analyze, make_tracker
+from pdr.pipeline.map_matching import MapMatcher, crosses
+from pdr.pipeline.tracker import StepEvent
+from pdr.settings import MapMatching
+from pdr.synthetic import walk
+
+WALL = np.array([[1.0, -1.0, 1.0, 1.0]])  # a wall on x = 1 from y = -1 to 1
+
+
+def test_a_move_through_a_wall_crosses_it():
+    x0, y0 = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 2.0])
+    x1, y1 = np.array([2.0, 0.5, 2.0]), np.array([0.0, 0.0, 2.0])
+    assert crosses(x0, y0, x1, y1, WALL).tolist() == [True, False, False]
+
+
+def test_no_walls_nothing_crosses():
+    assert not crosses(np.zeros(2), np.zeros(2), np.ones(2), np.ones(2), np.empty((0, 4))).any()
+
+
+def corridor(length=60.0, half_width=1.0):
+    """Two long walls along y, at x = ±half_width."""
+    return np.array([[-half_width, -1.0, -half_width, length],
+                     [half_width, -1.0, half_width, length]])
+
+
+def test_the_matched_track_stays_between_the_walls():
+    matcher = MapMatcher(MapMatching(), corridor(), (0.0, 0.0))
+    positions = [matcher.step(0.7, math.radians(8.0)) for _ in range(60)]  # drifts right
+    assert all(abs(x) < 1.0 for x, _ in positions)
+    assert positions[-1][1] == pytest.approx(60 * 0.7 * math.cos(math.radians(8.0)), rel=0.15)
+
+
+def test_a_dead_end_does_not_stop_the_track():
+    matcher = MapMatcher(MapMatching(), np.array([[-5.0, 2.0, 5.0, 2.0]]), (0.0, 0.0))
+    ys = [matcher.step(0.7, 0.0)[1] for _ in range(10)]
+    assert ys[-1] > 2.0  # every particle had to cross: the step is taken without walls
+
+
+def test_matching_is_reproducible_and_live_equals_batch():
+    rec = walk(duration_s=40.0, turn_rate_dps=0.0, noise=0.2).recording
+    rec = dataclasses.replace(rec, meta={**rec.meta})
+    s = settings.with_changes(settings.preset("default"), {"tracking": {}})
+    walls = corridor(length=100.0)
+    batch = analyze(rec, s, heading_deg=5.0, walls=walls).steps
+    again = analyze(rec, s, heading_deg=5.0, walls=walls).steps
+    assert [(a.x, a.y) for a in batch] == [(b.x, b.y) for b in again]
+    tracker = make_tracker(rec, s, heading_deg=5.0, walls=walls)
+    live = []
+    for begin in range(0, len(rec), 9):
+        sl = slice(begin, begin + 9)
+        live += tracker.feed(rec.t[sl], rec.acc[sl], rec.gyro[sl], rec.mag[sl])
+    live = [e for e in live + tracker.finish() if isinstance(e, StepEvent)]
+    assert len(live) == len(batch)
+    for a, b in zip(batch, live, strict=True):
+        assert (a.x, a.y) == pytest.approx((b.x, b.y), abs=1e-9)
+    # dead reckoning walks out of the corridor, the matched track does not
+    assert max(abs(st.dr_x) for st in batch) > 1.0 > max(abs(st.x) for st in batch)
+
+
+def test_thesis_preset_does_not_match():
+    rec = walk(duration_s=20.0).recording
+    steps = analyze(rec, settings.preset("thesis"), heading_deg=30.0, walls=corridor()).steps
+    assert all(st.x == st.dr_x and st.y == st.dr_y for st in steps)
