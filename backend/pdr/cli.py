@@ -47,23 +47,51 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .pipeline.analyze import analyze, to_json
 
     recording = read_recording(args.path, args.format)
+    used = _load_settings(args)
     waypoints = _declared_waypoints(recording.meta)
-    start = args.start
+    start, heading = args.start, args.heading
     if start is None and waypoints is not None:
         start = (float(waypoints[0, 1]), float(waypoints[0, 2]))
-    result = analyze(recording, _load_settings(args), start=start or (0.0, 0.0),
-                     heading_deg=args.heading)
+    truth = _simulated_truth(args)
+    if truth is not None:
+        from .simulate.score import site_settings, start_of
+
+        used = settings_mod.with_changes(used, site_settings(truth))
+        true_start, true_heading = start_of(truth)
+        start = start or true_start
+        heading = true_heading if heading is None else heading
+    result = analyze(recording, used, start=start or (0.0, 0.0), heading_deg=heading)
     data = to_json(result)
     if waypoints is not None and len(waypoints) >= 2:
         from .evaluate.runner import waypoint_score
 
         data["table_4_2"], _ = waypoint_score(result, waypoints)
+    if truth is not None:
+        from .simulate.score import score, score_json, score_lines
+
+        verdict = score(result, truth)
+        data["truth"] = score_json(verdict)
+        data["truth_lines"] = score_lines(verdict)
     if args.json:
         json.dump(data, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         _print_summary(data)
     return 0
+
+
+def _simulated_truth(args: argparse.Namespace) -> Any:
+    """The ground truth of a simulated walk: ``--truth FILE``, or ``<stem>.truth.json``."""
+    if args.no_truth:
+        return None
+    from .simulate.truth import load_truth, truth_path
+
+    path = Path(args.truth) if args.truth else truth_path(args.path)
+    if not path.is_file():
+        if args.truth:
+            raise PdrError(f"{path}: no such ground-truth file")
+        return None
+    return load_truth(path)
 
 
 def _declared_waypoints(meta: dict[str, Any]) -> Any:
@@ -88,6 +116,8 @@ def _print_summary(data: dict[str, Any]) -> None:
     levels = summ["levels"]
     print(f"disturbed  {summ['disturbed_steps']} steps gated; m2 levels low {levels['low']}, "
           f"medium {levels['medium']}, high {levels['high']}")
+    for line in data.get("truth_lines", []):
+        print(line)
     row = data.get("table_4_2")
     if row:
         print(f"truth      {row['waypoints']} waypoints: distance {row['distance_m']:.1f} m, "
@@ -179,6 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
     p.add_argument("--start", type=_parse_xy, help="start position X,Y in metres")
     p.add_argument("--heading", type=float, help="initial heading, degrees clockwise from +y")
+    p.add_argument("--truth", help="ground-truth JSON of a simulated walk (default: "
+                   "<recording stem>.truth.json beside the recording, if there is one)")
+    p.add_argument("--no-truth", action="store_true", help="ignore any ground truth")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_analyze)
 
@@ -205,6 +238,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default")
     p.add_argument("--markdown", action="store_true", help="the table of every setting")
     p.set_defaults(func=cmd_settings)
+
+    from .inemo.cli import add_parser as add_emulate
+    from .simulate.cli import add_parser as add_simulate
+
+    add_simulate(sub)
+    add_emulate(sub)
 
     p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
     p.add_argument("--hours", type=float, default=1.0)

@@ -17,6 +17,7 @@ FIXTURES = {
     "mobgap-csv": DATA / "mobgap" / "HA_999_TimeMeasure1_Test5_Trial1_lowerback_imu.csv",
     "tyrex-dir": DATA / "tyrex" / "Test_Nexus5_Dist_BackPocket",
     "pdr-csv": DATA / "pdr" / "walk.csv",
+    "inemo-log": DATA.parent / "inemo" / "iNemo_02092014_061806.tsv",
 }
 
 

@@ -23,6 +23,7 @@ CASES = {
                    None),
     "tyrex-dir": (DATA / "tyrex" / "Test_Nexus5_Dist_BackPocket", "accelerometer.txt"),
     "pdr-csv": (DATA / "pdr" / "walk.csv", None),
+    "inemo-log": (DATA.parent / "inemo" / "iNemo_02092014_061806.tsv", None),
 }
 TYREX_MEMBERS = ("accelerometer.txt", "gyroscope.txt", "magnetometer-calibrated.txt",
                  "timeAlignment.txt", "record.properties")

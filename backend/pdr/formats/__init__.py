@@ -33,6 +33,7 @@ _FORMAT_MODULES: tuple[str, ...] = (
     "msft_txt",
     "oxford_csv",
     "tyrex_dir",
+    "inemo_log",
 )
 
 

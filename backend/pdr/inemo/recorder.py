@@ -1,0 +1,187 @@
+"""Writing iNEMO Suite GUI logs (formats §2): the row format and the append-only live writer.
+
+The file is what :mod:`pdr.formats.inemo_log` reads by default: one header line naming the
+columns (:func:`~pdr.inemo.logcolumns.write_columns`, e.g. ``Time[ms],AccX[mg],...``), then
+comma-separated rows of time in ms, acceleration in mg, angular rate in dps, magnetic field
+in mGauss, pressure in 0.1 mbar, temperature in 0.1 °C; ``\\n`` line ends.
+
+Numbers: time with 15 significant digits, sensor values with 12. A value that was an
+integer in board units (everything a calibrated board sends) is written as that integer,
+so reading it back gives bit-identical SI values (:mod:`.units` multiplies by the same
+factor both ways).
+
+:class:`InemoLogWriter` records a live session as it arrives: the file is opened for
+appending only, complete lines are handed to the operating system in one ``write`` at most
+every ``flush_interval_s`` (0.5 s by default; so a crash of the process or an unplug loses
+at most that, and lines are never cut by the program itself). With ``fsync=True`` each flush
+also reaches the disk (surviving a power cut), at a cost a thousand boards may not afford.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Sequence
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from ..samples import FloatArray
+from ..sources.base import SampleBatch
+from . import units
+from .errors import DeviceError
+from .logcolumns import write_columns
+from .output_mode import OutputMode, Sensor
+
+#: Roles in the order columns are written (formats §2).
+ROLE_ORDER = ("time", "acc", "gyro", "mag", "pressure", "temperature")
+#: SI -> written unit, per role.
+WRITE_SCALES: dict[str, units.Scale] = {
+    "acc": units.ACC_MG, "gyro": units.GYRO_DPS, "mag": units.MAG_MGAUSS,
+    "pressure": units.PRESSURE_DECI_MBAR, "temperature": units.TEMPERATURE_DECI_C,
+}
+#: Batch channel names of pressure and temperature (SI), see :class:`SampleBatch`.
+CHANNELS = {"pressure": "pressure_pa", "temperature": "temperature_c"}
+TIME_FORMAT, VALUE_FORMAT = "%.15g", "%.12g"
+
+
+def header_line(roles: Sequence[str]) -> str:
+    """The header line (with its line end) for the given roles, time first."""
+    return ",".join(write_columns(tuple(roles))) + "\n"
+
+
+def format_rows(t: FloatArray, sensors: dict[str, FloatArray]) -> str:
+    """Rows for ``t`` (s) and SI arrays per role (in :data:`ROLE_ORDER`), each line ended."""
+    blocks = [np.asarray(t, dtype=np.float64).reshape(-1, 1) / units.MILLISECOND]
+    for role in ROLE_ORDER[1:]:
+        if role in sensors:
+            values = WRITE_SCALES[role].from_si(sensors[role])
+            blocks.append(values.reshape(len(t), -1))
+    table = np.hstack(blocks)
+    fmt = ",".join([TIME_FORMAT] + [VALUE_FORMAT] * (table.shape[1] - 1)) + "\n"
+    return "".join(fmt % tuple(row) for row in table.tolist())
+
+
+def roles_for(mode: OutputMode) -> tuple[str, ...]:
+    """The sensor columns a log of this output mode holds (raw pressure and temperature
+    have no documented scale, so they are left out in raw mode; see :mod:`.units`)."""
+    bits = {"acc": Sensor.ACC, "gyro": Sensor.GYRO, "mag": Sensor.MAG,
+            "pressure": Sensor.PRESSURE, "temperature": Sensor.TEMPERATURE}
+    return tuple(role for role in ROLE_ORDER[1:] if bits[role] in mode.sensors
+                 and not (mode.raw and role in CHANNELS))
+
+
+def log_file_name(when: datetime, prefix: str = "iNemo") -> str:
+    """The GUI's naming (formats §2): ``iNemo_DDMMYYYY_HHMMSS.tsv``."""
+    return f"{prefix}_{when:%d%m%Y_%H%M%S}.tsv"
+
+
+class InemoLogWriter:
+    """Append samples to a GUI log as they arrive; flushed at least every ``flush_interval_s``.
+
+    ``roles`` are the sensors written after the time column (acc first, always).
+    """
+
+    def __init__(self, path: str | Path, roles: Sequence[str] = ROLE_ORDER[1:], *,
+                 flush_interval_s: float = 0.5, fsync: bool = False,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        unknown = [r for r in roles if r not in WRITE_SCALES]
+        if unknown or not roles or roles[0] != "acc":
+            raise DeviceError(f"a log needs the accelerometer first and known sensors, not "
+                              f"{list(roles)}")
+        self.path = Path(path)
+        self.roles = tuple(roles)
+        self._interval, self._fsync, self._clock = flush_interval_s, fsync, clock
+        self._pending: list[str] = []
+        self._last_flush = clock()
+        self.samples_written = 0
+        self._fd = self._open()
+
+    @classmethod
+    def create(cls, folder: str | Path, roles: Sequence[str] = ROLE_ORDER[1:], *,
+               when: datetime | None = None, **options: object) -> InemoLogWriter:
+        """A new log in ``folder`` (created when missing) named as the GUI names them."""
+        target = Path(folder)
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise DeviceError(f"cannot create the recordings folder {target} "
+                              f"({exc.strerror or exc})") from None
+        name = log_file_name(when or datetime.now())
+        path, n = target / name, 2
+        while path.exists():
+            path, n = target / f"{Path(name).stem}_{n}.tsv", n + 1
+        return cls(path, roles, **options)  # type: ignore[arg-type]
+
+    def _open(self) -> int:
+        try:
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            if os.fstat(fd).st_size == 0:
+                os.write(fd, header_line(("time", *self.roles)).encode("ascii"))
+        except OSError as exc:
+            raise DeviceError(f"cannot open the log {self.path} for appending "
+                              f"({exc.strerror or exc})") from None
+        return fd
+
+    @property
+    def closed(self) -> bool:
+        return self._fd < 0
+
+    def append(self, batch: SampleBatch) -> None:
+        """Queue a batch's rows; flushes when the last flush is ``flush_interval_s`` old."""
+        if self.closed:
+            raise DeviceError(f"the log {self.path} is closed")
+        if len(batch):
+            self._pending.append(format_rows(batch.t, self._sensors(batch)))
+            self.samples_written += len(batch)
+        self.tick()
+
+    def tick(self) -> None:
+        """Flush if the last flush is older than the interval (call it when idle, too)."""
+        if self._clock() - self._last_flush >= self._interval:
+            self.flush()
+
+    def flush(self) -> None:
+        """Hand every queued complete line to the operating system in one write."""
+        self._last_flush = self._clock()
+        if not self._pending or self.closed:
+            return
+        data = "".join(self._pending).encode("ascii")
+        self._pending.clear()
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(self._fd, view):]
+            if self._fsync:
+                os.fsync(self._fd)
+        except OSError as exc:
+            raise DeviceError(f"cannot write the log {self.path} ({exc.strerror or exc})") \
+                from None
+
+    def close(self) -> None:
+        """Flush and close (idempotent)."""
+        if self.closed:
+            return
+        try:
+            self.flush()
+        finally:
+            os.close(self._fd)
+            self._fd = -1
+
+    def __enter__(self) -> InemoLogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _sensors(self, batch: SampleBatch) -> dict[str, FloatArray]:
+        out: dict[str, FloatArray] = {}
+        for role in self.roles:
+            values = batch.channels.get(CHANNELS[role]) if role in CHANNELS else \
+                getattr(batch, role)
+            if values is None:
+                raise DeviceError(f"the log {self.path.name} has {role} columns but a batch "
+                                  "carries no such samples")
+            out[role] = values
+        return out
