@@ -1,0 +1,89 @@
+"""Writing a simulated walk: the recording in a format the project reads, and its truth.
+
+The preferred format is the iNEMO GUI log (what the board's own software saves), written
+by ``pdr.formats.inemo_log.write_inemo_log`` when that writer is installed; otherwise the
+project's ``pdr-csv``. For ``pdr-csv`` the values are rounded to 1e-6 (m/s², rad/s) and
+1e-3 µT, far below the iNEMO's own steps (1 mg, 1 °/s, 0.1 µT), which keeps the files
+small. The ground truth goes beside the recording as ``<stem>.truth.json``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import PdrError
+from ..formats import write_pdr_csv
+from ..samples import Recording
+from .truth import GroundTruth, save_truth, truth_path
+
+INEMO_LOG = "inemo-log"
+PDR_CSV = "pdr-csv"
+#: File name suffix of each format.
+SUFFIXES = {INEMO_LOG: ".txt", PDR_CSV: ".csv"}
+
+
+class WriteError(PdrError):
+    """A recording could not be written in the asked format."""
+
+
+def _inemo_writer() -> Callable[[Recording, Path], Any] | None:
+    """``write_inemo_log`` when the iNEMO log format is installed, else None."""
+    try:
+        module = importlib.import_module("pdr.formats.inemo_log")
+    except ImportError:
+        return None
+    writer = getattr(module, "write_inemo_log", None)
+    return writer if callable(writer) else None
+
+
+def available_formats() -> tuple[str, ...]:
+    """Formats the simulator can write here, preferred first."""
+    return (INEMO_LOG, PDR_CSV) if _inemo_writer() else (PDR_CSV,)
+
+
+def default_format() -> str:
+    return available_formats()[0]
+
+
+def _compact(recording: Recording) -> Recording:
+    """Values rounded for a compact CSV (see the module docstring)."""
+    def rounded(values: np.ndarray | None, digits: int) -> np.ndarray | None:
+        return None if values is None else np.round(values, digits)
+
+    return replace(recording, t=np.round(recording.t, 6), acc=np.round(recording.acc, 6),
+                   gyro=rounded(recording.gyro, 6), mag=rounded(recording.mag, 3))
+
+
+def write_recording(recording: Recording, path: str | Path, fmt: str) -> None:
+    """Write ``recording`` to ``path`` in ``fmt`` (one of :func:`available_formats`)."""
+    target = Path(path)
+    if fmt == INEMO_LOG:
+        writer = _inemo_writer()
+        if writer is None:
+            raise WriteError("the iNEMO log writer (pdr.formats.inemo_log) is not installed; "
+                             f"use --format {PDR_CSV}")
+        writer(recording, target)
+    elif fmt == PDR_CSV:
+        write_pdr_csv(_compact(recording), target)
+    else:
+        raise WriteError(f"cannot write format {fmt!r}; choose one of "
+                         f"{', '.join(available_formats())}")
+
+
+def write_walk(recording: Recording, truth: GroundTruth, path: str | Path,
+               fmt: str | None = None) -> tuple[Path, Path, GroundTruth]:
+    """Write the recording and its ground truth; returns both paths and the truth written."""
+    chosen = fmt or default_format()
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    write_recording(recording, target, chosen)
+    written = truth.model_copy(update={"recording": target.name, "recording_format": chosen})
+    truth_file = truth_path(target)
+    save_truth(written, truth_file)
+    return target, truth_file, written
