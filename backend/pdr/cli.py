@@ -60,7 +60,15 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         true_start, true_heading = start_of(truth)
         start = start or true_start
         heading = true_heading if heading is None else heading
-    result = analyze(recording, used, start=start or (0.0, 0.0), heading_deg=heading)
+    walls = None
+    if args.map:
+        from .maps import load_map, site_settings as map_site, wall_segments
+
+        floor = load_map(args.map)
+        used = settings_mod.with_changes(used, map_site(floor))
+        walls = wall_segments(floor)
+    result = analyze(recording, used, start=start or (0.0, 0.0), heading_deg=heading,
+                     walls=walls)
     data = to_json(result)
     if waypoints is not None and len(waypoints) >= 2:
         from .evaluate.runner import waypoint_score
@@ -209,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
     p.add_argument("--start", type=_parse_xy, help="start position X,Y in metres")
     p.add_argument("--heading", type=float, help="initial heading, degrees clockwise from +y")
+    p.add_argument("--map", help="map JSON (pdr-map): its north and declination, and its walls "
+                   "for map matching")
     p.add_argument("--truth", help="ground-truth JSON of a simulated walk (default: "
                    "<recording stem>.truth.json beside the recording, if there is one)")
     p.add_argument("--no-truth", action="store_true", help="ignore any ground truth")

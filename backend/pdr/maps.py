@@ -29,9 +29,11 @@ from itertools import pairwise
 from pathlib import Path
 from typing import Annotated, Final, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import PdrError
+from .samples import FloatArray
 
 #: The value of the ``format`` key of every map file.
 FORMAT: Final = "pdr-map"
@@ -324,3 +326,17 @@ def to_json(map_: Map) -> str:
     text = _PAIR.sub(r"[\1, \2]", text)
     text = _POINTS.sub(lambda m: "[" + re.sub(r",\s+", ", ", m.group(1)) + "]", text)
     return text + "\n"
+
+
+def wall_segments(map_: Map) -> FloatArray:
+    """Every wall as straight segments, rows ``x0, y0, x1, y1`` in metres (for map matching)."""
+    rows = [(a[0], a[1], b[0], b[1]) for wall in map_.walls
+            for a, b in pairwise(wall.points)]
+    segments: FloatArray = np.array(rows, dtype=float).reshape(-1, 4)
+    return segments
+
+
+def site_settings(map_: Map) -> dict[str, object]:
+    """What the map declares for the pipeline: its north and the site's declination."""
+    return {"tracking": {"north_deg": map_.north_deg},
+            "compass": {"declination_deg": map_.declination_deg}}

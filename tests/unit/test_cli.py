@@ -140,3 +140,17 @@ def test_a_recording_with_waypoints_gets_a_table_4_2_row(tmp_path, capsys):
     assert 0.0 < row["max_position_error_m"] < 0.3 * row["distance_m"]
     assert data["steps"][0]["x"] == pytest.approx(10.0, abs=0.5)
     assert np.isfinite(row["mean"])
+
+
+def test_a_demo_walk_is_scored_against_its_truth_and_the_map_helps(capsys):
+    walk_ = str(ROOT / "recordings" / "exp1-building-b.txt")
+    profile = str(ROOT / "recordings" / "profiles" / "man-waist.json")
+    assert main(["analyze", walk_, "--settings", profile, "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert main(["analyze", walk_, "--settings", profile, "--json", "--map",
+                 str(ROOT / "maps" / "ascom-campus.json")]) == 0
+    matched = json.loads(capsys.readouterr().out)
+    row, matched_row = plain["truth"]["table_4_2"], matched["truth"]["table_4_2"]
+    assert row["distance_error_rate"] < 0.03
+    assert matched_row["max_position_error_m"] < row["max_position_error_m"]
+    assert matched["settings"]["map_matching"]["enabled"]
