@@ -62,7 +62,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         heading = true_heading if heading is None else heading
     walls = None
     if args.map:
-        from .maps import load_map, site_settings as map_site, wall_segments
+        from .maps import load_map, wall_segments
+        from .maps import site_settings as map_site
 
         floor = load_map(args.map)
         used = settings_mod.with_changes(used, map_site(floor))
