@@ -63,6 +63,19 @@ def test_heading_series_streaming_equals_batch(sizes):
         assert np.allclose(getattr(live, name), getattr(batch, name), rtol=0, atol=1e-9)
 
 
+def test_signal_series_streaming_equals_batch():
+    from pdr.pipeline.tracker import SignalSeries
+
+    rec = walk(duration_s=20.0, noise=0.3, seed=5).recording
+    batch = analyze(rec, settings.preset("default")).signal
+    parts = [e for e in stream_events(rec, "default", [3, 40, 7]) if isinstance(e, SignalSeries)]
+    assert [v for p in parts for v in p.t] == batch.t and len(batch.t) == len(rec)  # 50 Hz
+    live = [v for p in parts for v in p.vertical_acc]
+    assert np.allclose(live, batch.vertical_acc, rtol=0, atol=1e-9)
+    # the detector's signal swings around zero at the gait's amplitude
+    assert -5 < min(batch.vertical_acc) < -1 and 1 < max(batch.vertical_acc) < 5
+
+
 def test_heading_series_follows_the_turn_at_ten_hertz():
     w = walk(duration_s=30.0, turn_rate_dps=6.0, noise=0.0)
     series = analyze(w.recording, settings.preset("default")).headings

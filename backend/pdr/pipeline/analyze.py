@@ -15,7 +15,7 @@ from ..samples import FloatArray, Recording
 from ..settings import Settings
 from .mounting import mounting_matrix
 from .step_detection import Candidate
-from .tracker import DisturbanceEvent, HeadingSeries, StepEvent, Tracker
+from .tracker import DisturbanceEvent, HeadingSeries, SignalSeries, StepEvent, Tracker
 
 
 @dataclass(frozen=True)
@@ -28,6 +28,7 @@ class Analysis:
     disturbances: list[DisturbanceEvent]
     candidates: list[Candidate]
     headings: HeadingSeries
+    signal: SignalSeries
     start: tuple[float, float]
     notes: tuple[str, ...]
 
@@ -61,7 +62,11 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
     disturbances = [e for e in events if isinstance(e, DisturbanceEvent)]
     headings = join_headings([e for e in events if isinstance(e, HeadingSeries)],
                              recording.gyro is not None, recording.mag is not None)
-    return Analysis(recording, settings, steps, disturbances, tracker.candidates, headings, start,
+    signals = [e for e in events if isinstance(e, SignalSeries)]
+    signal = SignalSeries([v for p in signals for v in p.t],
+                          [v for p in signals for v in p.vertical_acc])
+    return Analysis(recording, settings, steps, disturbances, tracker.candidates, headings,
+                    signal, start,
                     _notes(recording, settings, heading_deg, tracker.dropped_samples))
 
 
@@ -145,6 +150,8 @@ def to_json(analysis: Analysis) -> dict[str, Any]:
         "steps": [step_json(s) for s in analysis.steps],
         "candidates": [{"t": c.t, "verdict": c.verdict, "value": c.value}
                        for c in analysis.candidates],
+        "start": list(analysis.start),
+        "signals": {"t": analysis.signal.t, "vertical_acc": analysis.signal.vertical_acc},
         "headings": {"t": analysis.headings.t, "heading_deg": analysis.headings.heading_deg,
                      "compass_deg": analysis.headings.compass_deg,
                      "gyro_deg": analysis.headings.gyro_deg},

@@ -85,7 +85,40 @@ class HeadingSeries:
     type: str = field(default="heading", init=False)
 
 
-Event = StepEvent | DisturbanceEvent | HeadingSeries
+@dataclass(frozen=True)
+class SignalSeries:
+    """The smoothed, offset-free vertical acceleration (m/s²) the step detector saw,
+    decimated for plotting."""
+
+    t: list[float]
+    vertical_acc: list[float]
+
+    type: str = field(default="signal", init=False)
+
+
+Event = StepEvent | DisturbanceEvent | HeadingSeries | SignalSeries
+
+
+class _Decimator:
+    """Picks the first sample of each ``interval_s`` bin, counted from the first sample ever,
+    so any chunking picks the same samples."""
+
+    def __init__(self, interval_s: float) -> None:
+        self._interval = interval_s
+        self._t0: float | None = None
+        self._last_bin = -1
+
+    def pick(self, t: FloatArray) -> np.ndarray:
+        """Indices into ``t`` (the new samples, in order) that start a bin."""
+        if len(t) == 0 or self._interval <= 0:
+            return np.empty(0, dtype=np.intp)
+        if self._t0 is None:
+            self._t0 = float(t[0])
+        # a hair over the bin edge, so that samples on a regular grid never fall a bin short
+        bins = np.floor((t - self._t0) / self._interval + 1e-6).astype(np.int64)
+        previous = np.concatenate(([self._last_bin], bins[:-1]))
+        self._last_bin = int(bins[-1])
+        return np.flatnonzero(bins != previous)
 
 
 @dataclass(frozen=True)
@@ -295,7 +328,7 @@ class Tracker:
     def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray, *,
                  has_gyro: bool, has_mag: bool, start: tuple[float, float] = (0.0, 0.0),
                  heading_deg: float | None = None, heading_interval_s: float = 0.1,
-                 walls: FloatArray | None = None) -> None:
+                 signal_interval_s: float = 0.02, walls: FloatArray | None = None) -> None:
         if not rate_hz > 0 or not math.isfinite(rate_hz):
             raise PipelineError(f"sample rate must be a positive number, not {rate_hz}")
         self.settings = settings
@@ -307,9 +340,8 @@ class Tracker:
         self._last_t = -math.inf
         self.candidates: list[Candidate] = []
         self.dropped_samples = 0
-        self._heading_interval = heading_interval_s
-        self._t0: float | None = None
-        self._last_bin = -1
+        self._heading_picks = _Decimator(heading_interval_s)
+        self._signal_picks = _Decimator(signal_interval_s)
         self._state: _HeadingState | None = None
 
     def feed(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None = None,
@@ -343,6 +375,9 @@ class Tracker:
         series = self._heading_series(first_new)
         if series is not None:
             events.append(series)
+        signal = self._signal_series(first_new)
+        if signal is not None:
+            events.append(signal)
         self._buffer.drop_before(self._detector.keep_from)
         return events
 
@@ -353,16 +388,8 @@ class Tracker:
         chunking has processed by then, so live and batch series agree.
         """
         states, self._steps.states = self._steps.states, []
-        end = self._buffer.end
-        if first_new >= end or self._heading_interval <= 0:
-            return None
-        t = self._buffer.get(TIME, first_new, end)
-        if self._t0 is None:
-            self._t0 = float(t[0])
-        bins = np.floor((t - self._t0) / self._heading_interval).astype(np.int64)
-        previous = np.concatenate(([self._last_bin], bins[:-1]))
-        picked = np.flatnonzero(bins != previous)
-        self._last_bin = int(bins[-1])
+        t = self._buffer.get(TIME, first_new, self._buffer.end)
+        picked = self._heading_picks.pick(t)
         ends = np.array([st.t_end for st in states])
         which = np.searchsorted(ends, t[picked], side="left")  # 0: the state before the chunk
         known = [self._state, *states]
@@ -377,6 +404,15 @@ class Tracker:
         columns = self._steps.headings_at(after_step, gyro_at_step,
                                           *self._channels_at(picked + first_new))
         return _series(t[picked], columns)
+
+    def _signal_series(self, first_new: int) -> SignalSeries | None:
+        """The detector's input signal at the first sample of each ``signal_interval_s``."""
+        t = self._buffer.get(TIME, first_new, self._buffer.end)
+        picked = self._signal_picks.pick(t)
+        if len(picked) == 0:
+            return None
+        signal = self._buffer.get(SIGNAL, first_new, self._buffer.end)
+        return SignalSeries(t[picked].tolist(), signal[picked].tolist())
 
     def _channels_at(self, index: np.ndarray) -> tuple[FloatArray | None, FloatArray | None]:
         base = self._buffer.base
