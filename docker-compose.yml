@@ -1,5 +1,11 @@
-# Runs the PDR console in a container. Until the server lands (issue 5), the service
-# analyses the bundled demo walk; data lives in named volumes.
+# The PDR console server (issue 5) in a container: `docker-compose up`, then
+# http://localhost:8000 (the dashboard; API documentation at /api/docs).
+#
+# Data (SQLite database, recordings, maps) lives in the named volume pdr-data. Set the
+# operator token with PDR_OPERATOR_TOKEN (in the environment or an .env file); when unset the
+# server generates one and prints it in its log (`docker-compose logs pdr`). Every setting of
+# pdr.server.config.ServerConfig can be set the same way (PDR_CORS_ORIGINS, PDR_MAX_UPLOAD_BYTES,
+# PDR_STALE_AFTER_S, ...). To reach a real iNEMO board, pass its port through with `devices:`.
 services:
   pdr:
     image: python:3.11-slim
@@ -10,9 +16,28 @@ services:
       - pdr-data:/data
     environment:
       PDR_DATA_DIR: /data
+      PDR_HOST: 0.0.0.0
+      PDR_PORT: "8000"
+      PDR_OPERATOR_TOKEN: ${PDR_OPERATOR_TOKEN:-}
+      PDR_CORS_ORIGINS: ${PDR_CORS_ORIGINS:-}
+      PDR_BUNDLED_MAPS: /app/maps
+      PDR_BUNDLED_RECORDINGS: /app/recordings
+      PDR_FRONTEND_DIST: /app/frontend/dist
+    ports:
+      - "127.0.0.1:8000:8000"
+    # devices:
+    #   - /dev/ttyACM0:/dev/ttyACM0
     command: >
       sh -c "python -m venv /venv && /venv/bin/pip install --quiet /app/backend &&
-             /venv/bin/pdr analyze /app/recordings/demo-synthetic-walk.csv"
+             exec /venv/bin/pdr serve --host 0.0.0.0 --port 8000 --data /data"
+    healthcheck:
+      test: ["CMD", "/venv/bin/python", "-c",
+             "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/api/health')"]
+      interval: 30s
+      timeout: 5s
+      start_period: 120s
+      retries: 3
+    restart: unless-stopped
 volumes:
   pdr-venv:
   pdr-data:

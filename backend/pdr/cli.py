@@ -43,44 +43,18 @@ def _without_preset(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis_inputs import analysis_json, resolve
     from .formats import read_recording
-    from .pipeline.analyze import analyze, to_json
 
     recording = read_recording(args.path, args.format)
-    used = _load_settings(args)
-    waypoints = _declared_waypoints(recording.meta)
-    start, heading = args.start, args.heading
-    if start is None and waypoints is not None:
-        start = (float(waypoints[0, 1]), float(waypoints[0, 2]))
-    truth = _simulated_truth(args)
-    if truth is not None:
-        from .simulate.score import site_settings, start_of
-
-        used = settings_mod.with_changes(used, site_settings(truth))
-        true_start, true_heading = start_of(truth)
-        start = start or true_start
-        heading = true_heading if heading is None else heading
-    walls = None
+    floor = None
     if args.map:
-        from .maps import load_map, wall_segments
-        from .maps import site_settings as map_site
+        from .maps import load_map
 
         floor = load_map(args.map)
-        used = settings_mod.with_changes(used, map_site(floor))
-        walls = wall_segments(floor)
-    result = analyze(recording, used, start=start or (0.0, 0.0), heading_deg=heading,
-                     walls=walls)
-    data = to_json(result)
-    if waypoints is not None and len(waypoints) >= 2:
-        from .evaluate.runner import waypoint_score
-
-        data["table_4_2"], _ = waypoint_score(result, waypoints)
-    if truth is not None:
-        from .simulate.score import score, score_json, score_lines
-
-        verdict = score(result, truth)
-        data["truth"] = score_json(verdict)
-        data["truth_lines"] = score_lines(verdict)
+    inputs = resolve(_load_settings(args), recording, start=args.start,
+                     heading_deg=args.heading, floor=floor, truth=_simulated_truth(args))
+    data = analysis_json(recording, inputs)
     if args.json:
         json.dump(data, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
@@ -101,17 +75,6 @@ def _simulated_truth(args: argparse.Namespace) -> Any:
             raise PdrError(f"{path}: no such ground-truth file")
         return None
     return load_truth(path)
-
-
-def _declared_waypoints(meta: dict[str, Any]) -> Any:
-    """Ground-truth waypoints ``[[t, x, y], …]`` a recording carries, as an array, or None."""
-    import numpy as np
-
-    points = meta.get("waypoints")
-    if not points:
-        return None
-    array = np.asarray(points, dtype=float)
-    return array if array.ndim == 2 and array.shape[1] == 3 else None
 
 
 def _print_summary(data: dict[str, Any]) -> None:
@@ -251,10 +214,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_settings)
 
     from .inemo.cli import add_parser as add_emulate
+    from .server.cli import add_parser as add_serve
     from .simulate.cli import add_parser as add_simulate
 
     add_simulate(sub)
     add_emulate(sub)
+    add_serve(sub)
 
     p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
     p.add_argument("--hours", type=float, default=1.0)

@@ -1,0 +1,83 @@
+"""What an analysis runs with, resolved one way for the command line and the server.
+
+1. settings: the caller's (a preset, a profile, a partial tree over them);
+2. a simulated walk's ground truth (``<stem>.truth.json``) declares its site and mounting,
+   and gives the true start and heading where the caller gives none; the result then carries
+   the score against the truth;
+3. a map declares its north and declination, and its walls turn on map matching;
+4. the start: the caller's, else the first waypoint the recording declares, else the truth's,
+   else (0, 0); with declared waypoints the result carries the Table 4.2 row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import maps
+from .pipeline.analyze import analyze, to_json
+from .samples import FloatArray, Recording
+from .settings import Settings, with_changes
+from .simulate.truth import GroundTruth
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """The resolved inputs of one run over one recording."""
+
+    settings: Settings
+    start: tuple[float, float]
+    heading_deg: float | None
+    walls: FloatArray | None = None  # wall segments (x0, y0, x1, y1) of the map, metres
+    truth: GroundTruth | None = None
+
+
+def declared_waypoints(recording: Recording) -> FloatArray | None:
+    """Ground-truth waypoints ``[[t, x, y], ...]`` the recording carries, or None."""
+    points = recording.meta.get("waypoints")
+    if not points:
+        return None
+    array: FloatArray = np.asarray(points, dtype=float)
+    return array if array.ndim == 2 and array.shape[1] == 3 else None
+
+
+def resolve(settings: Settings, recording: Recording, *, start: tuple[float, float] | None,
+            heading_deg: float | None, floor: maps.Map | None = None,
+            truth: GroundTruth | None = None) -> Inputs:
+    """Every input of a run over ``recording`` (steps 2 to 4 of the module docstring)."""
+    waypoints = declared_waypoints(recording)
+    if start is None and waypoints is not None:
+        start = (float(waypoints[0, 1]), float(waypoints[0, 2]))
+    if truth is not None:
+        from .simulate.score import site_settings, start_of
+
+        settings = with_changes(settings, site_settings(truth))
+        true_start, true_heading = start_of(truth)
+        start = start or true_start
+        heading_deg = true_heading if heading_deg is None else heading_deg
+    walls = None
+    if floor is not None:
+        settings = with_changes(settings, maps.site_settings(floor))
+        walls = maps.wall_segments(floor) if floor.walls else None
+    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth)
+
+
+def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
+    """What ``pdr analyze --json`` prints for these inputs."""
+    result = analyze(recording, inputs.settings, start=inputs.start,
+                     heading_deg=inputs.heading_deg, walls=inputs.walls)
+    data = to_json(result)
+    waypoints = declared_waypoints(recording)
+    if waypoints is not None and len(waypoints) >= 2:
+        from .evaluate.runner import waypoint_score
+
+        data["table_4_2"], _ = waypoint_score(result, waypoints)
+    if inputs.truth is not None:
+        from .simulate.score import score, score_json, score_lines
+
+        verdict = score(result, inputs.truth)
+        data["truth"] = score_json(verdict)
+        data["truth_lines"] = score_lines(verdict)
+    return data

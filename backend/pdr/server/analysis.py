@@ -1,0 +1,161 @@
+"""Analysis requests: which settings, start and heading, the result, and its cache.
+
+A request names settings (a partial tree), a stored profile to lay them over, a start
+position, an initial heading and a map. The inputs are resolved as ``pdr analyze`` resolves
+its options, so that the result is the object ``pdr analyze --json`` prints for the same
+recording (``recording.source`` is the recording's name):
+
+1. settings: the preset (or the profile), with the request's settings over it;
+2. a recording with a simulator's ground truth (``<stem>.truth.json``, kept beside it) takes
+   the site and mounting the truth declares, and its true start and heading where the
+   request gives none (``"truth": false`` ignores it); the result then carries the score
+   against the truth;
+3. a map's north and declination (over the settings, as ``--map``) and its walls for map
+   matching;
+4. the start: the request's, else the first waypoint the recording declares, else the
+   truth's, else (0, 0); with declared waypoints the result carries the Table 4.2 row.
+
+The result is computed once per recording, effective inputs and map revision, then served
+from the store.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import threading
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .. import __version__, maps
+from ..analysis_inputs import Inputs, analysis_json
+from ..analysis_inputs import resolve as resolve_inputs
+from ..samples import Recording
+from ..settings import Settings, with_changes
+from ..simulate.truth import GroundTruth, TruthError, load_truth, truth_path
+from .catalog import Catalog, dumps
+from .problems import ApiError
+from .settings_input import parse_settings
+from .store import ID_PATTERN, MapRow, RecordingRow, Store
+
+Finite = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+#: Analyses computed at once (more wait): the pipeline is CPU-bound, and the web server's
+#: event loop shares the interpreter with the threads that run it.
+_RUNNING = threading.BoundedSemaphore(2)
+StoreId = Annotated[str, Field(pattern=ID_PATTERN)]
+
+
+class AnalysisBody(BaseModel):
+    """What to run: all optional (defaults: the default preset, the recording's start)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    settings: dict[str, Any] | None = Field(default=None, description="Partial settings tree.")
+    profile: StoreId | None = Field(default=None, description="Profile to start from.")
+    start: tuple[Finite, Finite] | None = Field(default=None, description="Start (x, y) in "
+                                                "metres; default: the first waypoint the "
+                                                "recording declares, or its ground truth's "
+                                                "start, else (0, 0).")
+    heading_deg: Annotated[float, Field(allow_inf_nan=False, ge=-360.0, le=360.0)] | None = \
+        Field(default=None, description="Initial heading, degrees clockwise from +y.")
+    map: StoreId | None = Field(default=None, description="Map whose north, declination and "
+                                "walls apply.")
+    truth: bool = Field(default=True, description="Use the recording's ground truth (site, "
+                        "mounting, start; a score) when it has one.")
+
+
+def base_settings(store: Store, body: AnalysisBody) -> Settings:
+    """The request's settings over the preset or profile (step 1)."""
+    base: Settings | None = None
+    if body.profile is not None:
+        profile = store.profile(body.profile)
+        if profile is None:
+            raise ApiError(422, f"no profile with id {body.profile!r}", field="profile")
+        base = parse_settings(profile.settings)
+    changes = dict(body.settings or {})
+    if "preset" in changes:
+        base = parse_settings({"preset": changes.pop("preset")})
+    return parse_settings(changes, base)
+
+
+def resolve(store: Store, body: AnalysisBody, recording: Recording,
+            truth: GroundTruth | None = None) -> Inputs:
+    """Every input of a run over ``recording`` (steps 1 to 4 of the module docstring)."""
+    floor = _floor(store, body)
+    return resolve_inputs(base_settings(store, body), recording, start=body.start,
+                          heading_deg=body.heading_deg, floor=floor,
+                          truth=truth if body.truth else None)
+
+
+def _floor(store: Store, body: AnalysisBody) -> maps.Map | None:
+    if body.map is None:
+        return None
+    row = store.map(body.map)
+    if row is None:
+        raise ApiError(422, f"no map with id {body.map!r}", field="map")
+    return map_of(row)
+
+
+def live_inputs(store: Store, body: AnalysisBody) -> Inputs:
+    """The inputs of a live handset: settings (steps 1 and 3), the given start and heading."""
+    settings = base_settings(store, body)
+    walls = None
+    floor = _floor(store, body)
+    if floor is not None:
+        settings = with_changes(settings, maps.site_settings(floor))
+        walls = maps.wall_segments(floor) if floor.walls else None
+    return Inputs(settings, body.start or (0.0, 0.0), body.heading_deg, walls)
+
+
+def map_of(row: MapRow) -> maps.Map:
+    try:
+        return maps.parse_map(row.doc, source=row.name)
+    except maps.MapError as error:
+        raise ApiError(422, str(error), field="map") from None
+
+
+def truth_of(path: Path) -> GroundTruth | None:
+    """The ground truth kept beside a stored recording, if there is one."""
+    beside = truth_path(path)
+    if not beside.is_file():
+        return None
+    try:
+        return load_truth(beside)
+    except TruthError:
+        return None
+
+
+def request_key(store: Store, body: AnalysisBody) -> str:
+    """The cache key of a request: the request itself, what its profile and map hold now,
+    and the code's version (a recording's own inputs never change)."""
+    profile = store.profile(body.profile) if body.profile is not None else None
+    floor = store.map(body.map) if body.map is not None else None
+    text = json.dumps({"body": body.model_dump(mode="json"),
+                       "profile": None if profile is None else profile.settings,
+                       "map": None if floor is None else floor.revision,
+                       "version": __version__, "key": 3}, sort_keys=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def load_inputs(catalog: Catalog, rec_id: str, body: AnalysisBody
+                ) -> tuple[RecordingRow, Recording, Inputs]:
+    """The recording (parsed) and the resolved inputs of a request over it."""
+    row, recording = catalog.load(rec_id)
+    truth = truth_of(catalog.store.recording_path(row))
+    return row, recording, resolve(catalog.store, body, recording, truth)
+
+
+def cached_analysis(catalog: Catalog, rec_id: str, body: AnalysisBody) -> tuple[str, bool]:
+    """The analysis as JSON text, and whether it came from the cache."""
+    catalog.row(rec_id)
+    key = request_key(catalog.store, body)
+    hit = catalog.store.cached_analysis(rec_id, key)
+    if hit is not None:
+        return hit, True
+    with _RUNNING:
+        _, recording, inputs = load_inputs(catalog, rec_id, body)
+        text = dumps(analysis_json(recording, inputs))
+    catalog.store.cache_analysis(rec_id, key, text)
+    return text, False

@@ -1,0 +1,41 @@
+"""Pieces the route modules share: typed path parameters, and reading an upload to disk."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import Path as PathParam
+from fastapi import UploadFile
+
+from ..problems import ApiError
+from ..store import ID_PATTERN
+
+#: A path parameter that must look like a store id (anything else cannot exist: 404).
+StoreIdPath = Annotated[str, PathParam(description="Id (16 hex digits).", max_length=40)]
+
+#: Chunk size when copying an upload (bytes).
+_CHUNK = 1 << 20
+
+
+def check_id(ident: str, what: str) -> str:
+    """``ident`` if it can be a store id; else the thing cannot exist (404)."""
+    import re
+
+    if not re.fullmatch(ID_PATTERN.strip("^$"), ident):
+        raise ApiError.not_found(what, ident)
+    return ident
+
+
+async def save_upload(upload: UploadFile, target: Path, limit: int) -> int:
+    """Copy ``upload`` to ``target``; 413 beyond ``limit`` bytes, 422 when it is empty."""
+    size = 0
+    with target.open("wb") as out:
+        while block := await upload.read(_CHUNK):
+            size += len(block)
+            if size > limit:
+                raise ApiError(413, f"the upload is larger than the limit of {limit} bytes")
+            out.write(block)
+    if size == 0:
+        raise ApiError(422, "the uploaded file is empty", field="file")
+    return size

@@ -1,0 +1,204 @@
+"""Devices: serial ports, and iNEMO boards connected as named live handsets.
+
+``POST /api/devices`` opens a board on a serial port (``port``), or starts an emulated board
+on a pseudo-terminal that plays a stored recording in a loop (``emulate``), and runs it as
+a live handset; its samples are recorded to a GUI log. ``DELETE`` disconnects it and keeps
+the log as a stored recording. ``PUT .../settings`` applies new settings from that moment;
+``POST .../rerun`` runs the pipeline over what the handset recorded so far.
+
+A port must resolve to a path matching ``PDR_DEVICE_PORTS`` (serial devices and
+pseudo-terminals by default); URLs (``socket://``, ``rfc2217://``) are refused.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import os
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Body, status
+from fastapi.responses import Response
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from ...analysis_inputs import Inputs, analysis_json
+from ...inemo.emulator import Emulator
+from ...pipeline.mounting import MOUNTINGS
+from ...settings import Settings, with_changes
+from ..analysis import AnalysisBody, live_inputs, resolve
+from ..auth import Operator
+from ..catalog import check_readable, dumps
+from ..handset import HandsetFacts, HandsetSetup
+from ..live import recording_name
+from ..messages import HandsetState
+from ..problems import ApiError, responses
+from ..services import Services
+from ..settings_input import parse_settings
+from .recordings import RecordingOut
+
+router = APIRouter(prefix="/devices", tags=["devices"])
+
+HandsetName = Annotated[str, Field(min_length=1, max_length=40,
+                                   pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")]
+StoreId = Annotated[str, Field(pattern=r"^[0-9a-f]{16}$")]
+
+
+class SerialPortOut(BaseModel):
+    device: str
+    description: str
+    hwid: str
+
+
+class ConnectBody(AnalysisBody):
+    """A board to connect: on ``port``, or an emulator playing the recording ``emulate``."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: HandsetName
+    port: str | None = Field(default=None, min_length=1, max_length=300,
+                             description="Serial port path, e.g. /dev/ttyACM0.")
+    emulate: StoreId | None = Field(default=None, description="Recording to play on an "
+                                    "emulated board instead of a port.")
+    rate_hz: Literal[1, 10, 25, 30, 50, 100, 400] = Field(default=50)
+    mounting: str = Field(default="inemo-waist", max_length=40,
+                          description=f"One of {', '.join(sorted(MOUNTINGS))}.")
+    record: bool = Field(default=True, description="Record to a GUI log.")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> ConnectBody:
+        if (self.port is None) == (self.emulate is None):
+            raise ValueError("give exactly one of 'port' and 'emulate'")
+        if self.mounting not in MOUNTINGS:
+            raise ValueError(f"mounting must be one of {', '.join(sorted(MOUNTINGS))}")
+        return self
+
+
+class SettingsBody(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    settings: dict[str, Any] = Field(description="Partial tree over the handset's settings.")
+
+
+class DisconnectOut(BaseModel):
+    handset: HandsetState
+    recording: RecordingOut | None = Field(description="The stored recording of the session.")
+
+
+def _checked_port(pattern: str, port: str) -> str:
+    """The port if it exists and its resolved path matches ``pattern`` (422 otherwise)."""
+    if "://" in port or not port.startswith("/"):
+        raise ApiError(422, "the port must be an absolute device path", field="port")
+    resolved = os.path.realpath(port)
+    if not re.fullmatch(pattern.removeprefix("^").removesuffix("$"), resolved):
+        raise ApiError(422, f"{port!r} is not a serial port this server may open "
+                       "(PDR_DEVICE_PORTS)", field="port")
+    if not Path(resolved).exists():
+        raise ApiError(422, f"no such port: {port!r}", field="port")
+    return port
+
+
+@router.get("/ports", summary="Serial ports on this machine")
+def list_ports() -> list[SerialPortOut]:
+    from serial.tools import list_ports as lp
+
+    return [SerialPortOut(device=p.device, description=p.description or "", hwid=p.hwid or "")
+            for p in lp.comports()]
+
+
+@router.get("", summary="Connected handsets")
+def list_handsets(services: Services) -> list[HandsetState]:
+    live = services.live
+    return [live.state(name) for name in live.names]
+
+
+@router.get("/{name}", summary="One handset's status", responses=responses(404))
+def get_handset(services: Services, name: str) -> HandsetState:
+    return services.live.state(name)
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, summary="Connect a handset",
+             responses=responses(401, 409, 422))
+async def connect(services: Services, _: Operator, body: ConnectBody) -> HandsetState:
+    """Open the board, start acquisition and the handset's pipeline."""
+    inputs = await asyncio.to_thread(live_inputs, services.store, body)
+    emulator = None
+    if body.emulate is not None:
+        emulator = await asyncio.to_thread(_start_emulator, services, body.emulate)
+        port = emulator.path
+    else:
+        assert body.port is not None
+        port = _checked_port(services.config.device_ports, body.port)
+    return await services.live.connect(port, body.rate_hz, _setup(body, inputs),
+                                       record=body.record, emulator=emulator)
+
+
+def _setup(body: ConnectBody, inputs: Inputs) -> HandsetSetup:
+    return HandsetSetup(name=body.name, settings=inputs.settings, mounting=body.mounting,
+                        start=inputs.start, heading_deg=inputs.heading_deg,
+                        walls=None if inputs.walls is None else inputs.walls.tolist())
+
+
+def _start_emulator(services: Services, rec_id: str) -> Emulator:
+    _, recording = services.catalog.load(rec_id)
+    emulator = Emulator(recording, loop=True)
+    emulator.start()
+    return emulator
+
+
+@router.delete("/{name}", summary="Disconnect a handset; its recording is kept",
+               responses=responses(401, 404))
+async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOut:
+    state, facts = await services.live.disconnect(name)
+    stored = None
+    path = facts.log_path
+    if path is not None and Path(path).is_file():
+        try:
+            row = await asyncio.to_thread(services.catalog.import_file, Path(path),
+                                          name=recording_name(facts), origin="live")
+            stored = RecordingOut.of(row)
+        except ApiError:
+            stored = None  # too short to be a recording: nothing worth keeping
+    return DisconnectOut(handset=state, recording=stored)
+
+
+@router.put("/{name}/settings", summary="New settings for a handset, from now on",
+            responses=responses(401, 404, 422))
+async def change_settings(services: Services, _: Operator, name: str,
+                          body: SettingsBody) -> HandsetState:
+    facts = services.live.facts(name)
+    settings = parse_settings(body.settings, Settings.model_validate(facts.settings))
+    await services.live.apply_settings(name, settings.model_dump(mode="json"))
+    return services.live.state(name)
+
+
+@router.post("/{name}/rerun", summary="Re-run a handset's history from its recording",
+             response_model=dict[str, Any], responses=responses(404, 409, 422))
+def rerun(services: Services, name: str,
+          body: Annotated[AnalysisBody | None, Body()] = None) -> Response:
+    """The analysis (as ``POST /api/recordings/{id}/analysis``) of what the handset has
+    recorded so far (up to half a second behind), with the given settings (default: the
+    handset's current ones)."""
+    facts = services.live.facts(name)
+    path = facts.log_path
+    if path is None:
+        raise ApiError(409, f"the handset {name!r} is not being recorded")
+    recording = check_readable(Path(path), "auto", Path(path).name)
+    inputs = resolve(services.store, _as_handset(body or AnalysisBody(), facts), recording)
+    if inputs.settings.mounting.preset == "auto":  # a GUI log declares no mounting
+        inputs = dataclasses.replace(inputs, settings=with_changes(
+            inputs.settings, {"mounting": {"preset": facts.mounting}}))
+    return Response(dumps(analysis_json(recording, inputs)), media_type="application/json")
+
+
+def _as_handset(request: AnalysisBody, facts: HandsetFacts) -> AnalysisBody:
+    """A re-run's request: what it leaves open is as the handset has it."""
+    changes: dict[str, Any] = {}
+    if request.settings is None and request.profile is None:
+        changes["settings"] = facts.settings
+    if request.start is None:
+        changes["start"] = tuple(facts.start)
+    if request.heading_deg is None:
+        changes["heading_deg"] = facts.heading0_deg
+    return request.model_copy(update=changes)

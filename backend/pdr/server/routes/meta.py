@@ -1,0 +1,40 @@
+"""About the server: health, and the WebSocket message schema."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from pydantic import BaseModel
+
+from ... import __version__
+from ..messages import VERSION, json_schema
+from ..services import Services
+
+router = APIRouter(tags=["server"])
+
+
+class Health(BaseModel):
+    """Up, and counts: handsets, live viewers, viewers disconnected for being too slow."""
+
+    status: str
+    version: str
+    message_version: int
+    handsets: int
+    live_clients: int
+    disconnected: dict[str, int]
+
+
+@router.get("/health", summary="Whether the server is up")
+def health(services: Services) -> Health:
+    from ..live import TOPIC
+
+    return Health(status="ok", version=__version__, message_version=VERSION,
+                  handsets=len(services.live.names),
+                  live_clients=services.hub.clients(TOPIC),
+                  disconnected=dict(services.hub.disconnected))
+
+
+@router.get("/messages/schema", summary="JSON Schema of every WebSocket message")
+def messages_schema() -> dict[str, Any]:
+    return json_schema()

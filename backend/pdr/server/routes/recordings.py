@@ -1,0 +1,107 @@
+"""Recordings: upload (validated, format detected), list, get, download, delete."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, UploadFile, status
+from fastapi.responses import FileResponse
+from pydantic import BaseModel, Field
+
+from ...formats import FORMAT_NAMES
+from ..auth import Operator
+from ..catalog import discard, staging_dir
+from ..problems import responses
+from ..services import Services
+from ..store import RecordingRow, safe_name
+from .common import StoreIdPath, check_id, save_upload
+
+router = APIRouter(prefix="/recordings", tags=["recordings"])
+
+
+class RecordingOut(BaseModel):
+    """A stored recording and what its reader found in it."""
+
+    id: str
+    name: str
+    format: str
+    origin: str = Field(description="'upload', 'bundled' or 'live'.")
+    size_bytes: int
+    sha256: str
+    created_at: float = Field(description="Unix time (s).")
+    t0: float = Field(description="First time stamp (s, the recording's clock).")
+    duration_s: float
+    sample_rate_hz: float
+    sensors: list[str]
+    samples: int
+    notes: list[str]
+    declared: dict[str, Any] = Field(description="What the file declares about itself.")
+    waypoints: int = Field(description="Ground-truth waypoints it carries.")
+    truth: bool = Field(description="Whether a simulator ground truth is kept with it.")
+
+    @classmethod
+    def of(cls, row: RecordingRow) -> RecordingOut:
+        info = row.info
+        return cls(id=row.id, name=row.name, format=row.format, origin=row.origin,
+                   size_bytes=row.size_bytes, sha256=row.sha256, created_at=row.created_at,
+                   t0=info["t0"], duration_s=info["duration_s"],
+                   sample_rate_hz=info["sample_rate_hz"], sensors=info["sensors"],
+                   samples=info["samples"], notes=info["notes"], declared=info["declared"],
+                   waypoints=info["waypoints"], truth=info.get("truth", False))
+
+
+FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
+                                 max_length=40)]
+
+
+@router.get("", summary="List the recordings")
+def list_recordings(services: Services) -> list[RecordingOut]:
+    return [RecordingOut.of(row) for row in services.store.recordings()]
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, summary="Upload a recording",
+             responses=responses(401, 413, 422))
+async def upload_recording(services: Services, _: Operator,
+                           file: Annotated[UploadFile, File(description="The recording.")],
+                           format: FormatName = "auto",
+                           truth: Annotated[UploadFile | None, File(
+                               description="Optional simulator ground truth (.truth.json)."
+                           )] = None) -> RecordingOut:
+    """Store a recording after reading it fully: a file that cannot be read is refused
+    with 422 and a message saying what is wrong and where (line, column)."""
+    name = safe_name(file.filename or "", "recording")
+    folder = staging_dir(services.store)
+    try:
+        target = folder / name
+        limit = services.config.max_upload_bytes
+        await save_upload(file, target, limit)
+        truth_file = None
+        if truth is not None:
+            truth_file = folder / "upload.truth.json"
+            await save_upload(truth, truth_file, limit)
+        row = await asyncio.to_thread(services.catalog.import_file, target, name=name,
+                                      format=format, truth=truth_file)
+    finally:
+        discard(folder)
+    return RecordingOut.of(row)
+
+
+@router.get("/{rec_id}", summary="One recording", responses=responses(404))
+def get_recording(services: Services, rec_id: StoreIdPath) -> RecordingOut:
+    return RecordingOut.of(services.catalog.row(check_id(rec_id, "recording")))
+
+
+@router.get("/{rec_id}/file", summary="Download a recording's file",
+            response_class=FileResponse, responses=responses(404))
+def download_recording(services: Services, rec_id: StoreIdPath) -> FileResponse:
+    row = services.catalog.row(check_id(rec_id, "recording"))
+    return FileResponse(services.store.recording_path(row), filename=row.name,
+                        media_type="application/octet-stream")
+
+
+@router.delete("/{rec_id}", status_code=status.HTTP_204_NO_CONTENT,
+               summary="Delete a recording (and its cached analyses)",
+               responses=responses(401, 404))
+def delete_recording(services: Services, _: Operator, rec_id: StoreIdPath) -> None:
+    services.catalog.delete(check_id(rec_id, "recording"))

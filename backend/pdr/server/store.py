@@ -1,0 +1,339 @@
+"""The embedded store: one SQLite file (stdlib ``sqlite3``) and two folders of files.
+
+Layout of the data folder::
+
+    DATA/pdr.sqlite3             recordings, maps, profiles, the analysis cache
+    DATA/recordings/<id>/<name>  an uploaded or recorded file, under a sanitised name
+    DATA/maps/<id>/<name>        a map's image
+    DATA/tmp/                    uploads being validated
+
+Ids are generated here (16 hex digits), never taken from a client, and every file path is
+built from an id and a name that :func:`safe_name` has cleaned, so no request can reach a
+path outside the data folder. One connection is shared by the server's threads behind a
+lock; SQLite runs in WAL mode so readers are not blocked by the cache's writes.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import secrets
+import shutil
+import sqlite3
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+#: The pattern of every id the store hands out.
+ID_PATTERN = r"^[0-9a-f]{16}$"
+_ID = re.compile(ID_PATTERN)
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS recordings (
+    id TEXT PRIMARY KEY, name TEXT NOT NULL, file_name TEXT NOT NULL, format TEXT NOT NULL,
+    size_bytes INTEGER NOT NULL, sha256 TEXT NOT NULL, created_at REAL NOT NULL,
+    origin TEXT NOT NULL, info TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS maps (
+    id TEXT PRIMARY KEY, name TEXT NOT NULL UNIQUE, doc TEXT NOT NULL, image_name TEXT NOT NULL,
+    media_type TEXT NOT NULL, georeferenced INTEGER NOT NULL, revision INTEGER NOT NULL,
+    created_at REAL NOT NULL, updated_at REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS profiles (
+    id TEXT PRIMARY KEY, name TEXT NOT NULL UNIQUE, settings TEXT NOT NULL,
+    created_at REAL NOT NULL, updated_at REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS analyses (
+    recording_id TEXT NOT NULL REFERENCES recordings(id) ON DELETE CASCADE,
+    key TEXT NOT NULL, result TEXT NOT NULL, created_at REAL NOT NULL,
+    PRIMARY KEY (recording_id, key));
+"""
+
+
+class StoreConflict(Exception):
+    """A name that is already taken."""
+
+
+def new_id() -> str:
+    """A fresh id: 16 random hex digits."""
+    return secrets.token_hex(8)
+
+
+def is_id(text: str) -> bool:
+    return bool(_ID.match(text))
+
+
+def safe_name(name: str, default: str = "file") -> str:
+    """A file name made of ``[A-Za-z0-9._-]`` only, not hidden, at most 100 characters."""
+    base = name.replace("\\", "/").rsplit("/", 1)[-1]
+    cleaned = _UNSAFE.sub("_", base).strip("._")[:100]
+    return cleaned or default
+
+
+@dataclass(frozen=True)
+class RecordingRow:
+    id: str
+    name: str
+    file_name: str
+    format: str
+    size_bytes: int
+    sha256: str
+    created_at: float
+    origin: str  # "upload", "bundled", "live"
+    info: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class MapRow:
+    id: str
+    name: str
+    doc: dict[str, Any]
+    image_name: str
+    media_type: str
+    georeferenced: bool
+    revision: int
+    created_at: float
+    updated_at: float
+
+
+@dataclass(frozen=True)
+class ProfileRow:
+    id: str
+    name: str
+    settings: dict[str, Any]
+    created_at: float
+    updated_at: float
+
+
+class Store:
+    """The database and the file folders under one data directory."""
+
+    def __init__(self, data_dir: Path, *, cache_entries: int = 500) -> None:
+        self.root = data_dir.resolve()
+        for sub in ("recordings", "maps", "tmp"):
+            (self.root / sub).mkdir(parents=True, exist_ok=True)
+        self.cache_entries = cache_entries
+        self._lock = threading.RLock()
+        self._db = sqlite3.connect(self.root / "pdr.sqlite3", check_same_thread=False,
+                                   isolation_level=None)
+        self._db.row_factory = sqlite3.Row
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA foreign_keys=ON")
+        self._db.executescript(_SCHEMA)
+
+    def close(self) -> None:
+        with self._lock:
+            self._db.close()
+
+    @contextmanager
+    def _tx(self) -> Iterator[sqlite3.Connection]:
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                yield self._db
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+
+    def _rows(self, sql: str, *args: object) -> list[sqlite3.Row]:
+        with self._lock:
+            return list(self._db.execute(sql, args).fetchall())
+
+    # --- meta -------------------------------------------------------------------------------
+
+    def get_meta(self, key: str) -> str | None:
+        rows = self._rows("SELECT value FROM meta WHERE key = ?", key)
+        return str(rows[0]["value"]) if rows else None
+
+    def set_meta(self, key: str, value: str) -> None:
+        with self._tx() as db:
+            db.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", (key, value))
+
+    # --- files ------------------------------------------------------------------------------
+
+    def temp_path(self, suffix: str = "") -> Path:
+        """A fresh path under ``tmp/`` for an upload being validated."""
+        return self.root / "tmp" / f"{new_id()}{suffix}"
+
+    def recording_dir(self, rec_id: str) -> Path:
+        return self.root / "recordings" / _checked(rec_id)
+
+    def recording_path(self, row: RecordingRow) -> Path:
+        return self.recording_dir(row.id) / row.file_name
+
+    def map_dir(self, map_id: str) -> Path:
+        return self.root / "maps" / _checked(map_id)
+
+    def map_image_path(self, row: MapRow) -> Path:
+        return self.map_dir(row.id) / row.image_name
+
+    # --- recordings -------------------------------------------------------------------------
+
+    def add_recording(self, source: Path, *, name: str, file_name: str, format: str,
+                      sha256: str, origin: str, info: dict[str, Any], move: bool = True
+                      ) -> RecordingRow:
+        """Store the file at ``source`` (moved, or copied) as a new recording."""
+        rec_id = new_id()
+        folder = self.recording_dir(rec_id)
+        folder.mkdir(parents=True)
+        target = folder / safe_name(file_name, "recording")
+        if move:
+            shutil.move(str(source), target)
+        else:
+            shutil.copyfile(source, target)
+        row = RecordingRow(rec_id, name, target.name, format, target.stat().st_size, sha256,
+                           time.time(), origin, info)
+        with self._tx() as db:
+            db.execute("INSERT INTO recordings VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                       (row.id, row.name, row.file_name, row.format, row.size_bytes,
+                        row.sha256, row.created_at, row.origin, json.dumps(row.info)))
+        return row
+
+    def recordings(self) -> list[RecordingRow]:
+        return [_recording(r) for r in self._rows(
+            "SELECT * FROM recordings ORDER BY created_at, id")]
+
+    def recording(self, rec_id: str) -> RecordingRow | None:
+        rows = self._rows("SELECT * FROM recordings WHERE id = ?", rec_id)
+        return _recording(rows[0]) if rows else None
+
+    def recording_by_sha(self, sha256: str) -> RecordingRow | None:
+        rows = self._rows("SELECT * FROM recordings WHERE sha256 = ? ORDER BY created_at",
+                          sha256)
+        return _recording(rows[0]) if rows else None
+
+    def delete_recording(self, rec_id: str) -> bool:
+        with self._tx() as db:
+            gone = db.execute("DELETE FROM recordings WHERE id = ?", (rec_id,)).rowcount > 0
+        if gone:
+            shutil.rmtree(self.recording_dir(rec_id), ignore_errors=True)
+        return gone
+
+    # --- analysis cache ---------------------------------------------------------------------
+
+    def cached_analysis(self, rec_id: str, key: str) -> str | None:
+        rows = self._rows("SELECT result FROM analyses WHERE recording_id = ? AND key = ?",
+                          rec_id, key)
+        return str(rows[0]["result"]) if rows else None
+
+    def cache_analysis(self, rec_id: str, key: str, result: str) -> None:
+        """Keep ``result``; beyond ``cache_entries`` the oldest entries go."""
+        if self.cache_entries <= 0:
+            return
+        with self._tx() as db:
+            if db.execute("SELECT 1 FROM recordings WHERE id = ?", (rec_id,)).fetchone() is None:
+                return  # deleted meanwhile
+            db.execute("INSERT OR REPLACE INTO analyses VALUES (?, ?, ?, ?)",
+                       (rec_id, key, result, time.time()))
+            db.execute("DELETE FROM analyses WHERE rowid NOT IN (SELECT rowid FROM analyses "
+                       "ORDER BY created_at DESC LIMIT ?)", (self.cache_entries,))
+
+    # --- maps -------------------------------------------------------------------------------
+
+    def add_map(self, image: Path, *, name: str, doc: dict[str, Any], image_name: str,
+                media_type: str, georeferenced: bool, move: bool = True) -> MapRow:
+        """Store a new map with its image (moved, or copied); StoreConflict on a taken name."""
+        map_id = new_id()
+        now = time.time()
+        row = MapRow(map_id, name, doc, safe_name(image_name, "image"), media_type,
+                     georeferenced, 1, now, now)
+        try:
+            with self._tx() as db:
+                db.execute("INSERT INTO maps VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                           (row.id, row.name, json.dumps(row.doc), row.image_name,
+                            row.media_type, int(row.georeferenced), row.revision, now, now))
+        except sqlite3.IntegrityError:
+            raise StoreConflict(f"a map named {name!r} exists already") from None
+        folder = self.map_dir(map_id)
+        folder.mkdir(parents=True)
+        if move:
+            shutil.move(str(image), folder / row.image_name)
+        else:
+            shutil.copyfile(image, folder / row.image_name)
+        return row
+
+    def maps(self) -> list[MapRow]:
+        return [_map(r) for r in self._rows("SELECT * FROM maps ORDER BY name")]
+
+    def map(self, map_id: str) -> MapRow | None:
+        rows = self._rows("SELECT * FROM maps WHERE id = ?", map_id)
+        return _map(rows[0]) if rows else None
+
+    def update_map(self, map_id: str, doc: dict[str, Any], *, georeferenced: bool,
+                   revision: int) -> MapRow | None:
+        """Replace the map's document if its revision is still ``revision``."""
+        with self._tx() as db:
+            changed = db.execute(
+                "UPDATE maps SET doc = ?, georeferenced = ?, revision = revision + 1, "
+                "updated_at = ? WHERE id = ? AND revision = ?",
+                (json.dumps(doc), int(georeferenced), time.time(), map_id, revision)).rowcount
+        if not changed:
+            raise StoreConflict("the map was changed meanwhile; fetch it again")
+        return self.map(map_id)
+
+    def delete_map(self, map_id: str) -> bool:
+        with self._tx() as db:
+            gone = db.execute("DELETE FROM maps WHERE id = ?", (map_id,)).rowcount > 0
+        if gone:
+            shutil.rmtree(self.map_dir(map_id), ignore_errors=True)
+        return gone
+
+    # --- profiles ---------------------------------------------------------------------------
+
+    def add_profile(self, name: str, settings: dict[str, Any]) -> ProfileRow:
+        now = time.time()
+        row = ProfileRow(new_id(), name, settings, now, now)
+        try:
+            with self._tx() as db:
+                db.execute("INSERT INTO profiles VALUES (?, ?, ?, ?, ?)",
+                           (row.id, row.name, json.dumps(settings), now, now))
+        except sqlite3.IntegrityError:
+            raise StoreConflict(f"a profile named {name!r} exists already") from None
+        return row
+
+    def profiles(self) -> list[ProfileRow]:
+        return [_profile(r) for r in self._rows("SELECT * FROM profiles ORDER BY name")]
+
+    def profile(self, profile_id: str) -> ProfileRow | None:
+        rows = self._rows("SELECT * FROM profiles WHERE id = ?", profile_id)
+        return _profile(rows[0]) if rows else None
+
+    def update_profile(self, profile_id: str, name: str, settings: dict[str, Any]
+                       ) -> ProfileRow | None:
+        try:
+            with self._tx() as db:
+                changed = db.execute(
+                    "UPDATE profiles SET name = ?, settings = ?, updated_at = ? WHERE id = ?",
+                    (name, json.dumps(settings), time.time(), profile_id)).rowcount
+        except sqlite3.IntegrityError:
+            raise StoreConflict(f"a profile named {name!r} exists already") from None
+        return self.profile(profile_id) if changed else None
+
+    def delete_profile(self, profile_id: str) -> bool:
+        with self._tx() as db:
+            return db.execute("DELETE FROM profiles WHERE id = ?", (profile_id,)).rowcount > 0
+
+
+def _checked(ident: str) -> str:
+    if not is_id(ident):
+        raise ValueError(f"not a store id: {ident!r}")
+    return ident
+
+
+def _recording(r: sqlite3.Row) -> RecordingRow:
+    return RecordingRow(r["id"], r["name"], r["file_name"], r["format"], r["size_bytes"],
+                        r["sha256"], r["created_at"], r["origin"], json.loads(r["info"]))
+
+
+def _map(r: sqlite3.Row) -> MapRow:
+    return MapRow(r["id"], r["name"], json.loads(r["doc"]), r["image_name"], r["media_type"],
+                  bool(r["georeferenced"]), r["revision"], r["created_at"], r["updated_at"])
+
+
+def _profile(r: sqlite3.Row) -> ProfileRow:
+    return ProfileRow(r["id"], r["name"], json.loads(r["settings"]), r["created_at"],
+                      r["updated_at"])

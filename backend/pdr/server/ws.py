@@ -1,0 +1,245 @@
+"""The WebSocket endpoints: ``/ws/replay/{recording_id}`` and ``/ws/live``.
+
+Each connection runs four tasks: the *sender* takes messages from the client's
+:class:`~.hub.ClientQueue` and writes them; the *receiver* reads the client's control
+messages; the *producer* (a replay session; none for the live stream, which the hub feeds)
+fills the queue; the *watchdog* tells the client what was dropped (``stream`` messages) and
+ends the connection of a stalled client (close code 4408) or of one whose queue overflows
+with messages that may not be dropped (4409): a close frame, then, half a second later,
+the TCP connection is aborted. When one task ends, the others are cancelled.
+
+A replay of a recording that does not exist, or with inputs that are not valid, is
+answered with a ``problem`` message and close code 4404 or 4422. A browser page from an
+origin that is neither the server's nor one of ``PDR_CORS_ORIGINS`` gets 4403.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from collections.abc import Awaitable, Callable
+from typing import Annotated
+from urllib.parse import urlsplit
+
+from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
+from pydantic import ValidationError
+
+from .abort import SCOPE_KEY
+from .analysis import AnalysisBody, load_inputs
+from .hub import ClientQueue, Envelope
+from .live import TOPIC
+from .messages import (
+    CLIENT_ADAPTER,
+    ProblemMessage,
+    RecordingSummary,
+    SnapshotMessage,
+    StreamMessage,
+)
+from .problems import ApiError
+from .replay import ReplaySession
+from .services import AppServices, get_services
+
+log = logging.getLogger("pdr.server")
+router = APIRouter()
+
+#: How often the watchdog looks at a client (s).
+WATCH_S = 0.5
+CLOSE_STALLED, CLOSE_OVERFLOW, CLOSE_NOT_FOUND, CLOSE_INVALID = 4408, 4409, 4404, 4422
+CLOSE_FORBIDDEN = 4403
+ORIGIN_REFUSED = "this page's origin may not open the stream (PDR_CORS_ORIGINS)"
+#: Time a cut-off client has to take the close frame before its connection is aborted (s).
+CUT_OFF_GRACE_S = 0.5
+
+
+@router.websocket("/ws/replay/{rec_id}")
+async def replay_endpoint(
+        websocket: WebSocket, rec_id: str,
+        profile: Annotated[str | None, Query(max_length=40)] = None,
+        map: Annotated[str | None, Query(max_length=40)] = None,
+        speed: Annotated[float, Query(ge=0.0, le=1000.0)] = 1.0,
+        autoplay: bool = False, truth: bool = True) -> None:
+    """A replay of one recording (see :mod:`.replay` for the protocol)."""
+    services = get_services(websocket)
+    await websocket.accept()
+    if not origin_allowed(websocket, services.config.cors_origins):
+        await _refuse(websocket, ProblemMessage(kind="forbidden", message=ORIGIN_REFUSED),
+                      CLOSE_FORBIDDEN)
+        return
+    try:
+        session = await _replay_session(services, rec_id, profile, map, speed, autoplay,
+                                        truth)
+    except ApiError as error:
+        code = CLOSE_NOT_FOUND if error.status == 404 else CLOSE_INVALID
+        await _refuse(websocket, ProblemMessage(kind="not_found" if code == CLOSE_NOT_FOUND
+                                                else "invalid", message=error.problem.detail,
+                                                field=error.problem.field), code)
+        return
+    await _serve(websocket, session.queue, session.serve(), _replay_controls(session),
+                 services.hub.disconnected)
+
+
+async def _replay_session(services: AppServices, rec_id: str, profile: str | None,
+                          map_id: str | None, speed: float, autoplay: bool,
+                          truth: bool) -> ReplaySession:
+    try:
+        body = AnalysisBody(profile=profile, map=map_id, truth=truth)
+    except ValidationError as error:
+        problem = error.errors()[0]
+        where = ".".join(str(p) for p in problem["loc"])
+        raise ApiError(422, f"invalid query: {where}: {problem['msg']}", field=where) from None
+    row, recording, inputs = await asyncio.to_thread(load_inputs, services.catalog, rec_id,
+                                                     body)
+    info = row.info
+    summary = RecordingSummary(id=row.id, name=row.name, format=row.format, t0=info["t0"],
+                               duration_s=info["duration_s"],
+                               sample_rate_hz=info["sample_rate_hz"], sensors=info["sensors"],
+                               samples=info["samples"])
+    if speed != 0 and not 0.1 <= speed <= 1000:
+        raise ApiError(422, "speed must be 0 (as fast as possible) or 0.1 to 1000",
+                       field="speed")
+    return ReplaySession(recording, summary, inputs, services.hub.new_queue(),
+                         speed=float("inf") if speed == 0 else speed, autoplay=autoplay)
+
+
+def _replay_controls(session: ReplaySession) -> Callable[[str], None]:
+    def on_text(text: str) -> None:
+        try:
+            message = CLIENT_ADAPTER.validate_json(text)
+        except ValidationError as error:
+            first = error.errors()[0]
+            where = ".".join(str(p) for p in first["loc"])
+            session.queue.put(Envelope.of(ProblemMessage(
+                kind="bad_message", message=f"{where}: {first['msg']}" if where else
+                first["msg"], field=where or None), droppable=False))
+            return
+        session.control(message)
+
+    return on_text
+
+
+@router.websocket("/ws/live")
+async def live_endpoint(websocket: WebSocket) -> None:
+    """Every live handset: a snapshot first, then steps, positions, states and alarms."""
+    services = get_services(websocket)
+    await websocket.accept()
+    if not origin_allowed(websocket, services.config.cors_origins):
+        await _refuse(websocket, ProblemMessage(kind="forbidden", message=ORIGIN_REFUSED),
+                      CLOSE_FORBIDDEN)
+        return
+    hub = services.hub
+    queue = hub.new_queue()
+    queue.put(Envelope.of(SnapshotMessage(handsets=services.live.view.snapshot()),
+                          droppable=False))
+    hub.attach(TOPIC, queue)
+
+    def on_text(_: str) -> None:
+        queue.put(Envelope.of(ProblemMessage(kind="bad_message", message="the live stream "
+                                             "takes no messages"), droppable=False))
+
+    await _serve(websocket, queue, None, on_text, hub.disconnected,
+                 on_end=lambda: hub.detach(TOPIC, queue))
+
+
+def origin_allowed(websocket: WebSocket, allowed: tuple[str, ...]) -> bool:
+    """Browsers send ``Origin``; a page may open a stream from the server's own origin or
+    from one of the configured CORS origins (programs send no ``Origin``: allowed)."""
+    origin = websocket.headers.get("origin")
+    if origin is None or origin in allowed:
+        return True
+    host = websocket.headers.get("host", "")
+    return urlsplit(origin).netloc == host
+
+
+# --- one connection -------------------------------------------------------------------------
+
+
+async def _serve(websocket: WebSocket, queue: ClientQueue, producer: Awaitable[None] | None,
+                 on_text: Callable[[str], None], disconnected: dict[str, int],
+                 on_end: Callable[[], None] | None = None) -> None:
+    watchdog = asyncio.ensure_future(_watch(queue))
+    tasks = [asyncio.ensure_future(_send(websocket, queue)),
+             asyncio.ensure_future(_receive(websocket, queue, on_text)), watchdog]
+    if producer is not None:
+        tasks.append(asyncio.ensure_future(producer))
+    try:
+        done, _ = await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+        for task in done:
+            if task is not watchdog and not task.cancelled() and task.exception() is not None:
+                error = task.exception()
+                if not isinstance(error, WebSocketDisconnect | OSError):
+                    log.error("WebSocket task failed", exc_info=error)
+    finally:
+        queue.close()
+        if on_end is not None:
+            on_end()
+        for task in tasks:
+            task.cancel()
+        for task in tasks:
+            with contextlib.suppress(BaseException):
+                await task
+    verdict = watchdog.result() if watchdog.done() and not watchdog.cancelled() else None
+    if verdict is not None:
+        disconnected[verdict[0]] += 1
+        await _cut_off(websocket, *verdict[1:])
+    else:
+        with contextlib.suppress(Exception):
+            await asyncio.wait_for(websocket.close(), 1.0)
+
+
+async def _send(websocket: WebSocket, queue: ClientQueue) -> None:
+    while True:
+        text = await queue.get()
+        await websocket.send_text(text)
+        queue.sent()
+
+
+async def _receive(websocket: WebSocket, queue: ClientQueue,
+                   on_text: Callable[[str], None]) -> None:
+    while True:
+        message = await websocket.receive()
+        if message["type"] == "websocket.disconnect":
+            return
+        text = message.get("text")
+        if text is None:
+            queue.put(Envelope.of(ProblemMessage(kind="bad_message", message="send JSON text "
+                                                 "messages, not binary ones"), droppable=False))
+            continue
+        on_text(text)
+
+
+async def _watch(queue: ClientQueue) -> tuple[str, int, str]:
+    """Return (why, close code, reason) once the client must go; report drops meanwhile."""
+    reported = 0
+    while True:
+        await asyncio.sleep(WATCH_S)
+        if queue.stalled():
+            return ("stalled", CLOSE_STALLED,
+                    f"stalled: took no message for {queue.stall_timeout_s:g} s")
+        if len(queue) > 2 * queue.maxsize:
+            return ("overflow", CLOSE_OVERFLOW,
+                    "too slow: messages that cannot be dropped overflow the queue")
+        stats = queue.stats
+        if stats.dropped != reported:
+            reported = stats.dropped
+            queue.put(Envelope.of(StreamMessage(dropped=stats.dropped,
+                                                coalesced=stats.coalesced,
+                                                queued=len(queue)), key="stream"))
+
+
+async def _cut_off(websocket: WebSocket, code: int, reason: str) -> None:
+    """Send a close frame (it waits behind what the client has not read), then abort the
+    TCP connection after a short grace: a stalled client would hold it open for ever."""
+    log.info("cutting off a WebSocket client (%d): %s", code, reason)
+    with contextlib.suppress(Exception):
+        await asyncio.wait_for(websocket.close(code=code, reason=reason), CUT_OFF_GRACE_S)
+    await asyncio.sleep(CUT_OFF_GRACE_S)
+    abort = websocket.scope.get(SCOPE_KEY)
+    if abort is not None:
+        abort()
+
+
+async def _refuse(websocket: WebSocket, problem: ProblemMessage, code: int) -> None:
+    with contextlib.suppress(Exception):
+        await websocket.send_text(problem.model_dump_json())
+        await websocket.close(code=code, reason=problem.message[:120])

@@ -1,0 +1,114 @@
+// What the views share: the REST client, the lists of recordings, maps and profiles, the
+// selected recording and map, and an analysis cache. Views subscribe to changes.
+import { Client } from "./api/client";
+import type { Analysis, MapEntry, ProfileRow, RecordingRow } from "./api/types";
+import type { AnalysisRequest } from "./api/client";
+import { loadImage } from "./ui/dom";
+
+export type Topic = "recordings" | "maps" | "profiles" | "selection";
+
+export class Context {
+  recordings: RecordingRow[] = [];
+  maps: MapEntry[] = [];
+  profiles: ProfileRow[] = [];
+  recordingId: string | null = null;
+  mapId: string | null = null;
+  schema: unknown = null;
+  /** Start position (m) and initial heading (deg) the operator gave, or null: the
+   * recording's own (its first waypoint, else the origin; the compass). */
+  start: [number, number] | null = null;
+  heading: number | null = null;
+  private listeners = new Map<Topic, Set<() => void>>();
+  private analyses = new Map<string, Promise<Analysis>>();
+  private mapDocs = new Map<string, Promise<{ entry: MapEntry; image: HTMLImageElement | null }>>();
+
+  constructor(readonly client: Client) {}
+
+  on(topic: Topic, fn: () => void): () => void {
+    const set = this.listeners.get(topic) ?? new Set();
+    set.add(fn);
+    this.listeners.set(topic, set);
+    return () => set.delete(fn);
+  }
+
+  emit(topic: Topic): void {
+    for (const fn of this.listeners.get(topic) ?? []) fn();
+  }
+
+  async refreshRecordings(): Promise<void> {
+    this.recordings = await this.client.recordings();
+    if (this.recordingId && !this.recordings.some((r) => r.id === this.recordingId)) this.recordingId = null;
+    this.emit("recordings");
+  }
+
+  async refreshMaps(): Promise<void> {
+    this.maps = await this.client.maps();
+    this.mapDocs.clear();
+    if (this.mapId && !this.maps.some((m) => m.id === this.mapId)) this.mapId = null;
+    if (!this.mapId && this.maps.length) this.mapId = this.maps.find((m) => m.georeferenced)?.id ?? null;
+    this.emit("maps");
+  }
+
+  async refreshProfiles(): Promise<void> {
+    this.profiles = await this.client.profiles();
+    this.emit("profiles");
+  }
+
+  select(recordingId: string | null, mapId: string | null = this.mapId): void {
+    if (recordingId === this.recordingId && mapId === this.mapId) return;
+    this.recordingId = recordingId;
+    this.mapId = mapId;
+    this.emit("selection");
+  }
+
+  recording(id: string | null = this.recordingId): RecordingRow | null {
+    return this.recordings.find((r) => r.id === id) ?? null;
+  }
+
+  /** The analysis of a recording (cached per request). */
+  analysis(id: string, request: AnalysisRequest = {}): Promise<Analysis> {
+    const key = `${id} ${JSON.stringify(request)}`;
+    let p = this.analyses.get(key);
+    if (!p) {
+      p = this.client.analysis(id, request);
+      p.catch(() => this.analyses.delete(key));
+      this.analyses.set(key, p);
+      if (this.analyses.size > 40) this.analyses.delete(this.analyses.keys().next().value!);
+    }
+    return p;
+  }
+
+  /** A map's document and image (cached until the maps are refreshed). */
+  mapWithImage(id: string): Promise<{ entry: MapEntry; image: HTMLImageElement | null }> {
+    let p = this.mapDocs.get(id);
+    if (!p) {
+      p = (async () => {
+        const entry = await this.client.map(id);
+        const url = entry.image_url ? `${this.client.base}${entry.image_url}?rev=${entry.revision}` : this.client.mapImageUrl(id, entry.revision);
+        return { entry, image: await loadImage(url) };
+      })();
+      p.catch(() => this.mapDocs.delete(id));
+      this.mapDocs.set(id, p);
+    }
+    return p;
+  }
+
+  forgetMap(id: string): void {
+    this.mapDocs.delete(id);
+  }
+
+  /** The analysis request for the current map (north and declination apply). */
+  request(extra: AnalysisRequest = {}): AnalysisRequest {
+    const base: AnalysisRequest = this.mapId && this.maps.find((m) => m.id === this.mapId)?.georeferenced ? { map: this.mapId } : {};
+    if (this.start) base.start = this.start;
+    if (this.heading != null) base.heading_deg = this.heading;
+    return { ...base, ...extra };
+  }
+
+  /** Set the start and heading (null: the recording's own); views re-run. */
+  setStart(start: [number, number] | null, heading: number | null): void {
+    this.start = start;
+    this.heading = heading;
+    this.emit("selection");
+  }
+}

@@ -1,0 +1,71 @@
+// Exports: the track as GeoJSON (map-frame metres, as the pdr-map format defines the
+// frame) and CSV, and the view as PNG (the map canvas with the plots beneath it).
+import type { Analysis } from "../api/types";
+
+const STEP_COLUMNS = ["index", "t", "t_start", "x", "y", "length_m", "heading_deg", "compass_deg", "gyro_deg", "disturbance_level", "disturbed", "rate_difference_dps", "m2_deviation_uT", "closed_by"] as const;
+
+/** A FeatureCollection: the track as a LineString and each step as a Point. */
+export function trackGeoJson(a: Analysis, mapName: string | null = null): object {
+  const coordinates = a.steps.map((s) => [s.x, s.y]);
+  return {
+    type: "FeatureCollection",
+    // Not WGS84: indoor map-frame metres (x right, y up) of the named pdr map.
+    properties: { frame: "pdr-map metres: x right, y up", map: mapName, recording: a.recording.source, steps: a.summary.steps, distance_m: a.summary.distance_m },
+    features: [
+      { type: "Feature", geometry: { type: "LineString", coordinates }, properties: { kind: "track", recording: a.recording.source } },
+      ...a.steps.map((s) => ({
+        type: "Feature",
+        geometry: { type: "Point", coordinates: [s.x, s.y] },
+        properties: Object.fromEntries(STEP_COLUMNS.map((k) => [k, s[k]])),
+      })),
+    ],
+  };
+}
+
+function csvCell(v: unknown): string {
+  if (v == null) return "";
+  const text = String(v);
+  return /[",\n]/.test(text) ? `"${text.replace(/"/g, '""')}"` : text;
+}
+
+/** One row per step, with a header. */
+export function trackCsv(a: Analysis): string {
+  const lines = [STEP_COLUMNS.join(",")];
+  for (const s of a.steps) lines.push(STEP_COLUMNS.map((k) => csvCell(s[k])).join(","));
+  return lines.join("\n") + "\n";
+}
+
+export function download(name: string, data: Blob | string, type = "text/plain"): void {
+  const blob = typeof data === "string" ? new Blob([data], { type }) : data;
+  const url = URL.createObjectURL(blob);
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 5000);
+}
+
+/** The given canvases stacked vertically into one PNG. */
+export async function composePng(canvases: HTMLCanvasElement[]): Promise<Blob> {
+  const visible = canvases.filter((c) => c.width > 0 && c.height > 0);
+  const width = Math.max(1, ...visible.map((c) => c.width));
+  const height = Math.max(1, visible.reduce((s, c) => s + c.height, 0));
+  const out = document.createElement("canvas");
+  out.width = width;
+  out.height = height;
+  const ctx = out.getContext("2d")!;
+  ctx.fillStyle = "#ffffff";
+  ctx.fillRect(0, 0, width, height);
+  let y = 0;
+  for (const c of visible) {
+    ctx.drawImage(c, 0, y);
+    y += c.height;
+  }
+  return new Promise((resolve, reject) => out.toBlob((b) => (b ? resolve(b) : reject(new Error("the view cannot be made into a PNG"))), "image/png"));
+}
+
+export function baseName(name: string): string {
+  return name.replace(/\.[^.]+$/, "").replace(/[^A-Za-z0-9_.-]+/g, "_") || "track";
+}

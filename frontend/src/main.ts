@@ -1,0 +1,100 @@
+// The dashboard: a header with the views and the operator token, and one view at a time
+// (chosen by the URL hash: #/monitor, #/replay, #/tuning, #/maps, #/calibration).
+import "./styles.css";
+import { Client, sessionToken } from "./api/client";
+import { Context } from "./context";
+import { button, describe, h, notify } from "./ui/dom";
+import { CalibrationView } from "./views/calibration";
+import { MapsView } from "./views/maps";
+import { MonitorView } from "./views/monitor";
+import { ReplayView } from "./views/replay";
+import { TuningView } from "./views/tuning";
+
+interface View {
+  readonly element: HTMLElement;
+  show(): void;
+  hide(): void;
+}
+
+const ROUTES = [
+  ["monitor", "Monitor"],
+  ["replay", "Replay"],
+  ["tuning", "Tuning"],
+  ["maps", "Maps"],
+  ["calibration", "Calibration"],
+] as const;
+type Route = (typeof ROUTES)[number][0];
+
+function tokenFromHash(): string | null {
+  const m = /[#&]token=([^&]+)/.exec(window.location.hash);
+  return m ? decodeURIComponent(m[1]!) : null;
+}
+
+function main(): void {
+  const token = sessionToken();
+  const fromHash = tokenFromHash();
+  if (fromHash) {
+    token.set(fromHash);
+    history.replaceState(null, "", window.location.pathname + "#/replay");
+  }
+  const client = new Client("", token);
+  const ctx = new Context(client);
+  const views: Record<Route, View> = {
+    monitor: new MonitorView(ctx),
+    replay: new ReplayView(ctx),
+    tuning: new TuningView(ctx),
+    maps: new MapsView(ctx),
+    calibration: new CalibrationView(ctx),
+  };
+  const links = ROUTES.map(([id, label]) => h("a", { href: `#/${id}`, "data-route": id }, label));
+  const tokenInput = h("input", { type: "password", id: "operator-token", autocomplete: "off", placeholder: "needed for changes", value: token.get() });
+  const tokenState = h("span", { className: "muted small", "aria-live": "polite" }, token.get() ? "set" : "not set");
+  const saveToken = (): void => {
+    token.set(tokenInput.value.trim());
+    tokenState.textContent = tokenInput.value.trim() ? "set" : "not set";
+  };
+  tokenInput.addEventListener("change", saveToken);
+  tokenInput.addEventListener("keydown", (e) => {
+    if (e.key === "Enter") saveToken();
+  });
+  const header = h(
+    "header",
+    { className: "top" },
+    h("h1", {}, "PDR console"),
+    h("nav", { "aria-label": "Views" }, ...links),
+    h("div", { className: "token" }, h("label", { for: "operator-token" }, "Operator token"), tokenInput, button("Set", saveToken, { "aria-label": "Save operator token" }), tokenState),
+  );
+  const mainEl = h("main", { id: "main" });
+  document.getElementById("app")!.append(header, mainEl);
+  for (const v of Object.values(views)) {
+    v.element.hidden = true;
+    mainEl.append(v.element);
+  }
+  let current: Route | null = null;
+  const route = (): void => {
+    const name = (/^#\/(\w+)/.exec(window.location.hash)?.[1] ?? "replay") as Route;
+    const next: Route = name in views ? name : "replay";
+    if (next === current) return;
+    if (current) {
+      views[current].hide();
+      views[current].element.hidden = true;
+    }
+    current = next;
+    views[next].element.hidden = false;
+    views[next].show();
+    for (const a of links) {
+      if (a.dataset.route === next) a.setAttribute("aria-current", "page");
+      else a.removeAttribute("aria-current");
+    }
+    document.title = `PDR console · ${ROUTES.find(([id]) => id === next)![1]}`;
+  };
+  window.addEventListener("hashchange", route);
+  Promise.allSettled([ctx.refreshRecordings(), ctx.refreshMaps(), ctx.refreshProfiles()]).then((results) => {
+    const failed = results.find((r) => r.status === "rejected") as PromiseRejectedResult | undefined;
+    if (failed) notify(`The server did not answer: ${describe(failed.reason)}`, "error");
+    route();
+    (views.monitor as MonitorView).connect();
+  });
+}
+
+main();

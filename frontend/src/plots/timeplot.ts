@@ -1,0 +1,192 @@
+// A time-series plot on uPlot: columnar data, one shared time cursor. Hovering one plot
+// moves the cursor of every plot of the same sync group (uPlot's cursor sync) and reports
+// the time to the view (which moves the map marker); the replay's position is a vertical
+// line drawn by a draw hook, so moving it costs a redraw from cached paths only.
+// Thresholds are horizontal dashed lines on a scale.
+import uPlot from "uplot";
+import "uplot/dist/uPlot.min.css";
+import { minMaxDecimate } from "../map/decimate";
+
+export interface SeriesSpec {
+  label: string;
+  stroke: string;
+  scale?: string;
+  /** Points only (no line), e.g. candidates. */
+  points?: boolean;
+  width?: number;
+  dash?: number[];
+}
+
+export interface Threshold {
+  scale: string;
+  value: number;
+  colour: string;
+  label: string;
+}
+
+export interface PlotSpec {
+  title: string;
+  /** Accessible name of the plot's figure. */
+  label: string;
+  series: SeriesSpec[];
+  /** Scale name → axis label (left for the first, right for the second). */
+  axes: { scale: string; label: string }[];
+  height?: number;
+  sync?: string;
+}
+
+export type Columns = [number[], ...(number | null)[][]];
+
+export class TimePlot {
+  readonly figure: HTMLElement;
+  private plot: uPlot | null = null;
+  private data: Columns;
+  private cursorT: number | null = null;
+  thresholds: Threshold[] = [];
+  onHover: ((t: number | null) => void) | null = null;
+  private resizeObserver: ResizeObserver;
+  private body: HTMLElement;
+
+  constructor(
+    host: HTMLElement,
+    private readonly spec: PlotSpec,
+  ) {
+    this.figure = document.createElement("figure");
+    this.figure.className = "plot";
+    this.figure.setAttribute("role", "figure");
+    this.figure.setAttribute("aria-label", spec.label);
+    const caption = document.createElement("figcaption");
+    caption.textContent = spec.title;
+    this.body = document.createElement("div");
+    this.body.className = "plot-body";
+    this.figure.append(caption, this.body);
+    host.append(this.figure);
+    this.data = [[], ...spec.series.map(() => [])] as Columns;
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(this.body);
+  }
+
+  private options(width: number): uPlot.Options {
+    const axes: uPlot.Axis[] = [{ label: "t (s)", stroke: "#4b5563", grid: { stroke: "#eceef1" }, ticks: { stroke: "#d1d5db" } }];
+    this.spec.axes.forEach((a, i) => axes.push({ scale: a.scale, label: a.label, side: i === 0 ? 3 : 1, stroke: "#4b5563", grid: { show: i === 0, stroke: "#eceef1" }, ticks: { stroke: "#d1d5db" }, size: 52 }));
+    const scales: uPlot.Scales = { x: { time: false } };
+    for (const a of this.spec.axes) scales[a.scale] = { auto: true };
+    return {
+      width,
+      height: this.spec.height ?? 170,
+      scales,
+      axes,
+      legend: { show: true, live: true },
+      cursor: { sync: { key: this.spec.sync ?? "replay", setSeries: false }, drag: { x: true, y: false, setScale: true }, points: { size: 6 } },
+      series: [
+        { label: "t (s)", value: (_u, v) => (v == null ? "–" : v.toFixed(2)) },
+        ...this.spec.series.map(
+          (s): uPlot.Series => ({
+            label: s.label,
+            stroke: s.stroke,
+            scale: s.scale ?? this.spec.axes[0]?.scale ?? "y",
+            width: s.width ?? 1.5,
+            dash: s.dash,
+            spanGaps: !s.points,
+            paths: s.points ? () => null : undefined,
+            points: s.points ? { show: true, size: 6, stroke: s.stroke, fill: s.stroke } : { show: false },
+            value: (_u, v) => (v == null ? "–" : v.toFixed(2)),
+          }),
+        ),
+      ],
+      hooks: {
+        draw: [(u) => this.drawOverlay(u)],
+        setCursor: [
+          (u) => {
+            const left = u.cursor.left;
+            this.onHover?.(left == null || left < 0 ? null : u.posToVal(left, "x"));
+          },
+        ],
+      },
+    };
+  }
+
+  private drawOverlay(u: uPlot): void {
+    const ctx = u.ctx;
+    const { left, top, width, height } = u.bbox;
+    ctx.save();
+    ctx.lineWidth = uPlot.pxRatio;
+    for (const th of this.thresholds) {
+      if (!u.scales[th.scale]) continue;
+      const y = u.valToPos(th.value, th.scale, true);
+      if (!(y >= top && y <= top + height)) continue;
+      ctx.strokeStyle = th.colour;
+      ctx.setLineDash([6 * uPlot.pxRatio, 4 * uPlot.pxRatio]);
+      ctx.beginPath();
+      ctx.moveTo(left, y);
+      ctx.lineTo(left + width, y);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.fillStyle = th.colour;
+      ctx.font = `${10 * uPlot.pxRatio}px system-ui, sans-serif`;
+      ctx.fillText(th.label, left + 4 * uPlot.pxRatio, y - 3 * uPlot.pxRatio);
+    }
+    if (this.cursorT != null) {
+      const x = u.valToPos(this.cursorT, "x", true);
+      if (x >= left && x <= left + width) {
+        ctx.strokeStyle = "#111827";
+        ctx.lineWidth = 2 * uPlot.pxRatio;
+        ctx.beginPath();
+        ctx.moveTo(x, top);
+        ctx.lineTo(x, top + height);
+        ctx.stroke();
+      }
+    }
+    ctx.restore();
+  }
+
+  /** New columns: x (s) then one per series; decimated to the plot's width. */
+  setData(columns: Columns): void {
+    const width = Math.max(50, this.body.clientWidth || 600);
+    const n = columns[0].length;
+    if (n > 4 * width && columns.length === 2) {
+      const d = minMaxDecimate(columns[0], columns[1]!, width);
+      this.data = [d.xs, d.ys];
+    } else this.data = columns;
+    if (this.plot) this.plot.setData(this.data as uPlot.AlignedData);
+    else this.resize();
+  }
+
+  /** The replay's position (s), drawn as a vertical line. */
+  setCursor(t: number | null): void {
+    if (t === this.cursorT) return;
+    this.cursorT = t;
+    this.figure.dataset.cursor = t == null ? "" : t.toFixed(3);
+    this.plot?.redraw(false, false);
+  }
+
+  /** The current x range shown (for tests and exports). */
+  get cursor(): number | null {
+    return this.cursorT;
+  }
+
+  redraw(): void {
+    this.plot?.redraw(false, false);
+  }
+
+  private resize(): void {
+    const width = Math.floor(this.body.clientWidth);
+    if (width < 10) return;
+    if (!this.plot) {
+      this.plot = new uPlot(this.options(width), this.data as uPlot.AlignedData, this.body);
+    } else if (this.plot.width !== width) this.plot.setSize({ width, height: this.spec.height ?? 170 });
+  }
+
+  destroy(): void {
+    this.resizeObserver.disconnect();
+    this.plot?.destroy();
+    this.figure.remove();
+  }
+}
+
+/** Align several (t, values) series on one sorted x (uPlot's join), nulls elsewhere. */
+export function joinSeries(parts: { t: readonly number[]; values: readonly (number | null)[][] }[]): Columns {
+  const tables = parts.map((p) => [Array.from(p.t), ...p.values.map((v) => Array.from(v))] as uPlot.AlignedData);
+  if (!tables.length) return [[]];
+  return uPlot.join(tables) as unknown as Columns;
+}

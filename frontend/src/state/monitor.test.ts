@@ -1,0 +1,48 @@
+import { describe, expect, it } from "vitest";
+import type { HandsetState, ServerMessage } from "../api/messages";
+import { initialMonitor, reduceMonitor, unacknowledged, type MonitorAction } from "./monitor";
+
+function hs(name: string, x: number, status: HandsetState["status"] = "online", alarms: HandsetState["alarms"] = []): HandsetState {
+  return { name, port: "/dev/pts/3", status, run: 1, x, y: 0, heading_deg: 0, steps: 0, distance_m: 0, t: 0, last_sample_at: 0, last_step_at: null, connected_at: 0, samples: 0, lost_frames: 0, alarms, recording: null };
+}
+const msg = (at: number, message: ServerMessage): MonitorAction => ({ kind: "message", at, message });
+const pos = (name: string, x: number): ServerMessage => ({ type: "position", version: 1, handset: name, run: 1, t: x, x, y: 0, heading_deg: 45 });
+
+describe("reduceMonitor", () => {
+  it("a snapshot lists every handset", () => {
+    const s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0), hs("b", 1, "stale")] })]);
+    expect(Object.keys(s.handsets)).toEqual(["a", "b"]);
+    expect(s.handsets.b!.state.status).toBe("stale");
+  });
+  it("positions grow the trail, repeated positions do not", () => {
+    let s = reduceMonitor(initialMonitor, [msg(0, { type: "handset", version: 1, state: hs("a", 0) })]);
+    s = reduceMonitor(s, [msg(1000, pos("a", 1)), msg(2000, pos("a", 1)), msg(3000, pos("a", 2))]);
+    expect(s.handsets.a!.trail.map((p) => p.x)).toEqual([0, 1, 2]);
+    expect(s.handsets.a!.heading_deg).toBe(45);
+  });
+  it("a position for an unknown handset is ignored", () => {
+    expect(reduceMonitor(initialMonitor, [msg(0, pos("ghost", 1))])).toBe(initialMonitor);
+  });
+  it("trails keep only the last N minutes", () => {
+    let s = reduceMonitor(initialMonitor, [{ kind: "trail", minutes: 1 }, msg(0, { type: "handset", version: 1, state: hs("a", 0) })]);
+    s = reduceMonitor(s, [msg(30_000, pos("a", 1)), msg(70_000, pos("a", 2))]);
+    expect(s.handsets.a!.trail.map((p) => p.x)).toEqual([1, 2]);
+    s = reduceMonitor(s, [{ kind: "prune", at: 100_000 }]);
+    expect(s.handsets.a!.trail.map((p) => p.x)).toEqual([2]);
+  });
+  it("an alarm is raised, acknowledged, and a new one needs acknowledging again", () => {
+    const alarm = (active: boolean, since: number): ServerMessage => ({ type: "alarm", version: 1, handset: "a", kind: "no_movement", active, since, message: "no step for 30 s" });
+    let s = reduceMonitor(initialMonitor, [msg(0, alarm(true, 5))]);
+    expect(unacknowledged(s).length).toBe(1);
+    s = reduceMonitor(s, [{ kind: "acknowledge", key: "a/no_movement" }]);
+    expect(unacknowledged(s).length).toBe(0);
+    expect(s.alarms[0]!.acknowledged).toBe(true);
+    s = reduceMonitor(s, [msg(1, alarm(false, 5))]);
+    expect(s.alarms[0]!.active).toBe(false);
+    s = reduceMonitor(s, [msg(2, alarm(true, 50))]);
+    expect(unacknowledged(s).length).toBe(1);
+  });
+  it("follows a handset", () => {
+    expect(reduceMonitor(initialMonitor, [{ kind: "follow", handset: "a" }]).followed).toBe("a");
+  });
+});

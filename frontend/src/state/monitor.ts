@@ -1,0 +1,151 @@
+// Monitor state: every live handset, its trail over the last N minutes, its alarms and
+// which handset the map follows. Pure: reduce(state, actions) → state. Server messages
+// arrive wrapped with the wall time they were received, so trails are cut by age without
+// reading a clock inside the reducer.
+import type { AlarmMessage, HandsetState, ServerMessage } from "../api/messages";
+
+export interface TrailPoint {
+  /** Wall clock (ms) when the position was received. */
+  readonly at: number;
+  readonly x: number;
+  readonly y: number;
+}
+
+export interface Handset {
+  readonly state: HandsetState;
+  readonly trail: readonly TrailPoint[];
+  readonly x: number;
+  readonly y: number;
+  readonly heading_deg: number | null;
+}
+
+export interface Alarm {
+  readonly key: string;
+  readonly handset: string;
+  readonly kind: AlarmMessage["kind"];
+  readonly message: string;
+  /** Unix s. */
+  readonly since: number;
+  readonly active: boolean;
+  readonly acknowledged: boolean;
+}
+
+export interface MonitorState {
+  readonly handsets: Readonly<Record<string, Handset>>;
+  readonly alarms: readonly Alarm[];
+  readonly followed: string | null;
+  readonly trailMinutes: number;
+  readonly version: number;
+}
+
+export type MonitorAction =
+  | { readonly kind: "message"; readonly at: number; readonly message: ServerMessage }
+  | { readonly kind: "acknowledge"; readonly key: string }
+  | { readonly kind: "follow"; readonly handset: string | null }
+  | { readonly kind: "trail"; readonly minutes: number }
+  | { readonly kind: "prune"; readonly at: number };
+
+export const initialMonitor: MonitorState = { handsets: {}, alarms: [], followed: null, trailMinutes: 5, version: 0 };
+
+export const alarmKey = (handset: string, kind: string): string => `${handset}/${kind}`;
+
+const MAX_ALARMS = 200;
+
+function withPoint(h: Handset, at: number, x: number, y: number, minutes: number): Handset {
+  const last = h.trail[h.trail.length - 1];
+  if (last && last.x === x && last.y === y) return { ...h, x, y };
+  const cut = at - minutes * 60_000;
+  const kept = h.trail.length && h.trail[0]!.at < cut ? h.trail.filter((p) => p.at >= cut) : h.trail;
+  return { ...h, x, y, trail: [...kept, { at, x, y }] };
+}
+
+function fromState(state: HandsetState, previous?: Handset): Handset {
+  return { state, trail: previous?.trail ?? [], x: state.x, y: state.y, heading_deg: state.heading_deg };
+}
+
+function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState {
+  switch (m.type) {
+    case "snapshot": {
+      const handsets: Record<string, Handset> = {};
+      for (const st of m.handsets) {
+        const h = fromState(st, s.handsets[st.name]);
+        handsets[st.name] = withPoint(h, at, st.x, st.y, s.trailMinutes);
+      }
+      const alarms = s.alarms.filter((a) => !a.active || handsets[a.handset]?.state.alarms.includes(a.kind));
+      return { ...s, handsets, alarms, version: s.version + 1 };
+    }
+    case "handset": {
+      const st = m.state;
+      const h = fromState(st, s.handsets[st.name]);
+      return { ...s, handsets: { ...s.handsets, [st.name]: withPoint(h, at, st.x, st.y, s.trailMinutes) }, version: s.version + 1 };
+    }
+    case "position":
+    case "step": {
+      const name = m.handset;
+      const h = name != null ? s.handsets[name] : undefined;
+      if (!h || name == null) return s;
+      const moved = withPoint(h, at, m.x, m.y, s.trailMinutes);
+      return { ...s, handsets: { ...s.handsets, [name]: { ...moved, heading_deg: m.heading_deg ?? h.heading_deg } }, version: s.version + 1 };
+    }
+    case "alarm": {
+      const key = alarmKey(m.handset, m.kind);
+      const rest = s.alarms.filter((a) => a.key !== key);
+      const previous = s.alarms.find((a) => a.key === key);
+      const alarm: Alarm = {
+        key,
+        handset: m.handset,
+        kind: m.kind,
+        message: m.message,
+        since: m.since,
+        active: m.active,
+        acknowledged: m.active ? (previous?.active && previous.since === m.since ? previous.acknowledged : false) : (previous?.acknowledged ?? false),
+      };
+      return { ...s, alarms: [alarm, ...rest].slice(0, MAX_ALARMS), version: s.version + 1 };
+    }
+    default:
+      return s;
+  }
+}
+
+export function reduceMonitor(state: MonitorState, actions: readonly MonitorAction[]): MonitorState {
+  let s = state;
+  for (const a of actions) {
+    switch (a.kind) {
+      case "message":
+        s = onMessage(s, a.at, a.message);
+        break;
+      case "acknowledge":
+        s = { ...s, alarms: s.alarms.map((x) => (x.key === a.key ? { ...x, acknowledged: true } : x)), version: s.version + 1 };
+        break;
+      case "follow":
+        s = { ...s, followed: a.handset, version: s.version + 1 };
+        break;
+      case "trail":
+        s = { ...s, trailMinutes: a.minutes, version: s.version + 1 };
+        break;
+      case "prune": {
+        const cut = a.at - s.trailMinutes * 60_000;
+        let changed = false;
+        const handsets: Record<string, Handset> = {};
+        for (const [name, h] of Object.entries(s.handsets)) {
+          if (h.trail.length && h.trail[0]!.at < cut) {
+            changed = true;
+            handsets[name] = { ...h, trail: h.trail.filter((p) => p.at >= cut) };
+          } else handsets[name] = h;
+        }
+        if (changed) s = { ...s, handsets, version: s.version + 1 };
+        break;
+      }
+    }
+  }
+  return s;
+}
+
+/** Alarms that are active and not yet acknowledged. */
+export function unacknowledged(s: MonitorState): Alarm[] {
+  return s.alarms.filter((a) => a.active && !a.acknowledged);
+}
+
+export function statusOf(h: Handset): HandsetState["status"] {
+  return h.state.status;
+}

@@ -1,0 +1,74 @@
+import { describe, expect, it } from "vitest";
+import schema from "../api/settings.schema.json";
+import type { Analysis } from "../api/types";
+import { changesOf, checkValue, metricDeltas, rangeText, settingsFields, unitOf, valueAt, withValue } from "./settings";
+
+const fields = settingsFields(schema);
+const byPath = (p: string) => fields.find((f) => f.path === p)!;
+
+describe("settingsFields", () => {
+  it("lists every setting of every group with default and range", () => {
+    const f = byPath("steps.min_amplitude");
+    expect(f).toMatchObject({ kind: "number", unit: "m/s²", default: 1, min: 0, max: 50, minExclusive: false });
+    expect(rangeText(f)).toBe("0 … 50");
+    expect(fields.length).toBeGreaterThanOrEqual(30);
+    expect(fields.some((x) => x.path === "preset")).toBe(false);
+  });
+  it("knows units, choices, flags and optional numbers", () => {
+    expect(byPath("steps.min_interval_s").unit).toBe("s");
+    expect(byPath("disturbance.rate_threshold_dps")).toMatchObject({ unit: "deg/s", minExclusive: true });
+    expect(byPath("kalman.q_deg2_per_s").unit).toBe("deg²/s");
+    expect(byPath("smoothing.signal")).toMatchObject({ kind: "choice", choices: ["body_z", "gravity", "norm"] });
+    expect(byPath("tracking.align_compass_to_start").kind).toBe("flag");
+    expect(byPath("disturbance.m2_reference_uT")).toMatchObject({ kind: "optional-number", unit: "µT", max: 200 });
+    expect(byPath("compass.soft_iron").kind).toBe("fixed");
+    expect(byPath("step_length.k").unit).toBe("m per (m/s²)^(1/4)");
+  });
+  it("unitOf falls back to the name's suffix", () => {
+    expect(unitOf("window_s", "no unit here")).toBe("s");
+    expect(unitOf("x", "Step 2 (a): variance (rad²).")).toBe("rad²");
+  });
+});
+
+describe("checkValue", () => {
+  const f = byPath("steps.min_interval_s");
+  it("accepts values in range and refuses others with the bound", () => {
+    expect(checkValue(f, "0.4")).toEqual({ ok: true, value: 0.4 });
+    expect(checkValue(f, "0.01")).toEqual({ ok: false, error: "must be at least 0.05 s" });
+    expect(checkValue(f, "3")).toEqual({ ok: false, error: "must be at most 2 s" });
+    expect(checkValue(f, "abc")).toEqual({ ok: false, error: "enter a number" });
+  });
+  it("exclusive bounds and empty optional numbers", () => {
+    expect(checkValue(byPath("disturbance.rate_threshold_dps"), "0")).toMatchObject({ ok: false });
+    expect(checkValue(byPath("disturbance.m2_reference_uT"), "")).toEqual({ ok: true, value: null });
+  });
+});
+
+describe("trees", () => {
+  it("sets and reads nested values and lists only what changed", () => {
+    const base = { preset: "default", steps: { min_amplitude: 1, min_interval_s: 0.3 }, kalman: { r_deg2: 400 } };
+    const edited = withValue(base, "steps.min_amplitude", 2.5);
+    expect(valueAt(edited, "steps.min_amplitude")).toBe(2.5);
+    expect(valueAt(base, "steps.min_amplitude")).toBe(1);
+    expect(changesOf(base, edited)).toEqual({ steps: { min_amplitude: 2.5 } });
+    expect(changesOf(base, base)).toEqual({});
+  });
+});
+
+describe("metricDeltas", () => {
+  const analysis = (steps: number, distance: number, t42?: number): Analysis =>
+    ({
+      summary: { steps, distance_m: distance, mean_step_length_m: distance / steps, disturbed_steps: 0, rejected_candidates: { too_weak: 2 } },
+      ...(t42 !== undefined ? { table_4_2: { distance_error_rate: t42, max_position_error_m: 3, mean: 1 } } : {}),
+    }) as unknown as Analysis;
+  it("gives before, after and the difference", () => {
+    const d = metricDeltas(analysis(100, 60), analysis(90, 54));
+    expect(d[0]).toEqual({ label: "steps", unit: "", before: 100, after: 90, delta: -10 });
+    expect(d[1]!.delta).toBeCloseTo(-6);
+    expect(d.length).toBe(5);
+  });
+  it("adds the Table 4.2 errors when there is ground truth", () => {
+    const d = metricDeltas(analysis(100, 60, 0.1), analysis(100, 66, 0.05));
+    expect(d.find((x) => x.label === "distance error")!.delta).toBeCloseTo(-5);
+  });
+});

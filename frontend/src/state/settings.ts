@@ -1,0 +1,209 @@
+// The tuning panel's model, generated from the settings JSON Schema
+// (pdr.settings.Settings.model_json_schema()): every setting with its group, unit,
+// default, range and kind, value checks against the same bounds the server enforces,
+// the partial tree of what changed, and the metric deltas between two analyses.
+import type { Analysis, SettingsTree } from "../api/types";
+
+export type FieldKind = "number" | "optional-number" | "choice" | "flag" | "fixed";
+
+export interface SettingField {
+  readonly group: string;
+  readonly name: string;
+  /** Dotted path, e.g. "steps.min_amplitude". */
+  readonly path: string;
+  readonly kind: FieldKind;
+  readonly unit: string;
+  readonly description: string;
+  readonly default: unknown;
+  readonly min: number | null;
+  readonly max: number | null;
+  readonly minExclusive: boolean;
+  readonly maxExclusive: boolean;
+  readonly choices: readonly string[];
+  readonly groupTitle: string;
+}
+
+interface JsonNode {
+  type?: string;
+  $ref?: string;
+  anyOf?: JsonNode[];
+  enum?: unknown[];
+  const?: unknown;
+  default?: unknown;
+  description?: string;
+  title?: string;
+  minimum?: number;
+  maximum?: number;
+  exclusiveMinimum?: number;
+  exclusiveMaximum?: number;
+  properties?: Record<string, JsonNode>;
+  $defs?: Record<string, JsonNode>;
+}
+
+const KNOWN_UNITS = new Set(["s", "m", "m/s²", "deg", "deg/s", "µT", "rad", "rad²", "deg²", "deg²/s", "dimensionless", "m per (m/s²)^(1/4)", "Hz", "px", "m/px"]);
+
+const SUFFIX_UNITS: [RegExp, string][] = [
+  [/_deg2_per_s$/, "deg²/s"],
+  [/_deg2$/, "deg²"],
+  [/_rad2$/, "rad²"],
+  [/_dps$/, "deg/s"],
+  [/_uT$/, "µT"],
+  [/_deg$/, "deg"],
+  [/_rad$/, "rad"],
+  [/_s$/, "s"],
+  [/_m$/, "m"],
+];
+
+/** The unit a setting's description names in parentheses, else its name's suffix. */
+export function unitOf(name: string, description = ""): string {
+  const groups = [...description.matchAll(/\(((?:[^()]|\([^()]*\))*)\)/g)].map((m) => m[1]!.trim());
+  const known = groups.find((g) => KNOWN_UNITS.has(g));
+  if (known) return known === "dimensionless" ? "" : known;
+  for (const [re, unit] of SUFFIX_UNITS) if (re.test(name)) return unit;
+  return "";
+}
+
+function deref(root: JsonNode, node: JsonNode): JsonNode {
+  if (!node.$ref) return node;
+  const name = node.$ref.split("/").pop()!;
+  return { ...(root.$defs?.[name] ?? {}), ...node, $ref: undefined };
+}
+
+function fieldOf(group: string, groupTitle: string, name: string, node: JsonNode): SettingField {
+  let kind: FieldKind = "fixed";
+  let bounds: JsonNode = node;
+  let choices: string[] = [];
+  const nonNull = node.anyOf?.filter((n) => n.type !== "null") ?? [];
+  if (node.type === "number" || node.type === "integer") kind = "number";
+  else if (nonNull.length === 1 && (nonNull[0]!.type === "number" || nonNull[0]!.type === "integer") && node.anyOf!.length === 2) {
+    kind = "optional-number";
+    bounds = nonNull[0]!;
+  } else if (node.enum) {
+    kind = "choice";
+    choices = node.enum.map(String);
+  } else if (node.type === "boolean") kind = "flag";
+  const hasMin = bounds.minimum !== undefined || bounds.exclusiveMinimum !== undefined;
+  const hasMax = bounds.maximum !== undefined || bounds.exclusiveMaximum !== undefined;
+  return {
+    group,
+    name,
+    path: `${group}.${name}`,
+    kind,
+    unit: unitOf(name, node.description),
+    description: node.description ?? "",
+    default: node.default ?? null,
+    min: hasMin ? (bounds.minimum ?? bounds.exclusiveMinimum)! : null,
+    max: hasMax ? (bounds.maximum ?? bounds.exclusiveMaximum)! : null,
+    minExclusive: bounds.exclusiveMinimum !== undefined,
+    maxExclusive: bounds.exclusiveMaximum !== undefined,
+    choices,
+    groupTitle,
+  };
+}
+
+/** Every setting in the schema's order (groups, then fields), the top-level ``preset`` excluded. */
+export function settingsFields(schema: unknown): SettingField[] {
+  const root = schema as JsonNode;
+  const out: SettingField[] = [];
+  for (const [group, ref] of Object.entries(root.properties ?? {})) {
+    const node = deref(root, ref);
+    if (!node.properties) continue;
+    const title = node.description ?? group;
+    for (const [name, field] of Object.entries(node.properties)) out.push(fieldOf(group, title, name, field));
+  }
+  return out;
+}
+
+/** The range as text, e.g. "0.05 … 2" or "> 0 … 30". */
+export function rangeText(f: SettingField): string {
+  if (f.min === null && f.max === null) return "";
+  const lo = f.min === null ? "" : `${f.minExclusive ? "> " : ""}${f.min}`;
+  const hi = f.max === null ? "" : `${f.maxExclusive ? "< " : ""}${f.max}`;
+  return `${lo} … ${hi}`.trim();
+}
+
+export type Checked = { readonly ok: true; readonly value: unknown } | { readonly ok: false; readonly error: string };
+
+/** Check a typed value for a field (the text of an input, a choice, a flag). */
+export function checkValue(f: SettingField, raw: string | boolean): Checked {
+  if (f.kind === "flag") return { ok: true, value: Boolean(raw) };
+  if (f.kind === "choice") return f.choices.includes(String(raw)) ? { ok: true, value: String(raw) } : { ok: false, error: `choose one of ${f.choices.join(", ")}` };
+  if (f.kind === "fixed") return { ok: false, error: "not editable here" };
+  const text = String(raw).trim();
+  if (f.kind === "optional-number" && text === "") return { ok: true, value: null };
+  const value = Number(text);
+  if (text === "" || !Number.isFinite(value)) return { ok: false, error: "enter a number" };
+  if (f.min !== null && (f.minExclusive ? value <= f.min : value < f.min)) return { ok: false, error: `must be ${f.minExclusive ? "greater than" : "at least"} ${f.min}${f.unit ? " " + f.unit : ""}` };
+  if (f.max !== null && (f.maxExclusive ? value >= f.max : value > f.max)) return { ok: false, error: `must be ${f.maxExclusive ? "less than" : "at most"} ${f.max}${f.unit ? " " + f.unit : ""}` };
+  return { ok: true, value };
+}
+
+export function valueAt(tree: SettingsTree, path: string): unknown {
+  let node: unknown = tree;
+  for (const part of path.split(".")) node = node && typeof node === "object" ? (node as Record<string, unknown>)[part] : undefined;
+  return node;
+}
+
+/** A copy of ``tree`` with ``path`` set to ``value``. */
+export function withValue(tree: SettingsTree, path: string, value: unknown): SettingsTree {
+  const [head, ...rest] = path.split(".");
+  if (head === undefined) return tree;
+  if (!rest.length) return { ...tree, [head]: value };
+  const inner = (tree[head] && typeof tree[head] === "object" ? tree[head] : {}) as SettingsTree;
+  return { ...tree, [head]: withValue(inner, rest.join("."), value) };
+}
+
+/** The partial tree of values in ``edited`` that differ from ``base``. */
+export function changesOf(base: SettingsTree, edited: SettingsTree): SettingsTree {
+  const out: Record<string, unknown> = {};
+  for (const [key, value] of Object.entries(edited)) {
+    const was = base[key];
+    if (value && typeof value === "object" && !Array.isArray(value) && was && typeof was === "object" && !Array.isArray(was)) {
+      const inner = changesOf(was as SettingsTree, value as SettingsTree);
+      if (Object.keys(inner).length) out[key] = inner;
+    } else if (JSON.stringify(value) !== JSON.stringify(was)) out[key] = value;
+  }
+  return out;
+}
+
+export interface Delta {
+  readonly label: string;
+  readonly unit: string;
+  readonly before: number | null;
+  readonly after: number | null;
+  readonly delta: number | null;
+}
+
+/** Steps, distance and (with ground truth) the Table 4.2 errors, before and after. */
+export function metricDeltas(before: Analysis, after: Analysis): Delta[] {
+  const row = (label: string, unit: string, a: number | null | undefined, b: number | null | undefined): Delta => ({
+    label,
+    unit,
+    before: a ?? null,
+    after: b ?? null,
+    delta: a != null && b != null ? b - a : null,
+  });
+  const out = [
+    row("steps", "", before.summary.steps, after.summary.steps),
+    row("distance", "m", before.summary.distance_m, after.summary.distance_m),
+    row("mean step length", "m", before.summary.mean_step_length_m, after.summary.mean_step_length_m),
+    row("disturbed steps", "", before.summary.disturbed_steps, after.summary.disturbed_steps),
+    row("rejected candidates", "", sum(before.summary.rejected_candidates), sum(after.summary.rejected_candidates)),
+  ];
+  const ta = before.table_4_2;
+  const tb = after.table_4_2;
+  if (ta || tb) {
+    out.push(row("distance error", "%", pct(ta?.distance_error_rate), pct(tb?.distance_error_rate)));
+    out.push(row("max position error", "m", ta?.max_position_error_m, tb?.max_position_error_m));
+    out.push(row("mean position error", "m", ta?.mean, tb?.mean));
+  }
+  return out;
+}
+
+function sum(counts: Record<string, number> | undefined): number {
+  return Object.values(counts ?? {}).reduce((a, b) => a + b, 0);
+}
+
+function pct(v: number | undefined): number | null {
+  return v == null ? null : 100 * v;
+}

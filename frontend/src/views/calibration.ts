@@ -1,0 +1,222 @@
+// Calibration: a compass-calibration recording (the device turned through 360°, held
+// level) shown as the raw magnetometer ellipse and the calibrated circle, with the fitted
+// hard- and soft-iron values; they can be saved as a settings profile.
+// The fit runs in the browser (calib/fit.ts) on the recording's file (pdr-csv or iNEMO
+// GUI log): the 3-D ellipsoid (device turned through all orientations) or, for a level
+// turn, the 2-D ellipse or Caruso's method; the plot shows one plane at a time.
+import { applyFit, applyFit3, asSettings, type Fit2D, type Fit3D, fitCaruso, fitEllipse, fitEllipsoid, type MagSamples, parseMagCsv } from "../calib/fit";
+import type { Context } from "../context";
+import { boundsOf, type Viewport, toDevice } from "../map/scale";
+import { CanvasView, type Layer, zoomControls } from "../map/view";
+import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+
+class ScatterLayer implements Layer {
+  raw: { x: number[]; y: number[] } = { x: [], y: [] };
+  calibrated: { x: number[]; y: number[] } = { x: [], y: [] };
+  fit: { hard: number[]; radius: number } | null = null;
+
+  draw(ctx: CanvasRenderingContext2D, vp: Viewport): void {
+    const axis = (x0: number, y0: number, x1: number, y1: number): void => {
+      const [ax, ay] = toDevice(vp, x0, y0);
+      const [bx, by] = toDevice(vp, x1, y1);
+      ctx.beginPath();
+      ctx.moveTo(ax, ay);
+      ctx.lineTo(bx, by);
+      ctx.stroke();
+    };
+    ctx.strokeStyle = "#d1d5db";
+    ctx.lineWidth = vp.dpr;
+    axis(-1000, 0, 1000, 0);
+    axis(0, -1000, 0, 1000);
+    const dots = (pts: { x: number[]; y: number[] }, colour: string): void => {
+      ctx.fillStyle = colour;
+      const r = 1.6 * vp.dpr;
+      const step = Math.max(1, Math.floor(pts.x.length / 4000));
+      for (let i = 0; i < pts.x.length; i += step) {
+        const [px, py] = toDevice(vp, pts.x[i]!, pts.y[i]!);
+        ctx.fillRect(px - r, py - r, 2 * r, 2 * r);
+      }
+    };
+    dots(this.raw, "rgba(230, 154, 0, 0.7)");
+    dots(this.calibrated, "rgba(31, 111, 178, 0.8)");
+    if (this.fit) {
+      const [cx, cy] = toDevice(vp, 0, 0);
+      ctx.strokeStyle = "#1f6fb2";
+      ctx.lineWidth = 1.5 * vp.dpr;
+      ctx.setLineDash([5 * vp.dpr, 4 * vp.dpr]);
+      ctx.beginPath();
+      ctx.arc(cx, cy, this.fit.radius * vp.ppm * vp.dpr, 0, 2 * Math.PI);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      const [hx, hy] = toDevice(vp, this.fit.hard[0] ?? 0, this.fit.hard[1] ?? 0);
+      ctx.strokeStyle = "#e69a00";
+      ctx.beginPath();
+      ctx.moveTo(hx - 6 * vp.dpr, hy);
+      ctx.lineTo(hx + 6 * vp.dpr, hy);
+      ctx.moveTo(hx, hy - 6 * vp.dpr);
+      ctx.lineTo(hx, hy + 6 * vp.dpr);
+      ctx.stroke();
+    }
+  }
+}
+
+export class CalibrationView {
+  readonly element: HTMLElement;
+  private view: CanvasView;
+  private layer = new ScatterLayer();
+  private recording = h("select", {});
+  private method = h("select", {});
+  private result = h("div", { className: "calib-result", "aria-label": "Fitted calibration" });
+  private error = h("p", { className: "error", role: "alert" });
+  private profileName = h("input", { type: "text", value: "compass-calibration", maxlength: 80 });
+  private plane = h("select", {});
+  private samples: MagSamples | null = null;
+  private fit: Fit2D | Fit3D | null = null;
+  private loaded = "";
+
+  constructor(private readonly ctx: Context) {
+    const host = h("div", { className: "map-host square" });
+    this.view = new CanvasView(host, { label: "Magnetometer samples: raw ellipse and calibrated circle" });
+    this.view.layers = [this.layer];
+    options(this.plane, [
+      { value: "xy", label: "x–y (level turn)" },
+      { value: "xz", label: "x–z" },
+      { value: "yz", label: "y–z" },
+    ]);
+    this.plane.addEventListener("change", () => this.refit());
+    options(this.method, [
+      { value: "ellipsoid", label: "3-D ellipsoid (all orientations)" },
+      { value: "ellipse", label: "2-D ellipse (level turn)" },
+      { value: "caruso", label: "Caruso (thesis eqs. 2.11-2.14)" },
+    ]);
+    const fill = (): void => options(this.recording, ctx.recordings.filter((r) => !r.sensors || r.sensors.includes("magnetometer")).map((r) => ({ value: r.id, label: r.name })));
+    ctx.on("recordings", fill);
+    fill();
+    this.recording.addEventListener("change", () => void this.load());
+    this.method.addEventListener("change", () => this.refit());
+    const side = h(
+      "aside",
+      { className: "side" },
+      h(
+        "section",
+        { className: "panel" },
+        h("h2", {}, "Compass calibration"),
+        h("p", { className: "muted small" }, "A recording of the device turned slowly through a full circle, held level."),
+        labelled("Calibration recording", this.recording),
+        labelled("Method", this.method),
+        labelled("Plane shown", this.plane),
+        this.error,
+      ),
+      h("section", { className: "panel" }, h("h2", {}, "Fitted values"), this.result),
+      h("section", { className: "panel" }, h("h2", {}, "Keep it"), labelled("Profile name", this.profileName), button("Save as profile", () => void this.save(), { className: "primary" })),
+    );
+    const legendEl = h(
+      "ul",
+      { className: "legend" },
+      h("li", {}, h("span", { className: "swatch", style: "background:#e69a00" }), "raw field (µT)"),
+      h("li", {}, h("span", { className: "swatch", style: "background:#1f6fb2" }), "calibrated"),
+    );
+    this.element = h(
+      "section",
+      { className: "view two-col", "aria-label": "Calibration" },
+      side,
+      h("div", { className: "main" }, h("h2", {}, "Calibration"), h("div", { className: "map-pane" }, host, zoomControls(this.view, () => this.fitView())), legendEl),
+    );
+  }
+
+  show(): void {
+    if (this.ctx.recordingId && [...this.recording.options].some((o) => o.value === this.ctx.recordingId) && !this.loaded) this.recording.value = this.ctx.recordingId;
+    void this.load();
+    this.view.invalidate();
+  }
+
+  hide(): void {}
+
+  private async load(): Promise<void> {
+    const id = this.recording.value;
+    if (!id || id === this.loaded) return;
+    this.loaded = id;
+    this.error.textContent = "";
+    try {
+      const text = await this.ctx.client.downloadText(id);
+      const m = parseMagCsv(text);
+      this.samples = m;
+      this.refit();
+    } catch (e) {
+      this.samples = null;
+      this.fit = null;
+      this.layer.raw = this.layer.calibrated = { x: [], y: [] };
+      this.layer.fit = null;
+      this.result.replaceChildren();
+      this.error.textContent = `This recording cannot be shown: ${describe(e)}`;
+      this.view.invalidate();
+    }
+  }
+
+  private refit(): void {
+    const s = this.samples;
+    if (!s) return;
+    const method = this.method.value;
+    try {
+      this.fit = method === "ellipsoid" ? fitEllipsoid(s.x, s.y, s.z) : method === "caruso" ? fitCaruso(s.x, s.y) : fitEllipse(s.x, s.y);
+      this.error.textContent = "";
+    } catch (e) {
+      this.fit = null;
+      this.error.textContent = describe(e);
+    }
+    const f = this.fit;
+    let cal: MagSamples = { x: [], y: [], z: [] };
+    if (f && f.method === "ellipsoid") cal = applyFit3(f, s);
+    else if (f) cal = { ...applyFit(f, s.x, s.y), z: s.z };
+    const axes = { xy: ["x", "y"], xz: ["x", "z"], yz: ["y", "z"] }[this.plane.value as "xy" | "xz" | "yz"] as ["x" | "y" | "z", "x" | "y" | "z"];
+    const hardAll: number[] = f ? (f.hard.length === 3 ? [...f.hard] : [...f.hard, 0]) : [0, 0, 0];
+    const idx = { x: 0, y: 1, z: 2 };
+    this.layer.raw = { x: s[axes[0]], y: s[axes[1]] };
+    this.layer.calibrated = { x: cal[axes[0]], y: cal[axes[1]] };
+    this.layer.fit = f ? { hard: [hardAll[idx[axes[0]]]!, hardAll[idx[axes[1]]]!], radius: f.radius } : null;
+    const soft = f ? (f.method === "ellipsoid" ? f.soft : [[f.soft[0], f.soft[1]], [f.soft[2], f.soft[3]]]) : [];
+    this.result.replaceChildren(
+      ...(f
+        ? [
+            h("p", {}, "Hard iron b (µT): ", h("output", { "aria-label": "Hard iron" }, hardAll.slice(0, f.method === "ellipsoid" ? 3 : 2).map((v) => fmt(v, 2)).join(", "))),
+            h("p", {}, "Soft iron W:"),
+            h("table", { className: "matrix", "aria-label": "Soft iron" }, h("tbody", {}, ...soft.map((row) => h("tr", {}, ...row.map((v) => h("td", {}, fmt(v, 4))))))),
+            h("p", {}, "Field radius: ", h("output", { "aria-label": "Field radius" }, fmt(f.radius, 2, "µT"))),
+            h("p", { className: "muted small" }, `${s.x.length} samples; m_cal = W (m − b); ${f.method}`),
+          ]
+        : []),
+    );
+    this.fitView();
+  }
+
+  private compassSettings(): { hard_iron_uT: number[]; soft_iron: number[][] } | null {
+    const f = this.fit;
+    if (!f) return null;
+    return f.method === "ellipsoid" ? { hard_iron_uT: [...f.hard], soft_iron: f.soft } : asSettings(f);
+  }
+
+  private fitView(): void {
+    const s = this.samples;
+    if (!s) return;
+    const b = boundsOf([...s.x, ...this.layer.calibrated.x, 0], [...s.y, ...this.layer.calibrated.y, 0]);
+    if (b) {
+      const half = Math.max(b.xmax - b.xmin, b.ymax - b.ymin) / 2;
+      const cx = (b.xmin + b.xmax) / 2;
+      const cy = (b.ymin + b.ymax) / 2;
+      this.view.fit({ xmin: cx - half, xmax: cx + half, ymin: cy - half, ymax: cy + half }, true);
+    }
+    this.view.invalidate();
+  }
+
+  private async save(): Promise<void> {
+    const compass = this.compassSettings();
+    if (!compass) return notify("Nothing fitted yet.", "error");
+    try {
+      const row = await this.ctx.client.saveProfile(this.profileName.value.trim(), { preset: "default", compass });
+      await this.ctx.refreshProfiles();
+      notify(`Saved profile ${row.name} with the compass calibration`);
+    } catch (e) {
+      notify(`The profile was not saved: ${describe(e)}`, "error");
+    }
+  }
+}

@@ -1,0 +1,189 @@
+// Pieces several views share: the recordings panel (list, drag-and-drop upload with
+// progress and readable errors), the map picker, and the map pane (floor plan, tracks,
+// cursor, scale bar, legend, zoom buttons).
+import type { Context } from "../context";
+import type { MapDoc, RecordingRow } from "../api/types";
+import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer } from "../map/layers";
+import { type Bounds, boundsOf } from "../map/scale";
+import { CanvasView, zoomControls } from "../map/view";
+import { bytes, button, describe, h, labelled, notify, options } from "../ui/dom";
+
+export function recordingLabel(r: RecordingRow): string {
+  const d = r.duration_s != null ? ` · ${r.duration_s.toFixed(0)} s` : "";
+  return `${r.name}${d}`;
+}
+
+/** The list of recordings with an upload zone; ``onSelect`` when one is picked. */
+export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): HTMLElement {
+  const list = h("ul", { className: "pick-list", "aria-label": "Recordings" });
+  const input = h("input", { type: "file", className: "visually-hidden", "aria-label": "Recording file" });
+  const progress = h("progress", { max: 1, value: 0, "aria-label": "Upload progress", hidden: true });
+  const progressText = h("span", { className: "muted" });
+  const error = h("p", { className: "error", role: "alert" });
+  const drop = h(
+    "div",
+    { className: "drop-zone", role: "button", tabindex: 0, "aria-label": "Upload a recording: drop a file here or press to choose one" },
+    h("strong", {}, "Upload a recording"),
+    h("span", { className: "muted" }, "drop a file here, or click to choose"),
+  );
+  const render = (): void => {
+    list.replaceChildren(
+      ...ctx.recordings.map((r) =>
+        h(
+          "li",
+          {},
+          h(
+            "button",
+            { type: "button", className: "pick", "aria-pressed": String(r.id === ctx.recordingId), title: `${r.format}, ${r.samples ?? "?"} samples, ${r.origin ?? ""}`, onclick: () => onSelect(r.id) },
+            h("span", { className: "pick-name" }, r.name),
+            h("span", { className: "pick-meta" }, `${r.format}${r.duration_s != null ? ` · ${r.duration_s.toFixed(0)} s` : ""}${r.origin === "bundled" ? " · demo" : ""}`),
+          ),
+        ),
+      ),
+    );
+    if (!ctx.recordings.length) list.append(h("li", { className: "muted" }, "No recordings yet."));
+  };
+  const upload = async (file: File): Promise<void> => {
+    error.textContent = "";
+    progress.hidden = false;
+    progress.value = 0;
+    progressText.textContent = `Uploading ${file.name} (${bytes(file.size)})…`;
+    try {
+      const row = await ctx.client.uploadRecording(file, (loaded, total) => {
+        progress.value = total ? loaded / total : 0;
+        progressText.textContent = total && loaded >= total ? `Checking ${file.name}…` : `Uploading ${file.name}: ${bytes(loaded)} of ${bytes(total || file.size)}`;
+      });
+      progressText.textContent = `Uploaded ${row.name}.`;
+      notify(`Uploaded ${row.name}`);
+      await ctx.refreshRecordings();
+      onSelect(row.id);
+    } catch (e) {
+      progressText.textContent = "";
+      const text = describe(e);
+      if (text.length > 240) {
+        error.replaceChildren(`Upload refused: ${text.slice(0, 200)}…`, h("details", {}, h("summary", {}, "the whole message"), text));
+      } else error.textContent = `Upload refused: ${text}`;
+    } finally {
+      progress.hidden = true;
+    }
+  };
+  input.addEventListener("change", () => {
+    const file = input.files?.[0];
+    if (file) void upload(file);
+    input.value = "";
+  });
+  drop.addEventListener("click", () => input.click());
+  drop.addEventListener("keydown", (e) => {
+    if (e.key === "Enter" || e.key === " ") {
+      e.preventDefault();
+      input.click();
+    }
+  });
+  drop.addEventListener("dragover", (e) => {
+    e.preventDefault();
+    drop.classList.add("over");
+  });
+  drop.addEventListener("dragleave", () => drop.classList.remove("over"));
+  drop.addEventListener("drop", (e) => {
+    e.preventDefault();
+    drop.classList.remove("over");
+    const file = e.dataTransfer?.files[0];
+    if (file) void upload(file);
+  });
+  ctx.on("recordings", render);
+  ctx.on("selection", render);
+  render();
+  return h("section", { className: "panel", "aria-label": "Recordings panel" }, h("h2", {}, "Recordings"), list, drop, input, progress, progressText, error);
+}
+
+/** A select of the maps (with "no map"); changes call ``onChange``. */
+export function mapPicker(ctx: Context, onChange: (id: string | null) => void): HTMLElement {
+  const select = h("select", {});
+  const render = (): void =>
+    options(select, [{ value: "", label: "(no floor plan)" }, ...ctx.maps.map((m) => ({ value: m.id, label: `${m.title || m.name}${m.georeferenced ? "" : " (not georeferenced)"}` }))], ctx.mapId ?? "");
+  select.addEventListener("change", () => onChange(select.value || null));
+  ctx.on("maps", render);
+  ctx.on("selection", render);
+  render();
+  return labelled("Map", select);
+}
+
+export function mapExtent(doc: MapDoc): Bounds {
+  const [w, hgt] = doc.image_size_px;
+  const x0 = -doc.origin_px[0] * doc.metres_per_pixel;
+  const y1 = doc.origin_px[1] * doc.metres_per_pixel;
+  return { xmin: x0, xmax: x0 + w * doc.metres_per_pixel, ymin: y1 - hgt * doc.metres_per_pixel, ymax: y1 };
+}
+
+export function legend(): HTMLElement {
+  return h(
+    "ul",
+    { className: "legend", "aria-label": "Legend" },
+    ...(["low", "medium", "high"] as const).map((l, i) => h("li", {}, h("span", { className: "swatch", style: `background:${LEVEL_COLOURS[i]}` }), `disturbance ${l}`)),
+  );
+}
+
+/** The map pane: a canvas view with floor plan, tracks, cursor and scale bar. */
+export class MapPane {
+  readonly element: HTMLElement;
+  readonly view: CanvasView;
+  readonly plan = new FloorPlanLayer();
+  readonly tracks = new TrackLayer();
+  readonly cursor = new CursorLayer();
+  readonly scaleBar = new ScaleBarLayer();
+  private mapId: string | null = null;
+  private trackBounds: Bounds | null = null;
+
+  constructor(
+    private readonly ctx: Context,
+    label: string,
+    opts: { onClick?: (x: number, y: number) => void; onHover?: (p: [number, number] | null) => void; arrowKeysPan?: boolean } = {},
+  ) {
+    const host = h("div", { className: "map-host" });
+    this.element = h("div", { className: "map-pane" }, host);
+    this.view = new CanvasView(host, { label, ...opts });
+    this.view.layers = [this.plan, this.tracks, this.cursor, this.scaleBar];
+    this.element.append(zoomControls(this.view, () => this.fit(true)));
+  }
+
+  /** Show the floor plan ``id`` (or none). */
+  async setMap(id: string | null): Promise<void> {
+    if (id === this.mapId) return;
+    this.mapId = id;
+    if (!id) {
+      this.plan.doc = null;
+      this.plan.image = null;
+      this.scaleBar.north_deg = 0;
+      this.fit();
+      return;
+    }
+    try {
+      const { entry, image } = await this.ctx.mapWithImage(id);
+      if (this.mapId !== id) return;
+      this.plan.doc = entry.doc;
+      this.plan.image = image;
+      this.scaleBar.north_deg = entry.doc?.north_deg ?? 0;
+      this.fit();
+    } catch (e) {
+      notify(`The map cannot be shown: ${describe(e)}`, "error");
+    }
+  }
+
+  /** Tracks changed: remember their bounds for fitting, redraw. */
+  tracksChanged(fit = false): void {
+    let b: Bounds | null = null;
+    for (const t of this.tracks.tracks) b = boundsOf(t.xs, t.ys, b);
+    const grew = JSON.stringify(b) !== JSON.stringify(this.trackBounds);
+    this.trackBounds = b;
+    if (fit || grew) this.fit(fit);
+    this.view.invalidate();
+  }
+
+  fit(force = false): void {
+    const planBounds = this.plan.doc ? mapExtent(this.plan.doc) : null;
+    const b = this.trackBounds ?? planBounds;
+    this.view.fit(b ?? { xmin: -10, ymin: -10, xmax: 10, ymax: 10 }, force);
+  }
+}
+
+export { button };

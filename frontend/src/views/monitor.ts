@@ -1,0 +1,194 @@
+// Monitor: every live handset on the floor plan with its trail (last N minutes), status
+// (online, stale, offline) and alarms; the list beside the map; click a handset to follow
+// it; acknowledge an alarm. Fed by /ws/live (snapshot first, then handset, position,
+// step and alarm messages); the connect form starts a board on a port or an emulated one.
+import { wsUrl } from "../api/client";
+import { SocketStream, type StreamState } from "../api/stream";
+import type { Context } from "../context";
+import { HandsetLayer, STATUS_COLOURS } from "../map/layers";
+import { boundsOf } from "../map/scale";
+import { alarmKey, initialMonitor, type MonitorAction, type MonitorState, reduceMonitor, unacknowledged } from "../state/monitor";
+import { Store } from "../state/store";
+import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { MapPane, mapPicker } from "./common";
+
+export class MonitorView {
+  readonly element: HTMLElement;
+  private pane: MapPane;
+  private handsetLayer = new HandsetLayer();
+  private store = new Store<MonitorState, MonitorAction>(initialMonitor, reduceMonitor);
+  private stream: SocketStream | null = null;
+  private list = h("ul", { className: "handsets", "aria-label": "Handsets" });
+  private alarms = h("ul", { className: "alarms", "aria-label": "Alarms" });
+  private connection = h("span", { className: "badge", "aria-label": "Live connection" }, "not connected");
+  private trail = h("input", { type: "number", min: 0.5, max: 240, step: 0.5, value: 5 });
+  private pruneTimer = 0;
+  private active = false;
+  private fitted = false;
+
+  constructor(private readonly ctx: Context) {
+    this.pane = new MapPane(ctx, "Live map", { onClick: (x, y) => this.pick(x, y) });
+    this.pane.view.layers.splice(2, 0, this.handsetLayer);
+    this.trail.addEventListener("change", () => {
+      const minutes = Number(this.trail.value);
+      if (minutes > 0) this.store.dispatch({ kind: "trail", minutes });
+    });
+    this.store.subscribe((s, prev) => this.render(s, prev));
+    const name = h("input", { type: "text", value: "handset-1", pattern: "[A-Za-z0-9][A-Za-z0-9_.-]*", maxlength: 40 });
+    const port = h("input", { type: "text", placeholder: "/dev/ttyACM0" });
+    const emulate = h("select", {});
+    const fillRecordings = (): void => options(emulate, [{ value: "", label: "(a serial port instead)" }, ...ctx.recordings.map((r) => ({ value: r.id, label: r.name }))]);
+    ctx.on("recordings", fillRecordings);
+    fillRecordings();
+    const connect = async (): Promise<void> => {
+      try {
+        const body = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
+        const map = ctx.request().map;
+        await ctx.client.connect(map ? { ...body, map } : body);
+        notify(`Connected ${body.name}`);
+      } catch (e) {
+        notify(`Cannot connect: ${describe(e)}`, "error");
+      }
+    };
+    const form = h(
+      "section",
+      { className: "panel", "aria-label": "Connect a handset" },
+      h("h2", {}, "Connect a handset"),
+      labelled("Handset name", name),
+      labelled("Emulate recording", emulate, "plays a stored recording on an emulated iNEMO board"),
+      labelled("Serial port", port),
+      button("Connect", () => void connect(), { className: "primary" }),
+    );
+    const side = h(
+      "aside",
+      { className: "side" },
+      h("section", { className: "panel" }, h("h2", {}, "Handsets ", this.connection), this.list),
+      h("section", { className: "panel" }, h("h2", {}, "Alarms"), this.alarms),
+      h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id)), labelled("Trail (minutes)", this.trail)),
+      form,
+    );
+    this.element = h("section", { className: "view two-col", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
+    ctx.on("selection", () => {
+      if (this.active) void this.pane.setMap(ctx.mapId);
+    });
+  }
+
+  /** Listen to the live stream (from the start, so the alarm count shows on every view). */
+  connect(): void {
+    if (this.stream) return;
+    this.stream = new SocketStream(wsUrl("/ws/live"), { reconnect: true });
+    this.stream.onState((s, detail) => this.connectionState(s, detail));
+    this.stream.onMessage((message) => this.store.dispatch({ kind: "message", at: Date.now(), message }));
+  }
+
+  show(): void {
+    this.active = true;
+    void this.pane.setMap(this.ctx.mapId);
+    this.connect();
+    this.pruneTimer = window.setInterval(() => this.store.dispatch({ kind: "prune", at: Date.now() }), 5000);
+    this.pane.view.invalidate();
+  }
+
+  hide(): void {
+    this.active = false;
+    clearInterval(this.pruneTimer);
+  }
+
+  private connectionState(s: StreamState, detail: string): void {
+    const text = s === "open" ? "live" : s === "connecting" ? "connecting…" : s === "failed" ? "no live stream" : "disconnected";
+    this.connection.textContent = text;
+    this.connection.dataset.state = s;
+    this.connection.title = detail;
+  }
+
+  private pick(x: number, y: number): void {
+    const vp = this.pane.view.vp;
+    let best: string | null = null;
+    let bestD = 16 / vp.ppm;
+    for (const [name, h] of Object.entries(this.store.state.handsets)) {
+      const d = Math.hypot(h.x - x, h.y - y);
+      if (d < bestD) {
+        best = name;
+        bestD = d;
+      }
+    }
+    if (best) this.follow(best);
+  }
+
+  private follow(name: string | null): void {
+    const next = this.store.state.followed === name ? null : name;
+    this.store.dispatch({ kind: "follow", handset: next });
+  }
+
+  private render(s: MonitorState, prev: MonitorState): void {
+    if (s.version === prev.version) return;
+    const names = Object.keys(s.handsets).sort();
+    const alarmed = new Set(s.alarms.filter((a) => a.active).map((a) => a.handset));
+    this.handsetLayer.handsets = names.map((name) => {
+      const hs = s.handsets[name]!;
+      return {
+        name,
+        x: hs.x,
+        y: hs.y,
+        heading: hs.heading_deg,
+        status: hs.state.status,
+        alarm: alarmed.has(name) || hs.state.alarms.length > 0,
+        followed: s.followed === name,
+        trail: { xs: Float64Array.from(hs.trail, (p) => p.x), ys: Float64Array.from(hs.trail, (p) => p.y) },
+      };
+    });
+    const followed = s.followed ? s.handsets[s.followed] : undefined;
+    if (followed) this.pane.view.centreOn(followed.x, followed.y);
+    else if (!this.fitted && names.length && !this.pane.plan.doc) {
+      const b = boundsOf(this.handsetLayer.handsets.map((m) => m.x), this.handsetLayer.handsets.map((m) => m.y));
+      if (b) this.pane.view.fit({ xmin: b.xmin - 10, xmax: b.xmax + 10, ymin: b.ymin - 10, ymax: b.ymax + 10 });
+      this.fitted = true;
+    }
+    this.pane.view.invalidate();
+    this.list.replaceChildren(
+      ...names.map((name) => {
+        const hs = s.handsets[name]!;
+        const st = hs.state;
+        return h(
+          "li",
+          { className: `handset status-${st.status}`, "data-handset": name },
+          h(
+            "button",
+            { type: "button", className: "pick", "aria-pressed": String(s.followed === name), "aria-label": `Follow ${name}`, onclick: () => this.follow(name) },
+            h("span", { className: "dot", style: `background:${STATUS_COLOURS[st.status] ?? "#999"}` }),
+            h("span", { className: "pick-name" }, name),
+            h("span", { className: "status", "aria-label": `${name} status` }, st.status),
+          ),
+          h("span", { className: "pick-meta" }, `${st.steps} steps · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${st.lost_frames} frames lost` : ""}`),
+          button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),
+        );
+      }),
+    );
+    if (!names.length) this.list.append(h("li", { className: "muted" }, "No handset connected."));
+    const open = s.alarms.filter((a) => a.active);
+    this.alarms.replaceChildren(
+      ...open.map((a) =>
+        h(
+          "li",
+          { className: `alarm${a.acknowledged ? " acknowledged" : ""}`, "data-alarm": a.key },
+          h("strong", {}, `${a.handset}: ${a.kind.replace("_", " ")}`),
+          h("span", {}, ` ${a.message} (since ${new Date(a.since * 1000).toLocaleTimeString()})`),
+          a.acknowledged ? h("span", { className: "muted" }, " acknowledged") : button("Acknowledge", () => this.store.dispatch({ kind: "acknowledge", key: alarmKey(a.handset, a.kind) }), { "aria-label": `Acknowledge ${a.kind.replace("_", " ")} alarm of ${a.handset}` }),
+        ),
+      ),
+    );
+    if (!open.length) this.alarms.append(h("li", { className: "muted" }, "No alarm."));
+    const count = unacknowledged(s).length;
+    document.querySelector('nav a[data-route="monitor"]')?.setAttribute("data-alarms", count ? String(count) : "");
+  }
+
+  private async disconnect(name: string): Promise<void> {
+    try {
+      await this.ctx.client.disconnect(name);
+      notify(`Disconnected ${name}; its recording is kept`);
+      void this.ctx.refreshRecordings();
+    } catch (e) {
+      notify(`Cannot disconnect: ${describe(e)}`, "error");
+    }
+  }
+}

@@ -1,0 +1,366 @@
+// Tuning: every setting of the pipeline (generated from the settings JSON Schema) with its
+// unit, default and range. A change re-runs the analysis; the new track is drawn over the
+// baseline's with the metric deltas (steps, distance, errors against ground truth). The
+// edited tree can be saved as a named profile, and a profile (or a preset) loaded back.
+import bundledSchema from "../api/settings.schema.json";
+import type { AnalysisRequest } from "../api/client";
+import type { Analysis, SettingsTree } from "../api/types";
+import type { Context } from "../context";
+import { trackFromSteps } from "../map/layers";
+import { changesOf, checkValue, metricDeltas, rangeText, type SettingField, settingsFields, valueAt, withValue } from "../state/settings";
+import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { legend, MapPane, mapPicker } from "./common";
+import { startOf } from "./replay";
+
+const RERUN_DELAY_MS = 350;
+
+export class TuningView {
+  readonly element: HTMLElement;
+  private pane: MapPane;
+  private fields: SettingField[] = settingsFields(bundledSchema);
+  private baseline: Analysis | null = null;
+  private tuned: Analysis | null = null;
+  private edited: SettingsTree | null = null;
+  private inputs = new Map<string, HTMLInputElement | HTMLSelectElement>();
+  private errors = new Map<string, HTMLElement>();
+  private form = h("div", { className: "settings-form" });
+  private deltas = h("div", {});
+  private status = h("p", { className: "muted", role: "status" });
+  private recording = h("select", {});
+  private profile = h("select", {});
+  private profileName = h("input", { type: "text", maxlength: 80, placeholder: "e.g. pocket walks" });
+  private timer = 0;
+  private runToken = 0;
+  private active = false;
+  private loadedKey = "";
+
+  constructor(private readonly ctx: Context) {
+    this.pane = new MapPane(ctx, "Tuning map");
+    const fillRecordings = (): void => options(this.recording, ctx.recordings.map((r) => ({ value: r.id, label: r.name })), ctx.recordingId ?? undefined);
+    const fillProfiles = (): void =>
+      options(
+        this.profile,
+        [
+          { value: "preset:default", label: "preset: default" },
+          { value: "preset:thesis", label: "preset: thesis" },
+          ...ctx.profiles.map((p) => ({ value: `profile:${p.id}`, label: `profile: ${p.name}` })),
+        ],
+      );
+    ctx.on("recordings", fillRecordings);
+    ctx.on("selection", fillRecordings);
+    ctx.on("profiles", fillProfiles);
+    fillRecordings();
+    fillProfiles();
+    this.recording.addEventListener("change", () => ctx.select(this.recording.value || null));
+    this.profile.addEventListener("change", () => {
+      const p = this.selectedProfile();
+      if (p) this.profileName.value = p.name;
+      void this.loadBaseline(true);
+    });
+    ctx.on("selection", () => {
+      if (this.active) void this.loadBaseline();
+    });
+    const side = h(
+      "aside",
+      { className: "side" },
+      h(
+        "section",
+        { className: "panel", "aria-label": "Tuning inputs" },
+        h("h2", {}, "Tune"),
+        labelled("Recording", this.recording),
+        mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id)),
+        labelled("Start from", this.profile, "a preset or a saved profile"),
+        button("Reset to baseline", () => this.reset()),
+      ),
+      h("section", { className: "panel", "aria-label": "Metric deltas" }, h("h2", {}, "Baseline → tuned"), this.status, this.deltas),
+      h(
+        "section",
+        { className: "panel", "aria-label": "Save profile" },
+        h("h2", {}, "Profile"),
+        labelled("Profile name", this.profileName),
+        h("div", { className: "row" }, button("Save profile", () => void this.save(), { className: "primary" }), button("Delete profile", () => void this.remove())),
+      ),
+    );
+    this.element = h(
+      "section",
+      { className: "view two-col", "aria-label": "Tuning" },
+      side,
+      h(
+        "div",
+        { className: "main" },
+        h("h2", {}, "Tuning"),
+        this.pane.element,
+        h("ul", { className: "legend" }, h("li", {}, h("span", { className: "swatch dashed" }), "baseline"), h("li", {}, "tuned, by disturbance level:")),
+        legend(),
+        h("h3", {}, "Settings"),
+        this.form,
+      ),
+    );
+    this.renderForm();
+  }
+
+  show(): void {
+    this.active = true;
+    if (!this.ctx.recordingId && this.ctx.recordings.length) this.ctx.select(this.ctx.recordings[0]!.id);
+    void this.ctx.client
+      .settingsSchema()
+      .then((schema) => {
+        const fields = settingsFields(schema);
+        if (fields.length && JSON.stringify(fields) !== JSON.stringify(this.fields)) {
+          this.fields = fields;
+          this.renderForm();
+          this.fillForm();
+        }
+      })
+      .catch(() => undefined);
+    void this.loadBaseline();
+    this.pane.view.invalidate();
+  }
+
+  hide(): void {
+    this.active = false;
+  }
+
+  private selectedProfile() {
+    const v = this.profile.value;
+    return v.startsWith("profile:") ? (this.ctx.profiles.find((p) => p.id === v.slice(8)) ?? null) : null;
+  }
+
+  private baseRequest(): AnalysisRequest {
+    const v = this.profile.value;
+    if (v.startsWith("profile:")) return this.ctx.request({ profile: v.slice(8) });
+    return this.ctx.request({ settings: { preset: v.slice(7) || "default" } });
+  }
+
+  private async loadBaseline(force = false): Promise<void> {
+    const id = this.ctx.recordingId;
+    const key = `${id} ${this.ctx.mapId} ${this.profile.value}`;
+    if (!force && key === this.loadedKey) return;
+    this.loadedKey = key;
+    void this.pane.setMap(this.ctx.mapId);
+    if (!id) {
+      this.status.textContent = "Pick a recording.";
+      return;
+    }
+    const token = ++this.runToken;
+    this.status.textContent = "Analysing the baseline…";
+    try {
+      const a = await this.ctx.analysis(id, this.baseRequest());
+      if (token !== this.runToken) return;
+      this.baseline = a;
+      this.tuned = a;
+      this.edited = a.settings;
+      this.fillForm();
+      this.draw(true);
+      this.showDeltas();
+      this.status.textContent = "Change a setting to re-run the analysis.";
+    } catch (e) {
+      if (token === this.runToken) this.status.textContent = `The analysis failed: ${describe(e)}`;
+    }
+  }
+
+  private renderForm(): void {
+    this.inputs.clear();
+    this.errors.clear();
+    const groups = new Map<string, SettingField[]>();
+    for (const f of this.fields) groups.set(f.group, [...(groups.get(f.group) ?? []), f]);
+    const table = h(
+      "table",
+      { className: "settings", "aria-label": "Settings" },
+      h("thead", {}, h("tr", {}, h("th", {}, "setting"), h("th", {}, "value"), h("th", {}, "unit"), h("th", {}, "default"), h("th", {}, "range"), h("th", {}, "meaning"))),
+    );
+    for (const [group, fields] of groups) {
+      const body = h("tbody", {}, h("tr", { className: "group" }, h("th", { colspan: 6, scope: "rowgroup" }, `${group} — ${fields[0]!.groupTitle}`)));
+      for (const f of fields) body.append(this.row(f));
+      table.append(body);
+    }
+    this.form.replaceChildren(table);
+  }
+
+  private row(f: SettingField): HTMLElement {
+    const id = `setting-${f.path.replace(/\./g, "-")}`;
+    let control: HTMLInputElement | HTMLSelectElement;
+    if (f.kind === "choice") {
+      control = h("select", { id });
+      options(control, f.choices.map((c) => ({ value: c, label: c })));
+    } else if (f.kind === "flag") control = h("input", { id, type: "checkbox" });
+    else if (f.kind === "fixed") control = h("input", { id, type: "text", readonly: true, className: "fixed" });
+    else control = h("input", { id, type: "text", inputmode: "decimal", size: 9, placeholder: f.kind === "optional-number" ? "auto" : "" });
+    const error = h("small", { className: "error", id: `${id}-error` });
+    control.setAttribute("aria-describedby", `${id}-error`);
+    control.addEventListener("change", () => this.changed(f));
+    if (control instanceof HTMLInputElement && control.type === "text") control.addEventListener("input", () => this.changed(f, true));
+    this.inputs.set(f.path, control);
+    this.errors.set(f.path, error);
+    const def = f.default === null ? "auto" : typeof f.default === "object" ? "(matrix)" : String(f.default);
+    return h(
+      "tr",
+      {},
+      h("th", { scope: "row" }, h("label", { for: id }, f.path)),
+      h("td", {}, control, error),
+      h("td", {}, f.unit),
+      h("td", {}, def),
+      h("td", {}, rangeText(f)),
+      h("td", { className: "meaning" }, f.description),
+    );
+  }
+
+  private fillForm(): void {
+    const tree = this.edited;
+    if (!tree) return;
+    for (const f of this.fields) {
+      const control = this.inputs.get(f.path);
+      if (!control) continue;
+      const v = valueAt(tree, f.path);
+      if (control instanceof HTMLInputElement && control.type === "checkbox") control.checked = Boolean(v);
+      else control.value = v == null ? "" : typeof v === "object" ? JSON.stringify(v) : String(v);
+      control.removeAttribute("aria-invalid");
+      this.errors.get(f.path)!.textContent = "";
+      const base = this.baseline ? valueAt(this.baseline.settings, f.path) : v;
+      control.closest("tr")?.classList.toggle("changed", JSON.stringify(base) !== JSON.stringify(v));
+    }
+  }
+
+  private changed(f: SettingField, typingNow = false): void {
+    if (!this.edited) return;
+    const control = this.inputs.get(f.path)!;
+    const raw = control instanceof HTMLInputElement && control.type === "checkbox" ? control.checked : control.value;
+    const checked = checkValue(f, raw);
+    const error = this.errors.get(f.path)!;
+    if (!checked.ok) {
+      control.setAttribute("aria-invalid", "true");
+      error.textContent = checked.error;
+      return;
+    }
+    control.removeAttribute("aria-invalid");
+    error.textContent = "";
+    this.edited = withValue(this.edited, f.path, checked.value);
+    const base = this.baseline ? valueAt(this.baseline.settings, f.path) : undefined;
+    control.closest("tr")?.classList.toggle("changed", JSON.stringify(base) !== JSON.stringify(checked.value));
+    clearTimeout(this.timer);
+    this.timer = window.setTimeout(() => void this.rerun(), typingNow ? RERUN_DELAY_MS * 2 : RERUN_DELAY_MS);
+  }
+
+  private async rerun(): Promise<void> {
+    const id = this.ctx.recordingId;
+    if (!id || !this.edited || !this.baseline) return;
+    const token = ++this.runToken;
+    const changes = changesOf(this.baseline.settings, this.edited);
+    this.status.textContent = Object.keys(changes).length ? "Re-running the analysis…" : "Back at the baseline.";
+    try {
+      const a = Object.keys(changes).length ? await this.ctx.analysis(id, this.ctx.request({ settings: this.edited })) : this.baseline;
+      if (token !== this.runToken) return;
+      this.tuned = a;
+      this.draw(false);
+      this.showDeltas();
+      this.status.textContent = Object.keys(changes).length ? `Re-run with ${describeChanges(changes)}.` : "Back at the baseline.";
+    } catch (e) {
+      if (token === this.runToken) this.status.textContent = `Refused: ${describe(e)}`;
+    }
+  }
+
+  private draw(fit: boolean): void {
+    const tracks = [];
+    if (this.baseline) {
+      const base = trackFromSteps(this.baseline.steps, startOf(this.baseline));
+      base.colour = "#6b7280";
+      base.dash = [6, 4];
+      base.width = 2;
+      tracks.push(base);
+    }
+    if (this.tuned && this.tuned !== this.baseline) {
+      const t = trackFromSteps(this.tuned.steps, startOf(this.tuned));
+      t.markers = true;
+      tracks.push(t);
+    }
+    this.pane.tracks.tracks = tracks;
+    this.pane.tracksChanged(fit);
+  }
+
+  private showDeltas(): void {
+    if (!this.baseline || !this.tuned) return;
+    const rows = metricDeltas(this.baseline, this.tuned);
+    const digits = (label: string): number => (label === "steps" || label.includes("candidates") || label.includes("disturbed") ? 0 : 2);
+    this.deltas.replaceChildren(
+      h(
+        "table",
+        { className: "deltas", "aria-label": "Metric deltas" },
+        h("thead", {}, h("tr", {}, h("th", {}, "metric"), h("th", {}, "baseline"), h("th", {}, "tuned"), h("th", {}, "Δ"))),
+        h(
+          "tbody",
+          {},
+          ...rows.map((r) =>
+            h(
+              "tr",
+              {},
+              h("th", { scope: "row" }, `${r.label}${r.unit ? ` (${r.unit})` : ""}`),
+              h("td", {}, fmt(r.before, digits(r.label))),
+              h("td", {}, r.label === "steps" ? h("output", { "aria-label": "Tuned steps" }, fmt(r.after, 0)) : fmt(r.after, digits(r.label))),
+              h("td", { className: r.delta ? (r.delta > 0 ? "up" : "down") : "" }, r.delta == null ? "–" : `${r.delta > 0 ? "+" : ""}${fmt(r.delta, digits(r.label))}`),
+            ),
+          ),
+        ),
+      ),
+    );
+  }
+
+  private reset(): void {
+    if (!this.baseline) return;
+    this.edited = this.baseline.settings;
+    this.tuned = this.baseline;
+    this.fillForm();
+    this.draw(false);
+    this.showDeltas();
+    this.status.textContent = "Back at the baseline.";
+  }
+
+  private async save(): Promise<void> {
+    const name = this.profileName.value.trim();
+    if (!name) return notify("Give the profile a name first.", "error");
+    if (!this.edited) return notify("Nothing to save yet: pick a recording.", "error");
+    const existing = this.ctx.profiles.find((p) => p.name === name);
+    try {
+      const row = await this.ctx.client.saveProfile(name, this.edited, existing?.id);
+      await this.ctx.refreshProfiles();
+      this.profile.value = `profile:${row.id}`;
+      notify(`Saved profile ${row.name}`);
+      void this.loadBaseline(true);
+    } catch (e) {
+      notify(`The profile was not saved: ${describe(e)}`, "error");
+    }
+  }
+
+  private async remove(): Promise<void> {
+    const p = this.selectedProfile();
+    if (!p) return notify("Pick a saved profile to delete.", "error");
+    try {
+      await this.ctx.client.deleteProfile(p.id);
+      await this.ctx.refreshProfiles();
+      this.profile.value = "preset:default";
+      notify(`Deleted profile ${p.name}`);
+      void this.loadBaseline(true);
+    } catch (e) {
+      notify(`The profile was not deleted: ${describe(e)}`, "error");
+    }
+  }
+
+  /** Apply a compass calibration (from the calibration view) to the edited settings. */
+  applyCompass(compass: { hard_iron_uT: number[]; soft_iron: number[][] }): void {
+    if (!this.edited) return;
+    this.edited = withValue(withValue(this.edited, "compass.hard_iron_uT", compass.hard_iron_uT), "compass.soft_iron", compass.soft_iron);
+    this.fillForm();
+    void this.rerun();
+  }
+}
+
+function describeChanges(changes: SettingsTree): string {
+  const parts: string[] = [];
+  const walk = (node: SettingsTree, prefix: string): void => {
+    for (const [k, v] of Object.entries(node)) {
+      if (v && typeof v === "object" && !Array.isArray(v)) walk(v as SettingsTree, `${prefix}${k}.`);
+      else parts.push(`${prefix}${k} = ${JSON.stringify(v)}`);
+    }
+  };
+  walk(changes, "");
+  return parts.slice(0, 4).join(", ") + (parts.length > 4 ? ` and ${parts.length - 4} more` : "");
+}

@@ -1,0 +1,74 @@
+"""Maps: upload a floor plan, georeference it by two clicked points and their distance,
+set the origin and north, and draw a checkpoint."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from e2e_support import Server, open_dashboard
+from playwright.sync_api import expect
+
+PLAN = """<svg xmlns="http://www.w3.org/2000/svg" width="800" height="400" viewBox="0 0 800 400">
+<rect x="0" y="0" width="800" height="400" fill="#ffffff"/>
+<rect x="100" y="100" width="400" height="200" fill="none" stroke="#333" stroke-width="4"/>
+<circle cx="100" cy="100" r="6" fill="#d00"/><circle cx="500" cy="100" r="6" fill="#d00"/>
+</svg>"""
+
+
+def click_image_pixel(page: Any, px: float, py: float) -> None:
+    """Click the plan editor at image pixel (px, py) (its frame: x right, y = −row)."""
+    canvas = page.get_by_role("img", name="Floor plan editor")
+    view = json.loads(canvas.get_attribute("data-view"))
+    x = view["width"] / 2 + (px - view["cx"]) * view["ppm"]
+    y = view["height"] / 2 - (-py - view["cy"]) * view["ppm"]
+    canvas.click(position={"x": x, "y": y})
+
+
+def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, shot: Any,
+                                                     tmp_path: Path,
+                                                     page_errors: list[str]) -> None:
+    image = tmp_path / "plan.svg"
+    image.write_text(PLAN)
+    open_dashboard(page, server, "maps")
+    view = page.get_by_role("region", name="Maps")
+    view.get_by_label("Floor plan image", exact=True).set_input_files(str(image))
+    view.get_by_label("Map name", exact=True).fill("e2e-plan")
+    view.get_by_role("button", name="Upload map").click()
+    expect(view.get_by_label("Map scale", exact=True)).to_contain_text("800×400 px")
+    expect(view.get_by_label("Map scale", exact=True)).to_contain_text("not georeferenced")
+    page.wait_for_timeout(300)
+    # the scale tool is chosen after an upload: click A and B, 400 px apart, 20 m apart
+    expect(view.get_by_role("radio", name="Scale: two points")).to_be_checked()
+    click_image_pixel(page, 100, 100)
+    click_image_pixel(page, 500, 100)
+    expect(view.get_by_label("Picked points", exact=True)).to_contain_text("px apart")
+    view.get_by_label("Distance between the points (m)", exact=True).fill("20")
+    view.get_by_role("radio", name="Origin").check()
+    click_image_pixel(page, 100, 300)
+    view.get_by_label("North (deg, clockwise from image up)", exact=True).fill("15")
+    shot("picked")
+    view.get_by_role("button", name="Save georeference").click()
+    expect(page.get_by_role("status").filter(has_text="Georeferenced e2e-plan")).to_be_visible()
+    entry = next(m for m in server.api("GET", "/api/maps") if m["name"] == "e2e-plan")
+    doc = server.api("GET", f"/api/maps/{entry['id']}")
+    assert doc["georeferenced"] is True
+    mpp = doc["map"]["metres_per_pixel"]
+    assert abs(mpp - 0.05) < 0.05 * 0.01, mpp  # within 1 %
+    ox, oy = doc["map"]["origin_px"]
+    assert abs(ox - 100) < 1.5 and abs(oy - 300) < 1.5, (ox, oy)
+    assert doc["map"]["north_deg"] == 15
+    # draw a checkpoint at the plan's top-right corner: 20 m right of and 10 m above the origin
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill("corner")
+    click_image_pixel(page, 500, 100)
+    view.get_by_role("button", name="Save drawing").click()
+    expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+    doc = server.api("GET", f"/api/maps/{entry['id']}")
+    (corner,) = doc["map"]["checkpoints"]
+    assert corner["name"] == "corner"
+    assert abs(corner["x"] - 20) < 0.2 and abs(corner["y"] - 10) < 0.2, corner
+    expect(view.get_by_label("Map scale", exact=True)).to_contain_text("1 checkpoints")
+    shot("georeferenced")
+    assert page_errors == []

@@ -1,0 +1,80 @@
+"""Monitor: emulated handsets (iNEMO boards on pseudo-terminals, started by the server)
+move on the live map; one that stops walking raises the no-movement alarm, which the
+operator acknowledges."""
+
+from __future__ import annotations
+
+import contextlib
+import re
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from e2e_support import Server, canvas_stats, open_dashboard
+from playwright.sync_api import expect
+from walks import walk_then_stop
+
+
+@pytest.fixture
+def stopping_recording(server: Server, tmp_path: Path) -> Iterator[str]:
+    path = walk_then_stop(tmp_path / "e2e-walk-then-stop.csv")
+    with path.open("rb") as f:
+        row = server.api("POST", "/api/recordings", files={"file": (path.name, f, "text/csv")})
+    yield str(row["id"])
+    for name in ("walker", "stopper"):
+        # already gone when the test failed before connecting it
+        with contextlib.suppress(Exception):
+            server.api("DELETE", f"/api/devices/{name}")
+
+
+def coordinates(item: Any) -> str:
+    match = re.search(r"\(([-\d.]+), ([-\d.]+)\) m", item.inner_text())
+    assert match, item.inner_text()
+    return match.group(0)
+
+
+def test_emulated_handsets_move_and_a_stopped_one_raises_an_alarm(
+        page: Any, server: Server, shot: Any, stopping_recording: str,
+        page_errors: list[str]) -> None:
+    demo = server.recording_id("demo-synthetic-walk.csv")
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    expect(view.get_by_label("Live connection", exact=True)).to_have_text("live")
+    # one handset connected from the form, the other through the API
+    form = view.get_by_role("region", name="Connect a handset")
+    form.get_by_label("Handset name", exact=True).fill("walker")
+    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    form.get_by_role("button", name="Connect").click()
+    server.api("POST", "/api/devices", json={"name": "stopper", "emulate": stopping_recording,
+                                             "start": [5.0, 0.0]})
+    handsets = view.get_by_role("list", name="Handsets")
+    walker = handsets.locator('[data-handset="walker"]')
+    stopper = handsets.locator('[data-handset="stopper"]')
+    for item, name in ((walker, "walker"), (stopper, "stopper")):
+        status = item.get_by_label(f"{name} status", exact=True)
+        expect(status).to_have_text("online", timeout=10_000)
+    # the walker moves: its position in the list and the live map change
+    expect(walker).to_contain_text(re.compile(r"[1-9]\d* steps"), timeout=10_000)
+    first = coordinates(walker)
+    map_before = canvas_stats(page, "Live map")
+    page.wait_for_timeout(2000)
+    assert coordinates(walker) != first
+    assert canvas_stats(page, "Live map")["sum"] != map_before["sum"]
+    shot("moving")
+    # click to follow it
+    follow = walker.get_by_role("button", name="Follow walker")
+    follow.click()
+    expect(follow).to_have_attribute("aria-pressed", "true")
+    # the stopper stands still after 4 s: the no-movement alarm (after 3 s here) shows
+    alarms = view.get_by_role("list", name="Alarms")
+    alarm = alarms.locator('[data-alarm="stopper/no_movement"]')
+    expect(alarm).to_be_visible(timeout=20_000)
+    expect(alarm).to_contain_text("stopper: no movement")
+    expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "1")
+    shot("alarm")
+    alarm.get_by_role("button", name="Acknowledge no movement alarm of stopper").click()
+    expect(alarm).to_contain_text("acknowledged")
+    expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "")
+    shot("acknowledged")
+    assert page_errors == []

@@ -1,0 +1,145 @@
+"""Opening the dashboard, uploading a recording, and replaying it: real server, real page."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+from e2e_support import Server, canvas_stats, open_dashboard, pdr_analyze
+from playwright.sync_api import expect
+from walks import turning_walk
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def replay_view(page: Any) -> Any:
+    return page.get_by_role("region", name="Replay and analysis")
+
+
+def replay_time(page: Any) -> float:
+    return float(replay_view(page).get_attribute("data-t") or "nan")
+
+
+def test_the_dashboard_lists_the_demo_map_and_recordings(page: Any, server: Server, shot: Any,
+                                                         page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    expect(page.get_by_role("navigation", name="Views")).to_be_visible()
+    view = replay_view(page)
+    recordings = view.get_by_role("list", name="Recordings")
+    for name in (r"^demo-synthetic-walk\.csv", r"^exp1-building-b\.txt"):
+        expect(recordings.get_by_role("button", name=re.compile(name))).to_be_visible()
+    bundled_maps = [m["title"] or m["name"] for m in server.api("GET", "/api/maps")]
+    assert bundled_maps, "the server has no bundled map"
+    options = view.get_by_label("Map", exact=True).locator("option").all_inner_texts()
+    for title in bundled_maps:
+        assert any(title in o for o in options), (title, options)
+    expect(view.get_by_label("Steps", exact=True)).not_to_have_text("")
+    shot("listed")
+    assert page_errors == []
+
+
+def test_an_uploaded_recording_is_drawn_with_the_step_count_of_pdr_analyze(
+        page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
+    walk = turning_walk(tmp_path / "e2e-turning-walk.csv")
+    expected = pdr_analyze(walk)["summary"]["steps"]
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_label("Map", exact=True).select_option("")  # no floor plan: only the track is blue
+    expect(view.get_by_label("Steps", exact=True)).not_to_have_text("")
+    view.get_by_label("Recording file", exact=True).set_input_files(str(walk))
+    expect(view.get_by_text("Uploaded e2e-turning-walk.csv.")).to_be_visible()
+    picked = view.get_by_role("button", name=re.compile(r"^e2e-turning-walk\.csv"))
+    expect(picked).to_have_attribute("aria-pressed", "true")
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(str(expected))
+    # it declares ground truth: the Table 4.2 row is shown
+    table = view.get_by_role("table", name="Table 4.2")
+    expect(table).to_contain_text("Waypoints")
+    expect(table.get_by_role("row", name=re.compile("^Waypoints"))).to_contain_text("8")
+    page.wait_for_timeout(300)
+    drawn = canvas_stats(page, "Track map")
+    assert drawn["blue"] > 500, drawn  # the (faint) track is on the canvas
+    shot("uploaded")
+    # played at full speed, the whole track is drawn in full colour
+    view.get_by_label("Speed", exact=True).select_option(label="as fast as possible")
+    view.get_by_role("button", name="Play").click()
+    expect(view).to_have_attribute("data-state", "ended", timeout=15_000)
+    page.wait_for_timeout(300)
+    played = canvas_stats(page, "Track map")
+    assert played["blue"] > drawn["blue"], (drawn, played)
+    shot("played")
+    # exports: the track as GeoJSON and CSV, the view as PNG
+    with page.expect_download() as geojson:
+        view.get_by_role("button", name="Export GeoJSON").click()
+    collection = json.loads(Path(geojson.value.path()).read_text())
+    assert len(collection["features"]) == expected + 1  # the line and one point per step
+    with page.expect_download() as csv:
+        view.get_by_role("button", name="Export CSV").click()
+    assert len(Path(csv.value.path()).read_text().strip().splitlines()) == expected + 1
+    with page.expect_download() as png:
+        view.get_by_role("button", name="Export PNG").click()
+    assert Path(png.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert page_errors == []
+
+
+def test_play_pause_seek_and_speed_move_the_cursor_and_the_plots(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_role("button", name=re.compile(r"^demo-synthetic-walk\.csv")).click()
+    expect(view.get_by_label("Replay source", exact=True)).to_have_text(re.compile("replayed"))
+    slider = view.get_by_label("Time", exact=True)
+    expect(slider).to_be_enabled()
+    speed = view.get_by_label("Speed", exact=True)
+    speed.select_option("10")
+    before = canvas_stats(page, "Track map")
+    view.get_by_role("button", name="Play").click()
+    expect(view.get_by_role("button", name="Pause")).to_be_visible()
+    page.wait_for_timeout(1500)
+    t_playing = replay_time(page)
+    assert t_playing > 5.0, t_playing  # 1.5 s at 10×
+    for name in ("Vertical acceleration plot", "Headings plot", "Disturbance plot"):
+        cursor = float(page.get_by_role("figure", name=name).get_attribute("data-cursor") or "nan")
+        assert abs(cursor - replay_time(page)) < 3.0, (name, cursor)
+    assert canvas_stats(page, "Track map")["sum"] != before["sum"]  # the track grew
+    shot("playing")
+    view.get_by_role("button", name="Pause").click()
+    expect(view.get_by_role("button", name="Play")).to_be_visible()
+    expect(view).to_have_attribute("data-state", "paused")
+    paused = replay_time(page)
+    page.wait_for_timeout(700)
+    assert abs(replay_time(page) - paused) < 0.3
+    # seek by dragging the timeline to about 3/4
+    box = slider.bounding_box()
+    assert box is not None
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + 8, y)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * 0.5, y, steps=5)
+    page.mouse.move(box["x"] + box["width"] * 0.75, y, steps=5)
+    page.mouse.up()
+    expect(view).to_have_attribute("data-seeking", "false", timeout=15000)  # confirmed
+    t_seek = replay_time(page)
+    assert 55 < t_seek < 80, t_seek  # the demo walk is 90 s
+    headings = page.get_by_role("figure", name="Headings plot")
+    assert abs(float(headings.get_attribute("data-cursor") or "nan") - t_seek) < 1.0
+    shot("seeked")
+    # keyboard: + and − step the speed, space plays and pauses, arrows seek
+    page.locator("body").click(position={"x": 5, "y": 5})
+    page.keyboard.press("+")
+    expect(speed).to_have_value("20")
+    page.keyboard.press("-")
+    page.keyboard.press("-")
+    expect(speed).to_have_value("5")
+    page.keyboard.press("ArrowLeft")
+    expect(view).to_have_attribute("data-seeking", "false", timeout=15000)
+    assert abs(replay_time(page) - (t_seek - 1)) < 0.6
+    page.keyboard.press(" ")
+    expect(view.get_by_role("button", name="Pause")).to_be_visible()
+    page.keyboard.press(" ")
+    expect(view.get_by_role("button", name="Play")).to_be_visible()
+    # the speed the server reports is the one chosen
+    expect(speed).to_have_value("5")
+    shot("keys")
+    assert page_errors == []

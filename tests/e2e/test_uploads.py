@@ -1,0 +1,46 @@
+"""A bad upload shows a readable error, and the dashboard goes on working."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+from e2e_support import Server, open_dashboard
+from playwright.sync_api import expect
+
+
+def test_a_bad_recording_is_refused_readably_and_nothing_breaks(
+        page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
+    bad = tmp_path / "not-a-walk.csv"
+    bad.write_text("t_s,acc_x,acc_y,acc_z\n0.00,0.1,0.2,9.8\n0.02,oops,0.2,9.8\n" +
+                   "".join(f"{0.04 + i / 50:.2f},abc,def,ghi\n" for i in range(20)))
+    listed = len(server.api("GET", "/api/recordings"))
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    expect(view.get_by_label("Steps", exact=True)).not_to_have_text("")
+    view.get_by_label("Recording file", exact=True).set_input_files(str(bad))
+    alert = view.get_by_role("alert").filter(has_text="Upload refused")
+    expect(alert).to_be_visible()
+    text = alert.inner_text()
+    assert "not-a-walk.csv" in text and "Traceback" not in text, text
+    assert re.search(r"line \d+", text), text  # says where
+    shot("refused")
+    # an empty file, and a file that is no text at all
+    empty = tmp_path / "empty.csv"
+    empty.write_bytes(b"")
+    view.get_by_label("Recording file", exact=True).set_input_files(str(empty))
+    expect(view.get_by_role("alert").filter(has_text="empty")).to_be_visible()
+    binary = tmp_path / "image.csv"
+    binary.write_bytes(bytes(range(256)) * 40)
+    view.get_by_label("Recording file", exact=True).set_input_files(str(binary))
+    expect(view.get_by_role("alert").filter(has_text="image.csv")).to_be_visible()
+    # nothing was stored, and the rest of the page still works
+    assert len(server.api("GET", "/api/recordings")) == listed
+    view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt")).click()
+    expect(view.get_by_role("heading", name=re.compile("exp1-building-b.txt"))).to_be_visible()
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+    view.get_by_role("button", name="Play").click()
+    expect(view.get_by_role("button", name="Pause")).to_be_visible()
+    shot("still-working")
+    assert page_errors == []

@@ -1,0 +1,286 @@
+"""REST API through FastAPI's TestClient: recordings, analysis, profiles, auth, limits."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from pdr.cli import main as pdr_main
+
+
+def upload(client: TestClient, auth: dict[str, str], name: str, content: bytes,
+           **data: str) -> Any:
+    return client.post("/api/recordings", headers=auth, data=data,
+                       files={"file": (name, io.BytesIO(content), "text/plain")})
+
+
+# --- reading needs nothing, changing needs the token ---------------------------------------
+
+
+def test_health_and_reading_need_no_token(client: TestClient) -> None:
+    assert client.get("/api/health").json()["status"] == "ok"
+    assert client.get("/api/recordings").json() == []
+    assert client.get("/api/maps").status_code == 200
+    assert client.get("/api/profiles").status_code == 200
+
+
+@pytest.mark.parametrize(("method", "path"), [
+    ("post", "/api/recordings"), ("delete", "/api/recordings/0123456789abcdef"),
+    ("post", "/api/profiles"), ("put", "/api/profiles/0123456789abcdef"),
+    ("delete", "/api/profiles/0123456789abcdef"), ("post", "/api/maps"),
+    ("patch", "/api/maps/0123456789abcdef"), ("post", "/api/devices"),
+    ("delete", "/api/devices/h1"), ("put", "/api/devices/h1/settings")])
+def test_changes_need_the_operator_token(client: TestClient, method: str, path: str) -> None:
+    answer = client.request(method, path)
+    assert answer.status_code == 401
+    assert answer.headers["www-authenticate"] == "Bearer"
+    assert "operator token (missing)" in answer.json()["detail"]
+    wrong = client.request(method, path, headers={"Authorization": "Bearer nope"})
+    assert wrong.status_code == 401
+    assert "(wrong)" in wrong.json()["detail"]
+
+
+# --- recordings ---------------------------------------------------------------------------
+
+
+def test_upload_list_get_download_delete(client: TestClient, auth: dict[str, str],
+                                         demo_path: Path) -> None:
+    answer = upload(client, auth, demo_path.name, demo_path.read_bytes())
+    assert answer.status_code == 201
+    made = answer.json()
+    assert made["format"] == "pdr-csv" and made["samples"] == 4500
+    assert made["sensors"] == ["accelerometer", "gyroscope", "magnetometer"]
+    assert made["declared"]["mounting"] == "flu"
+    rec_id = made["id"]
+    assert [r["id"] for r in client.get("/api/recordings").json()] == [rec_id]
+    assert client.get(f"/api/recordings/{rec_id}").json() == made
+    download = client.get(f"/api/recordings/{rec_id}/file")
+    assert download.content == demo_path.read_bytes()
+    assert demo_path.name in download.headers["content-disposition"]
+    assert client.delete(f"/api/recordings/{rec_id}", headers=auth).status_code == 204
+    assert client.get(f"/api/recordings/{rec_id}").status_code == 404
+    assert client.delete(f"/api/recordings/{rec_id}", headers=auth).status_code == 404
+
+
+def test_a_bad_file_says_what_and_where(client: TestClient, auth: dict[str, str]) -> None:
+    content = b"t_s,acc_x,acc_y,acc_z\n0.00,0.1,0.2,9.8\n0.02,0.1,oops,9.8\n0.04,0.1,0.2,9.8\n"
+    answer = upload(client, auth, "walk.csv", content)
+    assert answer.status_code == 422
+    problem = answer.json()
+    assert problem["line"] == 3
+    assert problem["detail"].startswith("walk.csv, line 3")
+    assert client.get("/api/recordings").json() == []  # not kept
+
+
+def test_an_unknown_format_and_an_empty_file(client: TestClient, auth: dict[str, str]) -> None:
+    answer = upload(client, auth, "notes.txt", b"hello\nworld\n")
+    assert answer.status_code == 422
+    assert "cannot tell the format" in answer.json()["detail"]
+    assert upload(client, auth, "empty.csv", b"").status_code == 422
+    forced = upload(client, auth, "x.csv", b"a,b\n", format="no-such-format")
+    assert forced.status_code == 422 and "unknown format" in forced.json()["detail"]
+
+
+def test_names_cannot_reach_outside_the_data_folder(client: TestClient, auth: dict[str, str],
+                                                    demo_path: Path, config: Any) -> None:
+    answer = upload(client, auth, "../../../etc/evil.csv", demo_path.read_bytes())
+    assert answer.status_code == 201
+    assert answer.json()["name"] == "evil.csv"
+    stored = list((config.data_dir / "recordings").rglob("*.csv"))
+    assert [p.name for p in stored] == ["evil.csv"]
+    assert client.get("/api/recordings/..%2F..%2Fpdr.sqlite3/file").status_code == 404
+    assert client.get("/api/maps/../../pdr.sqlite3").status_code == 404
+
+
+def test_uploads_are_size_limited(configure: Any, open_client: Any,
+                                  auth: dict[str, str]) -> None:
+    small = open_client(configure(max_upload_bytes=2048, max_body_bytes=1024))
+    answer = upload(small, auth, "big.csv", b"t_s,acc_x,acc_y,acc_z\n" + b"0,0,0,9.8\n" * 9000)
+    assert answer.status_code == 413
+    body = small.post("/api/profiles", headers=auth, json={"name": "x" * 10,
+                                                            "settings": {"a": "b" * 5000}})
+    assert body.status_code == 413
+
+
+# --- analysis -----------------------------------------------------------------------------
+
+
+def cli_json(path: Path, capsys: pytest.CaptureFixture[str], *args: str) -> Any:
+    assert pdr_main(["analyze", str(path), "--json", *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_analysis_is_what_pdr_analyze_prints(client: TestClient, demo_id: str, demo_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    answer = client.post(f"/api/recordings/{demo_id}/analysis")
+    assert answer.status_code == 200
+    assert answer.headers["x-pdr-cache"] == "miss"
+    served = answer.json()
+    expected = cli_json(demo_path, capsys)
+    assert served["recording"].pop("source") == demo_path.name
+    expected["recording"].pop("source")
+    assert served == expected
+    again = client.post(f"/api/recordings/{demo_id}/analysis", json={})
+    assert again.headers["x-pdr-cache"] == "hit"
+    assert again.json()["steps"] == served["steps"]
+
+
+def test_analysis_with_settings_start_and_heading(client: TestClient, demo_id: str,
+                                                  demo_path: Path, tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    body = {"settings": {"preset": "thesis", "steps": {"min_amplitude": 1.5}},
+            "start": [3.0, -2.0], "heading_deg": 90.0}
+    served = client.post(f"/api/recordings/{demo_id}/analysis", json=body).json()
+    settings_file = tmp_path / "s.json"
+    settings_file.write_text(json.dumps(body["settings"]))
+    expected = cli_json(demo_path, capsys, "--settings", str(settings_file), "--start",
+                        "3,-2", "--heading", "90")
+    assert served["steps"] == expected["steps"]
+    assert served["settings"] == expected["settings"]
+    assert served["settings"]["preset"] == "thesis"
+
+
+def test_invalid_settings_name_the_field_and_range(client: TestClient, demo_id: str) -> None:
+    answer = client.post(f"/api/recordings/{demo_id}/analysis",
+                         json={"settings": {"steps": {"min_interval_s": 7}}})
+    assert answer.status_code == 422
+    problem = answer.json()
+    assert problem["field"] == "settings.steps.min_interval_s"
+    assert problem["range"] == "≥ 0.05 and ≤ 2.0"
+    assert "allowed: ≥ 0.05 and ≤ 2.0" in problem["detail"]
+    unknown = client.post(f"/api/recordings/{demo_id}/analysis",
+                          json={"settings": {"steps": {"min_intervall_s": 0.3}}}).json()
+    assert unknown["field"] == "settings.steps.min_intervall_s"
+    assert "unknown setting" in unknown["detail"]
+    preset = client.post(f"/api/recordings/{demo_id}/analysis",
+                         json={"settings": {"preset": "fast"}}).json()
+    assert preset["field"] == "settings.preset"
+    extra = client.post(f"/api/recordings/{demo_id}/analysis", json={"setings": {}})
+    assert extra.status_code == 422 and extra.json()["field"] == "body.setings"
+
+
+def test_analysis_of_a_missing_recording(client: TestClient) -> None:
+    assert client.post("/api/recordings/0123456789abcdef/analysis").status_code == 404
+    assert client.post("/api/recordings/not-an-id/analysis").status_code == 404
+
+
+# --- profiles -----------------------------------------------------------------------------
+
+
+def test_profiles_crud(client: TestClient, auth: dict[str, str], demo_id: str) -> None:
+    made = client.post("/api/profiles", headers=auth, json={
+        "name": "Anna", "settings": {"step_length": {"k": 0.5}}})
+    assert made.status_code == 201
+    profile = made.json()
+    assert profile["settings"]["step_length"]["k"] == 0.5
+    assert profile["settings"]["smoothing"]["window_s"] == 0.25  # the full tree
+    pid = profile["id"]
+    assert client.get(f"/api/profiles/{pid}").json() == profile
+    twice = client.post("/api/profiles", headers=auth, json={"name": "Anna"})
+    assert twice.status_code == 409
+    changed = client.put(f"/api/profiles/{pid}", headers=auth, json={
+        "name": "Anna B", "settings": {"preset": "thesis"}}).json()
+    assert changed["name"] == "Anna B" and changed["settings"]["preset"] == "thesis"
+    bad = client.put(f"/api/profiles/{pid}", headers=auth, json={
+        "name": "Anna B", "settings": {"kalman": {"r_deg2": -1}}})
+    assert bad.status_code == 422 and bad.json()["range"] == "> 0.0 and ≤ 100000.0"
+    by_profile = client.post(f"/api/recordings/{demo_id}/analysis", json={"profile": pid})
+    assert by_profile.json()["settings"]["preset"] == "thesis"
+    assert client.delete(f"/api/profiles/{pid}", headers=auth).status_code == 204
+    assert client.get(f"/api/profiles/{pid}").status_code == 404
+    assert client.post(f"/api/recordings/{demo_id}/analysis",
+                       json={"profile": pid}).status_code == 422
+
+
+def test_presets_and_schemas(client: TestClient) -> None:
+    presets = client.get("/api/settings/presets").json()
+    assert set(presets) == {"default", "thesis"}
+    assert "properties" in client.get("/api/settings/schema").json()
+    schema = client.get("/api/messages/schema").json()
+    assert schema["version"] == 1
+    assert "StepMessage" in schema["$defs"] and "SeekControl" in schema["$defs"]
+
+
+# --- the rest of the surface --------------------------------------------------------------
+
+
+def test_dashboard_not_built_page(client: TestClient) -> None:
+    page = client.get("/")
+    assert page.status_code == 200 and "not built" in page.text
+
+
+def test_dashboard_served_when_built(tmp_path: Path, configure: Any, open_client: Any) -> None:
+    dist = tmp_path / "dist"
+    dist.mkdir()
+    (dist / "index.html").write_text("<p>dashboard</p>")
+    built = open_client(configure(frontend_dist=dist))
+    assert built.get("/").text == "<p>dashboard</p>"
+    assert built.get("/replay/abc").text == "<p>dashboard</p>"  # client-side route
+    assert built.get("/api/health").status_code == 200
+
+
+def test_cors_is_limited_to_the_configured_origins(configure: Any, open_client: Any) -> None:
+    cors = open_client(configure(cors_origins="http://dash.example"))
+    ok = cors.get("/api/health", headers={"Origin": "http://dash.example"})
+    assert ok.headers["access-control-allow-origin"] == "http://dash.example"
+    other = cors.get("/api/health", headers={"Origin": "http://evil.example"})
+    assert "access-control-allow-origin" not in other.headers
+
+
+def test_bundled_data_is_loaded_once(configure: Any, open_client: Any, demo_path: Path,
+                                     auth: dict[str, str], tmp_path: Path) -> None:
+    bundled = tmp_path / "bundled"
+    (bundled / "profiles").mkdir(parents=True)
+    (bundled / "README.md").write_text("# not a recording\n")
+    shutil.copy(demo_path, bundled / "walk.csv")
+    (bundled / "profiles" / "anna.json").write_text('{"step_length": {"k": 0.5}}')
+    maps = demo_path.parents[1] / "maps"
+    config = configure(bundled_recordings=bundled, bundled_maps=maps)
+    first = open_client(config)
+    listed = first.get("/api/recordings").json()
+    assert [(r["name"], r["origin"]) for r in listed] == [("walk.csv", "bundled")]
+    profiles = first.get("/api/profiles").json()
+    assert [(p["name"], p["settings"]["step_length"]["k"]) for p in profiles] == [("anna", 0.5)]
+    assert len(first.get("/api/maps").json()) == len(list(maps.glob("*.json")))
+    assert first.delete(f"/api/recordings/{listed[0]['id']}", headers=auth).status_code == 204
+    second = open_client(config)
+    assert second.get("/api/recordings").json() == []  # deleted stays deleted
+
+
+def test_a_simulated_walk_with_its_truth_and_a_map(client: TestClient, auth: dict[str, str],
+                                                   demo_path: Path, configure: Any,
+                                                   open_client: Any,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """A bundled demo walk: its ground truth and the campus map apply as with the CLI."""
+    walk_path = demo_path.parent / "exp1-building-b.txt"
+    campus = demo_path.parents[1] / "maps" / "ascom-campus.json"
+    if not walk_path.is_file() or not campus.is_file():
+        pytest.skip("the simulated demo walks or the campus map are not bundled")
+    served = open_client(configure(bundled_maps=campus.parent))
+    truth = walk_path.with_name("exp1-building-b.truth.json")
+    answer = served.post("/api/recordings", headers=auth, files={
+        "file": (walk_path.name, walk_path.read_bytes(), "text/plain"),
+        "truth": (truth.name, truth.read_bytes(), "application/json")})
+    assert answer.status_code == 201, answer.text
+    assert answer.json()["truth"] is True
+    rec_id = answer.json()["id"]
+    map_id = served.get("/api/maps").json()[0]["id"]
+    for body, args in (({}, ()), ({"map": map_id}, ("--map", str(campus)))):
+        result = served.post(f"/api/recordings/{rec_id}/analysis", json=body).json()
+        expected = cli_json(walk_path, capsys, *args)
+        result["recording"].pop("source")
+        expected["recording"].pop("source")
+        assert result == expected
+        assert "truth" in result
+    plain = served.post(f"/api/recordings/{rec_id}/analysis", json={"truth": False}).json()
+    assert "truth" not in plain and plain["start"] == [0.0, 0.0]
+    bad = served.post("/api/recordings", headers=auth, files={
+        "file": (walk_path.name, walk_path.read_bytes(), "text/plain"),
+        "truth": ("t.json", b'{"format": "nope"}', "application/json")})
+    assert bad.status_code == 422 and bad.json()["field"] == "truth"

@@ -1,0 +1,173 @@
+"""Live handsets over real pseudo-terminals: an emulated iNEMO board, the server, a viewer."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+from websockets.asyncio.client import ClientConnection, connect
+
+from pdr.formats import read_recording
+from pdr.inemo.emulator import Emulator
+from pdr.samples import Recording
+from pdr.synthetic import walk
+
+Message = dict[str, Any]
+
+
+@pytest.fixture
+def walking(demo_path: Any) -> Iterator[Emulator]:
+    """An emulated board playing the demo walk in a loop, on a pty."""
+    with Emulator(read_recording(demo_path), loop=True) as emulator:
+        yield emulator
+
+
+def standing() -> Recording:
+    """Ten seconds of a device lying still (no steps)."""
+    return walk(duration_s=10.0, amplitude=0.0).recording
+
+
+async def receive(ws: ClientConnection, timeout: float = 5.0) -> Message:
+    message: Message = json.loads(await asyncio.wait_for(ws.recv(), timeout))
+    return message
+
+
+async def until(ws: ClientConnection, done: Callable[[Message], bool],
+                seen: list[Message] | None = None, timeout: float = 15.0) -> Message:
+    """Read until ``done(message)``; every message read goes into ``seen``. A timeout
+    fails with the last messages read."""
+    seen = [] if seen is None else seen
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            message = await receive(ws, max(deadline - time.monotonic(), 0.01))
+        except TimeoutError:
+            raise TimeoutError(f"not seen in {timeout} s; last messages: {seen[-5:]}") from None
+        seen.append(message)
+        if done(message):
+            return message
+
+
+def steps_of(seen: list[Message], run: int) -> list[Message]:
+    return [m for m in seen if m["type"] == "step" and m["run"] == run]
+
+
+def test_an_emulated_handset_streams_live_steps(live_server: Any, auth: dict[str, str],
+                                                walking: Emulator) -> None:
+    async def scenario() -> None:
+        async with httpx.AsyncClient(base_url=live_server.http, timeout=10) as http, \
+                connect(f"{live_server.ws}/ws/live") as ws:
+            assert await receive(ws) == {"version": 1, "type": "snapshot", "handsets": []}
+            made = await http.post("/api/devices", headers=auth, json={
+                "name": "walker", "port": walking.path, "mounting": "flu"})
+            assert made.status_code == 201, made.text
+            assert made.json()["status"] == "connecting"
+            seen: list[Message] = []
+            await until(ws, lambda m: len(steps_of(seen, 1)) >= 3, seen)
+            online = [m for m in seen if m["type"] == "handset"]
+            assert online[-1]["state"]["status"] == "online"
+            first = steps_of(seen, 1)
+            assert all(s["handset"] == "walker" for s in first)
+            assert [s["index"] for s in first] == list(range(len(first)))
+            assert all(time.time() - s["received_at"] < 5.0 for s in first)
+            assert any(m["type"] == "position" for m in seen)
+
+            # new settings apply from now on, as run 2, from where the walker is
+            changed = await http.put("/api/devices/walker/settings", headers=auth,
+                                     json={"settings": {"step_length": {"k": 0.55}}})
+            assert changed.status_code == 200
+            second = await until(ws, lambda m: m["type"] == "step" and m["run"] == 2, seen)
+            assert second["index"] == 0
+            before = steps_of(seen, 1)
+
+            # the history, re-run from the recording with the first settings
+            rerun = await http.post("/api/devices/walker/rerun", json={"settings": {}})
+            assert rerun.status_code == 200
+            again = rerun.json()["steps"]
+            for live, batch in zip(before, again, strict=False):
+                for name in ("t", "x", "y", "length_m", "heading_deg"):
+                    assert live[name] == pytest.approx(batch[name], abs=1e-6), name
+            assert len(again) >= len(before) - 1
+
+            # a new viewer gets the handset in its snapshot
+            async with connect(f"{live_server.ws}/ws/live") as late:
+                snapshot = await receive(late)
+                assert [h["name"] for h in snapshot["handsets"]] == ["walker"]
+
+            gone = await http.delete("/api/devices/walker", headers=auth)
+            assert gone.status_code == 200
+            stored = gone.json()["recording"]
+            assert stored["origin"] == "live" and stored["format"] == "inemo-log"
+            await until(ws, lambda m: m["type"] == "handset"
+                        and m["state"]["status"] == "closed")
+            listed = (await http.get("/api/recordings")).json()
+            assert stored["id"] in [r["id"] for r in listed]
+            assert (await http.get("/api/devices")).json() == []
+
+    asyncio.run(scenario())
+
+
+def test_alarms_for_a_still_and_then_silent_handset(configure: Any, auth: dict[str, str],
+                                                    live_server_for: Any,
+                                                    tmp_path: Path) -> None:
+    server = live_server_for(configure(no_movement_s=0.5, stale_after_s=0.4,
+                                       offline_after_s=1.0))
+
+    async def scenario(emulator: Emulator) -> None:
+        async with httpx.AsyncClient(base_url=server.http, timeout=10) as http, \
+                connect(f"{server.ws}/ws/live") as ws:
+            await receive(ws)
+            made = await http.post("/api/devices", headers=auth, json={
+                "name": "still", "port": emulator.path})
+            assert made.status_code == 201, made.text
+            moved = await until(ws, lambda m: m["type"] == "alarm")
+            assert (moved["kind"], moved["active"]) == ("no_movement", True)
+            emulator.unplug()
+            silent = await until(ws, lambda m: m["type"] == "alarm" and m["kind"] == "silent")
+            assert silent["active"]
+            state = (await http.get("/api/devices/still")).json()
+            assert state["status"] == "offline" and "silent" in state["alarms"]
+            emulator.plug()
+            back = await until(ws, lambda m: m["type"] == "alarm" and m["kind"] == "silent")
+            assert not back["active"]
+            await http.delete("/api/devices/still", headers=auth)
+
+    # behind a link, as udev's /dev/serial/by-id: unplugged and back, the path stays
+    with Emulator(standing(), loop=True, link=tmp_path / "inemo-still") as emulator:
+        asyncio.run(scenario(emulator))
+
+
+def test_device_requests_are_validated(live_server: Any, auth: dict[str, str],
+                                       walking: Emulator, demo_id_live: str) -> None:
+    async def scenario() -> None:
+        async with httpx.AsyncClient(base_url=live_server.http, timeout=10) as http:
+            async def connect_with(**body: Any) -> httpx.Response:
+                return await http.post("/api/devices", headers=auth, json=body)
+
+            refused = await connect_with(name="x", port="/etc/passwd")
+            assert refused.status_code == 422 and "PDR_DEVICE_PORTS" in refused.json()["detail"]
+            url = await connect_with(name="x", port="socket://example.com:80")
+            assert url.status_code == 422
+            missing = await connect_with(name="x", port="/dev/ttyUSB97")
+            assert missing.status_code == 422 and "no such port" in missing.json()["detail"]
+            both = await connect_with(name="x", port=walking.path, emulate=demo_id_live)
+            assert both.status_code == 422
+            bad_name = await connect_with(name="../x", port=walking.path)
+            assert bad_name.status_code == 422
+            emulated = await connect_with(name="demo", emulate=demo_id_live, mounting="flu")
+            assert emulated.status_code == 201, emulated.text
+            twice = await connect_with(name="demo", port=walking.path)
+            assert twice.status_code == 409
+            assert (await http.get("/api/devices/nobody")).status_code == 404
+            assert (await http.delete("/api/devices/nobody", headers=auth)).status_code == 404
+            assert (await http.delete("/api/devices/demo", headers=auth)).status_code == 200
+            ports = await http.get("/api/devices/ports")
+            assert ports.status_code == 200 and isinstance(ports.json(), list)
+
+    asyncio.run(scenario())

@@ -1,0 +1,181 @@
+"""The server's parts on their own: the hub's queues, the message schema, the CLI entry."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from pdr.pipeline.analyze import analyze, step_json
+from pdr.server import messages
+from pdr.server.cli import add_parser
+from pdr.server.hub import ClientQueue, Envelope, Hub, LocalBroker
+from pdr.server.settings_input import field_range
+from pdr.settings import preset
+from pdr.synthetic import walk
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def drain(queue: ClientQueue) -> list[str]:
+    out = []
+    while (text := queue.take()) is not None:
+        out.append(text)
+    return out
+
+
+# --- the client queue ---------------------------------------------------------------------
+
+
+def test_superseded_state_is_coalesced() -> None:
+    queue = ClientQueue(10, 5.0)
+    queue.put(Envelope("a", key="status"))
+    queue.put(Envelope("step 1"))
+    queue.put(Envelope("b", key="status"))
+    assert drain(queue) == ["b", "step 1"]  # the newest state, in the first one's place
+    assert queue.stats.coalesced == 1
+    queue.put(Envelope("c", key="status"))  # none waiting: queued again
+    assert drain(queue) == ["c"]
+
+
+def test_a_full_queue_drops_the_oldest_droppable() -> None:
+    queue = ClientQueue(3, 5.0)
+    queue.put(Envelope("alarm", droppable=False))
+    for i in range(4):
+        queue.put(Envelope(f"step {i}"))
+    assert drain(queue) == ["alarm", "step 2", "step 3"]
+    assert queue.stats.dropped == 2
+
+
+def test_only_undroppable_messages_overflow_instead_of_vanishing() -> None:
+    queue = ClientQueue(2, 5.0)
+    for i in range(4):
+        queue.put(Envelope(f"alarm {i}", droppable=False))
+    assert len(queue) == 4 and queue.stats.dropped == 0  # the endpoint cuts the client off
+
+
+def test_a_client_that_takes_nothing_is_stalled() -> None:
+    clock = Clock()
+    queue = ClientQueue(10, 2.0, clock=clock)
+    clock.now = 100.0
+    assert not queue.stalled()  # idle is not stalled
+    queue.put(Envelope("x"))
+    clock.now = 101.5
+    assert not queue.stalled()
+    queue.take()
+    queue.sent()
+    queue.put(Envelope("y"))
+    clock.now = 103.0
+    assert not queue.stalled()
+    clock.now = 103.6
+    assert queue.stalled()
+
+
+def test_a_producer_may_wait_for_room() -> None:
+    async def scenario() -> list[str]:
+        queue = ClientQueue(4, 5.0)
+        for i in range(4):
+            queue.put(Envelope(str(i)))
+        waiter = asyncio.ensure_future(queue.wait_for_room())
+        await asyncio.sleep(0)
+        assert not waiter.done()
+        got = [await queue.get(), await queue.get()]
+        await asyncio.wait_for(waiter, 1.0)
+        return got
+
+    assert asyncio.run(scenario()) == ["0", "1"]
+
+
+def test_the_hub_fans_out_through_the_broker_until_detached() -> None:
+    broker = LocalBroker()
+    hub = Hub(broker, queue_size=8)
+    first, second = hub.attach("live"), hub.attach("live")
+    hub.publish("live", Envelope("hello"))
+    hub.publish("other", Envelope("not for them"))
+    assert drain(first) == ["hello"] and drain(second) == ["hello"]
+    hub.detach("live", first)
+    hub.publish("live", Envelope("again"))
+    assert drain(first) == [] and drain(second) == ["again"]
+    hub.detach("live", second)
+    assert hub.clients("live") == 0
+    assert broker._subscribers["live"] == []  # the hub unsubscribed
+
+
+# --- messages -----------------------------------------------------------------------------
+
+
+def test_a_step_message_carries_every_field_of_the_analysis() -> None:
+    recording = walk(duration_s=5.0).recording
+    step = analyze(recording, preset("default")).steps[0]
+    fields = set(messages.StepMessage.model_fields)
+    assert set(step_json(step)) <= fields
+
+
+def test_messages_round_trip_through_the_union() -> None:
+    status = messages.StatusMessage(state="playing", t=1.0, t0=0.0, t_end=9.0, speed=2.0,
+                                    run=1)
+    parsed = messages.SERVER_ADAPTER.validate_json(status.model_dump_json())
+    assert parsed == status
+    seek = messages.CLIENT_ADAPTER.validate_json('{"type": "seek", "t": 12.5}')
+    assert isinstance(seek, messages.SeekControl) and seek.version == messages.VERSION
+
+
+def test_the_front_end_schema_file_is_up_to_date(tmp_path: Path) -> None:
+    written = messages.write_schema(tmp_path / "messages.schema.json")
+    fresh = json.loads(written.read_text())
+    assert fresh["version"] == messages.VERSION
+    assert {"ServerMessage", "ClientMessage", "StepMessage"} <= set(fresh["$defs"])
+    shipped = ROOT / messages.DEFAULT_SCHEMA_PATH
+    if shipped.is_file():
+        assert json.loads(shipped.read_text()) == fresh, \
+            "run `python -m pdr.server.messages` (then `npm run types` in frontend/)"
+
+
+# --- settings ranges and the CLI ----------------------------------------------------------
+
+
+@pytest.mark.parametrize(("loc", "expected"), [
+    (("steps", "min_interval_s"), "≥ 0.05 and ≤ 2.0"),
+    (("kalman", "r_deg2"), "> 0.0 and ≤ 100000.0"),
+    (("tilt", "mode"), None), (("nope",), None)])
+def test_field_ranges(loc: tuple[str, ...], expected: str | None) -> None:
+    assert field_range(loc) == expected
+
+
+def test_serve_registers_with_a_func(monkeypatch: pytest.MonkeyPatch) -> None:
+    parser = argparse.ArgumentParser(prog="pdr")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["serve", "--port", "9001", "--data", "/tmp/x"])
+    assert (args.port, args.data, args.host) == (9001, Path("/tmp/x"), None)
+    assert callable(args.func)
+    monkeypatch.setenv("PDR_PORT", "not a port")
+    bad = parser.parse_args(["serve"])
+    assert bad.func(bad) == 2  # a bad environment is one line and status 2
+
+
+def test_serve_prints_a_generated_token(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    import uvicorn
+
+    ran: dict[str, Any] = {}
+    monkeypatch.delenv("PDR_OPERATOR_TOKEN", raising=False)
+    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: ran.update(app=app, **kw))
+    parser = argparse.ArgumentParser(prog="pdr")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["serve", "--data", str(tmp_path), "--port", "0"])
+    assert args.func(args) == 0
+    out = capsys.readouterr().out
+    token = out.split("operator token (set PDR_OPERATOR_TOKEN to choose one): ")[1].split()[0]
+    assert ran["app"].state.operator_token == token and len(token) >= 24
