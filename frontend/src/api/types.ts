@@ -81,6 +81,8 @@ export interface Analysis {
     readonly gyro_deg: number[] | null;
   };
   readonly table_4_2?: Table42Row;
+  /** A simulated walk's score against its ground truth (its Table 4.2 row has no waypoints). */
+  readonly truth?: { readonly table_4_2?: Partial<Table42Row> };
   /** Optional (asked of the server): the smoothed vertical acceleration, decimated. */
   readonly signals?: { readonly t: number[]; readonly vertical_acc: number[] };
 }

@@ -6,7 +6,7 @@
 import { wsUrl } from "../api/client";
 import { LocalReplay, summaryOf } from "../api/local";
 import { SocketStream, type Stream } from "../api/stream";
-import type { Analysis } from "../api/types";
+import type { Analysis, Table42Row } from "../api/types";
 import type { Context } from "../context";
 import { baseName, composePng, download, trackCsv, trackGeoJson } from "../export/export";
 import { levelIndex, trackFromSteps } from "../map/layers";
@@ -429,16 +429,19 @@ export class ReplayView {
       ),
     );
     this.notes.replaceChildren(...s.notes.map((n) => h("li", {}, n)));
-    const t = a.table_4_2;
+    // waypoints the recording declares, else a simulated walk's ground truth
+    const t: Partial<Table42Row> | undefined = a.table_4_2 ?? a.truth?.table_4_2;
     this.table.replaceChildren();
-    if (t) {
+    if (t && t.distance_m !== undefined && t.estimated_distance_m !== undefined &&
+        t.distance_error_rate !== undefined && t.max_position_error_m !== undefined &&
+        t.max_position_error_rate !== undefined) {
       const cells: [string, string][] = [
-        ["Waypoints", String(t.waypoints)],
+        ...(t.waypoints !== undefined ? [["Waypoints", String(t.waypoints)] as [string, string]] : []),
         ["True distance", fmt(t.distance_m, 1, "m")],
         ["Estimated distance", fmt(t.estimated_distance_m, 1, "m")],
         ["Distance error", fmt(100 * t.distance_error_rate, 1, "%")],
         ["Max position error", `${fmt(t.max_position_error_m, 1, "m")} (${fmt(100 * t.max_position_error_rate, 1, "%")})`],
-        ["Mean position error", fmt(t.mean, 1, "m")],
+        ...(t.mean !== undefined ? [["Mean position error", fmt(t.mean, 1, "m")] as [string, string]] : []),
       ];
       this.table.append(
         h("table", { className: "t42", "aria-label": "Table 4.2" }, h("caption", {}, "Against ground truth (Table 4.2)"), h("tbody", {}, ...cells.map(([k, v]) => h("tr", {}, h("th", { scope: "row" }, k), h("td", {}, v))))),
