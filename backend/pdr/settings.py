@@ -341,11 +341,12 @@ _DEFAULT_OVERRIDES: dict[str, Any] = {"preset": "default"}
 PRESETS: dict[str, dict[str, Any]] = {"default": _DEFAULT_OVERRIDES, "thesis": _THESIS_OVERRIDES}
 
 
-def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``override`` laid over ``base``, nested dicts merged key by key."""
     merged = dict(base)
     for key, value in override.items():
         if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = _merge(merged[key], value)
+            merged[key] = merge(merged[key], value)
         else:
             merged[key] = value
     return merged
@@ -365,7 +366,7 @@ def from_dict(data: dict[str, Any], *, preset: str | None = None) -> Settings:
     if name not in PRESETS:
         raise SettingsError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
     base = Settings().model_dump(mode="json")
-    merged = _merge(_merge(base, PRESETS[name]), data)
+    merged = merge(merge(base, PRESETS[name]), data)
     merged["preset"] = name
     try:
         return Settings.model_validate(merged)
@@ -380,7 +381,7 @@ def preset(name: str) -> Settings:
 
 def with_changes(settings: Settings, changes: dict[str, Any]) -> Settings:
     """A copy of ``settings`` with a nested dict of changes applied and validated."""
-    merged = _merge(settings.model_dump(mode="json"), changes)
+    merged = merge(settings.model_dump(mode="json"), changes)
     try:
         return Settings.model_validate(merged)
     except ValidationError as error:

@@ -7,24 +7,11 @@ that lists each offending field with its dotted name, what is wrong and its allo
 
 from __future__ import annotations
 
-from typing import Any
-
 from pydantic import BaseModel, ValidationError
 
 from .. import settings as settings_mod
 from ..settings import Settings
 from .problems import ApiError, FieldProblem
-
-
-def overlay(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    """``changes`` laid over ``base``, nested dicts merged key by key."""
-    merged = dict(base)
-    for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = overlay(merged[key], value)
-        else:
-            merged[key] = value
-    return merged
 
 
 def parse_settings(data: object, base: Settings | None = None) -> Settings:
@@ -41,7 +28,7 @@ def parse_settings(data: object, base: Settings | None = None) -> Settings:
             raise ApiError(422, f"settings.preset: unknown preset {name!r}; choose one of "
                            f"{choices}", field="settings.preset")
         base = settings_mod.preset(name)
-    merged = overlay(base.model_dump(mode="json"), data)
+    merged = settings_mod.merge(base.model_dump(mode="json"), data)
     try:
         return Settings.model_validate(merged)
     except ValidationError as error:
