@@ -113,7 +113,9 @@ class WorkerLink:
                                             name="pdr-live-worker", daemon=True)
         self._worker.start()
         self._conn = mine
-        self._reader = threading.Thread(target=self._read, name="pdr-live-link", daemon=True)
+        # the reader keeps its own reference: close() and _lost() clear self._conn under it
+        self._reader = threading.Thread(target=self._read, args=(mine,), name="pdr-live-link",
+                                        daemon=True)
         self._reader.start()
         return mine
 
@@ -145,13 +147,13 @@ class WorkerLink:
             self._worker.terminate()
         conn.close()
 
-    def _read(self) -> None:
+    def _read(self, conn: Connection) -> None:
         """In a thread: every message from the worker, handed to the event loop."""
-        assert self._conn is not None and self._loop is not None
+        assert self._loop is not None
         loop = self._loop
         while True:
             try:
-                message = self._conn.recv()
+                message = conn.recv()
             except (EOFError, OSError):
                 with contextlib.suppress(RuntimeError):  # the loop closed
                     loop.call_soon_threadsafe(self._lost)
