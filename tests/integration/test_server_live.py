@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import asyncio
-import json
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from websockets.asyncio.client import ClientConnection, connect
+from websockets.asyncio.client import connect
+from ws_helpers import receive, until
 
 from pdr.formats import read_recording
 from pdr.inemo.emulator import Emulator
@@ -33,25 +33,6 @@ def standing() -> Recording:
     return walk(duration_s=10.0, amplitude=0.0).recording
 
 
-async def receive(ws: ClientConnection, timeout: float = 5.0) -> Message:
-    message: Message = json.loads(await asyncio.wait_for(ws.recv(), timeout))
-    return message
-
-
-async def until(ws: ClientConnection, done: Callable[[Message], bool],
-                seen: list[Message] | None = None, timeout: float = 15.0) -> Message:
-    """Read until ``done(message)``; every message read goes into ``seen``. A timeout
-    fails with the last messages read."""
-    seen = [] if seen is None else seen
-    deadline = time.monotonic() + timeout
-    while True:
-        try:
-            message = await receive(ws, max(deadline - time.monotonic(), 0.01))
-        except TimeoutError:
-            raise TimeoutError(f"not seen in {timeout} s; last messages: {seen[-5:]}") from None
-        seen.append(message)
-        if done(message):
-            return message
 
 
 def steps_of(seen: list[Message], run: int) -> list[Message]:

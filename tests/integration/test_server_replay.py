@@ -6,13 +6,13 @@ import asyncio
 import json
 import socket
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from websockets.asyncio.client import ClientConnection, connect
+from websockets.asyncio.client import connect
+from ws_helpers import receive, until
 
 from pdr.formats import write_pdr_csv
 from pdr.synthetic import walk
@@ -41,25 +41,6 @@ async def analysis(server: Any, rec_id: str, body: Message | None = None) -> Mes
     return result
 
 
-async def receive(ws: ClientConnection, timeout: float = 10.0) -> Message:
-    message: Message = json.loads(await asyncio.wait_for(ws.recv(), timeout))
-    return message
-
-
-async def until(ws: ClientConnection, done: Callable[[Message], bool],
-                seen: list[Message] | None = None, timeout: float = 15.0) -> Message:
-    """Read until ``done(message)``; every message read goes into ``seen``. A timeout
-    fails with the last messages read."""
-    seen = [] if seen is None else seen
-    deadline = time.monotonic() + timeout
-    while True:
-        try:
-            message = await receive(ws, max(deadline - time.monotonic(), 0.01))
-        except TimeoutError:
-            raise TimeoutError(f"not seen in {timeout} s; last messages: {seen[-5:]}") from None
-        seen.append(message)
-        if done(message):
-            return message
 
 
 def ended(message: Message) -> bool:
