@@ -121,28 +121,18 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from .evaluate.report import write_report
     from .evaluate.runner import evaluate, print_report, without_detail
+    from .pipeline.analyze import json_safe
 
     report = evaluate(Path(args.datasets), settings_mod.preset(args.preset))
     if args.report:
         page = write_report(report, Path(args.datasets), Path(args.report))
         print(f"report written to {page}", file=sys.stderr)
     if args.json:
-        json.dump(_json_safe(without_detail(report)), sys.stdout, indent=1, allow_nan=False)
+        json.dump(json_safe(without_detail(report)), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print_report(report)
     return 0
-
-
-def _json_safe(value: Any) -> Any:
-    """NaN and infinities as null, so the output is strict JSON."""
-    if isinstance(value, float):
-        return value if value == value and abs(value) != float("inf") else None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    return value
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -127,15 +127,20 @@ def summary(analysis: Analysis) -> dict[str, Any]:
     }
 
 
-def _finite(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
+def json_safe(value: Any) -> Any:
+    """NaN and infinities as null (in nested dicts and lists too), so output is strict JSON."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [json_safe(v) for v in value]
     return value
 
 
 def step_json(step: StepEvent) -> dict[str, Any]:
     """One step as the JSON contract names it (plus the reasoning fields)."""
-    return {k: _finite(v) for k, v in dataclasses.asdict(step).items() if k != "type"}
+    return {k: json_safe(v) for k, v in dataclasses.asdict(step).items() if k != "type"}
 
 
 def to_json(analysis: Analysis) -> dict[str, Any]:
