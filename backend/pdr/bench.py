@@ -1,6 +1,7 @@
 """``pdr bench``: batch and streaming throughput on one hour of generated 100 Hz 9-axis data.
 
-Batch: one analysis of the whole hour. Streaming: many trackers, one per simulated device,
+Batch: one analysis of the whole hour, after a short one that loads the compiled code
+(numba's cache; reported as ``warmup_seconds``). Streaming: many trackers, one per simulated device,
 fed round-robin in chunks of ``chunk_s`` seconds (as a live server batches serial frames),
 counting samples per second in aggregate. Peak memory is the process's maximum resident
 set size after the batch run.
@@ -25,6 +26,9 @@ def run_bench(hours: float = 1.0, devices: int = 200, stream_s: float = 60.0,
     settings = settings_mod.preset("default")
     hour = walk(duration_s=3600.0 * hours, rate_hz=100.0, turn_rate_dps=2.0, noise=0.2).recording
     started = time.perf_counter()
+    analyze(hour.slice(0, 1000), settings)  # loads the compiled code once per process
+    warmup_s = time.perf_counter() - started
+    started = time.perf_counter()
     result = analyze(hour, settings)
     batch_s = time.perf_counter() - started
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -45,6 +49,7 @@ def run_bench(hours: float = 1.0, devices: int = 200, stream_s: float = 60.0,
     return {
         "samples": len(hour),
         "steps": len(result.steps),
+        "warmup_seconds": warmup_s,
         "batch_seconds": batch_s,
         "batch_samples_per_s": len(hour) / batch_s,
         "devices": devices,

@@ -103,10 +103,11 @@ class StepLength(_Frozen):
 class Tilt(_Frozen):
     """Tilt compensation of the magnetometer (eqs. 2.4-2.10)."""
 
-    mode: Literal["initial", "continuous"] = Field(
-        default="continuous",
+    mode: Literal["initial", "continuous", "gyro"] = Field(
+        default="gyro",
         description="'initial': roll and pitch from the first seconds at rest, "
-        "then fixed (thesis); 'continuous': from a running gravity estimate.",
+        "then fixed (thesis); 'continuous': from a running gravity estimate; 'gyro': "
+        "from a gravity estimate carried through rotations by the 3-axis gyro.",
     )
     method: Literal["caruso", "projection"] = Field(
         default="projection",
@@ -124,6 +125,18 @@ class Tilt(_Frozen):
         gt=0.0,
         le=10.0,
         description="Time constant of the running gravity estimate (s).",
+    )
+    gyro_tau_s: float = Field(
+        default=8.0,
+        gt=0.0,
+        le=60.0,
+        description="With mode 'gyro': time constant of the accelerometer's correction (s).",
+    )
+    gyro_bias_tau_s: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=600.0,
+        description="With mode 'gyro': time constant of the gyro-bias estimate (s); 0: none.",
     )
 
 

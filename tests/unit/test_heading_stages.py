@@ -54,6 +54,15 @@ def test_rate_detector_eq_2_17():
     assert diff == pytest.approx(50.0)
 
 
+def test_rate_detector_compares_each_step_with_the_one_before():
+    detect = disturbance.RateDetector(Disturbance(rate_threshold_dps=30.0))
+    assert detect(0.0, 0.0, 0.0) == (None, False)
+    diff, flag = detect(0.5, math.radians(30.0), math.radians(5.0))  # 50 °/s apart
+    assert diff == pytest.approx(50.0) and flag
+    diff, flag = detect(1.0, math.radians(40.0), math.radians(15.0))  # both turned 10°
+    assert diff == pytest.approx(0.0, abs=1e-9) and not flag
+
+
 def test_m2_levels():
     s = Disturbance(m2_medium_uT=5.0, m2_high_uT=10.0)
     assert [disturbance.m2_level(d, s) for d in (0.0, 4.9, 5.0, 9.9, 10.0)] == \
@@ -67,11 +76,11 @@ def test_magnitude_reference_is_the_median_of_past_steps():
 
 
 def test_gate_choices():
-    d = disturbance.judge(40.0, 12.0, Disturbance(gate="rate", rate_threshold_dps=30.0))
+    d = disturbance.judge(40.0, True, 12.0, Disturbance(gate="rate", rate_threshold_dps=30.0))
     assert d.rate_flag and d.level == "high" and d.disturbed
-    assert not disturbance.judge(40.0, 0.0, Disturbance(gate="m2")).disturbed
-    assert disturbance.judge(0.0, 12.0, Disturbance(gate="either")).disturbed
-    assert not disturbance.judge(99.0, 99.0, Disturbance(gate="none")).disturbed
+    assert not disturbance.judge(40.0, True, 0.0, Disturbance(gate="m2")).disturbed
+    assert disturbance.judge(0.0, False, 12.0, Disturbance(gate="either")).disturbed
+    assert not disturbance.judge(99.0, True, 99.0, Disturbance(gate="none")).disturbed
 
 
 def test_kalman_equations_2_22_to_2_26():

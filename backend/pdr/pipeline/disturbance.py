@@ -61,6 +61,24 @@ class MagnitudeReference:
         return self._seen[mid] if n % 2 else 0.5 * (self._seen[mid - 1] + self._seen[mid])
 
 
+class RateDetector:
+    """The angular-rate detector of one walk (eq. 2.17), fed step by step with the compass
+    heading and the integrated gyro (rad, both continuous) at the step's midpoint ``t``."""
+
+    def __init__(self, settings: Disturbance) -> None:
+        self._threshold = settings.rate_threshold_dps
+        self._previous: tuple[float, float, float] | None = None  # t, compass, gyro
+
+    def __call__(self, t: float, compass: float, gyro: float) -> tuple[float | None, bool]:
+        """The step's rate difference (deg/s, None for the first step) and its flag."""
+        diff = None
+        if self._previous is not None:
+            t0, c0, g0 = self._previous
+            diff = rate_difference_dps(compass - c0, gyro - g0, t - t0)
+        self._previous = (t, compass, gyro)
+        return diff, diff is not None and diff > self._threshold
+
+
 @dataclass(frozen=True)
 class Verdict:
     """Both detectors' findings for one step, and whether the compass is gated out."""
@@ -72,9 +90,9 @@ class Verdict:
     disturbed: bool
 
 
-def judge(rate_diff_dps: float, deviation_uT: float, settings: Disturbance) -> Verdict:
+def judge(rate_diff_dps: float, rate_flag: bool, deviation_uT: float,
+          settings: Disturbance) -> Verdict:
     """Combine the detectors as ``settings.gate`` says."""
-    rate_flag = rate_diff_dps > settings.rate_threshold_dps
     level = m2_level(deviation_uT, settings)
     m2_flag = LEVELS.index(level) >= LEVELS.index(settings.m2_gate_level)
     gated = {"rate": rate_flag, "m2": m2_flag, "either": rate_flag or m2_flag,

@@ -50,11 +50,11 @@ def moving_average(samples: int) -> ChunkedFilter:
 
 def first_order_low_pass(tau_s: float, rate_hz: float) -> ChunkedFilter:
     """Exponential running mean with time constant ``tau_s``: y += α (x − y)."""
-    alpha = _smoothing_factor(tau_s, rate_hz)
+    alpha = smoothing_factor(tau_s, rate_hz)
     return ChunkedFilter(np.array([alpha]), np.array([1.0, alpha - 1.0]))
 
 
-def _smoothing_factor(tau_s: float, rate_hz: float) -> float:
+def smoothing_factor(tau_s: float, rate_hz: float) -> float:
     """α of the running mean ``y += α (x − y)`` with time constant ``tau_s``."""
     return float(1.0 - np.exp(-1.0 / (max(tau_s, 1e-9) * rate_hz)))
 
@@ -68,7 +68,7 @@ def moving_average_minus_running_mean(samples: int, tau_s: float,
     cheaper on the small chunks of a live stream than two.
     """
     n = max(1, int(samples))
-    alpha = _smoothing_factor(tau_s, rate_hz)
+    alpha = smoothing_factor(tau_s, rate_hz)
     b = (1.0 - alpha) * np.convolve(np.full(n, 1.0 / n), [1.0, -1.0])
     return ChunkedFilter(b, np.array([1.0, alpha - 1.0]))
 

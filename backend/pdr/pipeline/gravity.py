@@ -1,25 +1,38 @@
 """Where is up? A gravity estimate from the accelerometer, for tilt and vertical acceleration.
 
 At rest the accelerometer measures only the reaction to gravity, ``‖a‖ = g`` (eq. 2.4),
-pointing up. Two estimators, chosen by ``tilt.mode``:
+pointing up. Estimators, chosen by ``tilt.mode``:
 
 - ``initial`` (thesis, section 2.2.3): the mean of the samples of the first ``initial_s``
   seconds, held fixed afterwards (a running mean until then, so it is causal).
 - ``continuous``: a first-order low-pass of the acceleration with ``gravity_tau_s``,
   which follows a phone that changes its tilt during the walk.
+- ``gyro`` (beyond the thesis), :class:`GyroAidedGravity`, for the tilt compensation
+  only: a complementary filter. The 3-axis gyro carries the estimate through fast
+  rotations (a thigh swings ±15° at every stride) and the accelerometer corrects it
+  slowly: ``g_k = (1 − α) ΔR_kᵀ g_{k−1} + α a_k``, with ``ΔR_k`` the rotation the gyro
+  measured over the sample interval and ``α`` the running mean's factor for
+  ``gyro_tau_s``. A gyro bias ``b`` tilts the estimate by about ``b · τ``. The vertical
+  signal and the yaw axis keep the ``continuous`` estimate: on the shared recordings the
+  gyro-aided one helped the compass but not those two. The recurrence is a loop over
+  samples, compiled by numba (the same Python source runs uncompiled in the tests).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numba
 import numpy as np
 
 from ..samples import FloatArray
 from ..settings import Tilt
-from .filters import first_order_low_pass
+from .filters import first_order_low_pass, smoothing_factor
 
 
 class GravityEstimate:
-    """Running estimate of the up vector (m/s², body frame), resumable across chunks."""
+    """Running estimate of the up vector (m/s², body frame), resumable across chunks:
+    ``initial`` or ``continuous`` (which mode ``gyro`` uses for all but the tilt)."""
 
     def __init__(self, tilt: Tilt, rate_hz: float) -> None:
         self._mode = tilt.mode
@@ -32,9 +45,9 @@ class GravityEstimate:
 
     def __call__(self, t: FloatArray, acc: FloatArray) -> FloatArray:
         """Gravity estimate at each sample of the chunk."""
-        if self._mode == "continuous":
-            return self._low_pass(acc)
-        return self._initial_mean(t, acc)
+        if self._mode == "initial":
+            return self._initial_mean(t, acc)
+        return self._low_pass(acc)
 
     def _initial_mean(self, t: FloatArray, acc: FloatArray) -> FloatArray:
         if len(t) == 0:
@@ -66,3 +79,86 @@ def unit_up(gravity: FloatArray) -> FloatArray:
     up = gravity / np.where(norm > 1e-9, norm, 1.0)
     up[norm[:, 0] <= 1e-9] = (0.0, 0.0, 1.0)
     return up
+
+
+class GyroAidedGravity:
+    """Gravity carried by the 3-axis gyro, corrected by the accelerometer (mode ``gyro``),
+    with the gyro's bias about the horizontal axes estimated on the way."""
+
+    def __init__(self, tau_s: float, bias_tau_s: float, rate_hz: float) -> None:
+        self._alpha = smoothing_factor(tau_s, rate_hz)
+        self._bias_gain = 0.0 if bias_tau_s <= 0 else 1.0 / (bias_tau_s * bias_tau_s)
+        self._state = np.zeros(6)  # gravity (m/s²), then the bias (rad/s)
+        self._started = False
+        self._last_t: float | None = None
+
+    def __call__(self, t: FloatArray, acc: FloatArray, rates: FloatArray) -> FloatArray:
+        """The estimate at each sample of the chunk (``rates``: body rad/s)."""
+        if len(t) == 0:
+            return np.empty((0, 3))
+        previous = t[0] if self._last_t is None else self._last_t
+        dt = np.diff(t, prepend=previous)
+        self._last_t = float(t[-1])
+        if not self._started:
+            self._state[:3], self._started = acc[0], True
+        out = np.empty((len(t), 3))
+        _compiled_recurrence(self._state, np.ascontiguousarray(acc, dtype=float),
+                             np.ascontiguousarray(rates, dtype=float), dt, self._alpha,
+                             self._bias_gain, out)
+        return out
+
+    @property
+    def bias(self) -> FloatArray:
+        """The gyro bias estimated so far (body rad/s)."""
+        return self._state[3:].copy()
+
+
+def complementary_recurrence(state: FloatArray, acc: FloatArray, rates: FloatArray,
+                             dt: FloatArray, alpha: float, bias_gain: float,
+                             out: FloatArray) -> None:
+    """``out_k = (1 − α) ΔR_kᵀ out_{k−1} + α a_k``, from and back into ``state``.
+
+    ``ΔR_k`` turns by ``θ = (ω_k − b) Δt_k`` (Rodrigues); a vector fixed in the world, seen
+    from the body, turns the other way: ``v' = v cos θ − (n × v) sin θ + n (n · v)(1 − cos θ)``.
+    The bias ``b`` integrates the disagreement of the measured and estimated directions of
+    gravity, ``ḃ = −k_I (â × ĝ)`` (Mahony's complementary filter on SO(3)); the bias about
+    the vertical is not observable this way and stays as it is.
+    """
+    gx, gy, gz = state[0], state[1], state[2]
+    bx, by, bz = state[3], state[4], state[5]
+    for k in range(acc.shape[0]):
+        wx, wy, wz = (rates[k, 0] - bx) * dt[k], (rates[k, 1] - by) * dt[k], \
+            (rates[k, 2] - bz) * dt[k]
+        theta2 = wx * wx + wy * wy + wz * wz
+        if theta2 > 1e-12:
+            theta = np.sqrt(theta2)
+            sin_over, cos_over = np.sin(theta) / theta, (1.0 - np.cos(theta)) / theta2
+        else:  # the series, to well below rounding
+            sin_over, cos_over = 1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0
+        cos_theta = 1.0 - cos_over * theta2
+        along = (wx * gx + wy * gy + wz * gz) * cos_over
+        cx, cy, cz = wy * gz - wz * gy, wz * gx - wx * gz, wx * gy - wy * gx  # θ × g
+        ax, ay, az = acc[k, 0], acc[k, 1], acc[k, 2]
+        gx = (1.0 - alpha) * (gx * cos_theta - cx * sin_over + wx * along) + alpha * ax
+        gy = (1.0 - alpha) * (gy * cos_theta - cy * sin_over + wy * along) + alpha * ay
+        gz = (1.0 - alpha) * (gz * cos_theta - cz * sin_over + wz * along) + alpha * az
+        norms = np.sqrt((ax * ax + ay * ay + az * az) * (gx * gx + gy * gy + gz * gz))
+        if bias_gain > 0.0 and norms > 0.0:
+            step = bias_gain * dt[k] / norms
+            bx -= step * (ay * gz - az * gy)
+            by -= step * (az * gx - ax * gz)
+            bz -= step * (ax * gy - ay * gx)
+        out[k, 0], out[k, 1], out[k, 2] = gx, gy, gz
+    state[0], state[1], state[2], state[3], state[4], state[5] = gx, gy, gz, bx, by, bz
+
+
+def _compile(function: Callable[..., None]) -> Callable[..., None]:
+    """``function`` compiled, cached on disk where numba finds a writable place."""
+    try:
+        compiled: Callable[..., None] = numba.njit(cache=True, nogil=True)(function)
+    except RuntimeError:  # no writable cache directory: compile in each process
+        compiled = numba.njit(nogil=True)(function)
+    return compiled
+
+
+_compiled_recurrence = _compile(complementary_recurrence)

@@ -19,7 +19,7 @@ from ..settings import Settings
 from . import compass, continuity, disturbance, step_length, tracking
 from .buffer import SampleBuffer
 from .filters import Integrator
-from .gravity import GravityEstimate, unit_up
+from .gravity import GravityEstimate, GyroAidedGravity, unit_up
 from .kalman import HeadingFilter
 from .map_matching import MapMatcher
 from .mounting import rates_to_body, to_body
@@ -151,6 +151,9 @@ class _SampleStage:
         self._s = settings
         self._mounting = mounting
         self._gravity = GravityEstimate(settings.tilt, rate_hz)
+        self._tilt_gravity = GyroAidedGravity(
+            settings.tilt.gyro_tau_s, settings.tilt.gyro_bias_tau_s, rate_hz) \
+            if settings.tilt.mode == "gyro" else None
         self._vertical = VerticalSignal(settings.smoothing, rate_hz)
         self._yaw_integral = Integrator()
         self._last_t: float | None = None
@@ -158,20 +161,22 @@ class _SampleStage:
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
                  mag: FloatArray | None) -> dict[str, FloatArray]:
         acc_b = to_body(acc, self._mounting)
+        gyro_b = None if gyro is None else rates_to_body(gyro, self._mounting)
         gravity = self._gravity(t, acc_b)
         up = unit_up(gravity)
         out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
         if mag is not None:
             mag_b = to_body(compass.calibrate(mag, self._s.compass), self._mounting)
-            levelled = (level_caruso(mag_b, gravity) if self._s.tilt.method == "caruso"
-                        else level_projection(mag_b, up))
+            tilt = gravity if self._tilt_gravity is None or gyro_b is None \
+                else self._tilt_gravity(t, acc_b, gyro_b)
+            levelled = (level_caruso(mag_b, tilt) if self._s.tilt.method == "caruso"
+                        else level_projection(mag_b, unit_up(tilt)))
             heading = compass.heading(levelled)
             out["compass_sin"], out["compass_cos"] = np.sin(heading), np.cos(heading)
             if self._s.continuity.method == "thesis":
                 out["compass"] = heading
             out["field"] = np.sqrt(np.einsum("ij,ij->i", mag_b, mag_b))
-        if gyro is not None:
-            gyro_b = rates_to_body(gyro, self._mounting)
+        if gyro_b is not None:
             yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
                 np.einsum("ij,ij->i", gyro_b, up)
             out["gyro"] = self._yaw_integral(yaw * self._intervals(t))
@@ -198,11 +203,11 @@ class _StepStage:
         self._has_gyro, self._has_mag = has_gyro, has_mag
         self._between = continuity.BetweenSteps(settings.continuity)
         self._magnitude = disturbance.MagnitudeReference(settings.disturbance)
+        self._rate = disturbance.RateDetector(settings.disturbance)
         self._filter: HeadingFilter | None = None
         self._offset = 0.0
         self._heading0 = self._gyro0 = self._gyro_prev = 0.0
         self._t_prev: float | None = None
-        self._previous: tuple[float, float, float] | None = None  # t_mid, compass, gyro
         self._disturbed = False
         self.count = 0
         self.states: list[_HeadingState] = []  # one per step, taken by the tracker
@@ -221,11 +226,10 @@ class _StepStage:
             measured = tracking.compass_to_map(magnetic, s.compass.declination_deg,
                                                s.tracking.north_deg)
         heading_filter = self._heading_filter(measured, gyro)
-        rate_diff = None
-        if self._previous is not None and measured is not None and self._has_gyro:
-            t0, c0, g0 = self._previous
-            rate_diff = disturbance.rate_difference_dps(measured - c0, gyro - g0, t_mid - t0)
-        verdict = disturbance.judge(rate_diff or 0.0, deviation or 0.0, s.disturbance)
+        rate_diff, rate_flag = self._rate(t_mid, measured, gyro) \
+            if measured is not None and self._has_gyro else (None, False)
+        verdict = disturbance.judge(rate_diff or 0.0, rate_flag, deviation or 0.0,
+                                    s.disturbance)
         compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
         self._x, self._y = tracking.advance(self._x, self._y, length, heading_filter.x)
         x, y = (self._x, self._y) if self._matcher is None else \
@@ -246,8 +250,6 @@ class _StepStage:
             disturbance_level=verdict.level if field_uT is not None else "low",
             rate_flag=verdict.rate_flag, disturbed=verdict.disturbed,
             kalman_gain=heading_filter.gain))
-        if measured is not None:
-            self._previous = (t_mid, measured, gyro)
         self.states.append(_HeadingState(seg.t_end, heading_filter.x, gyro))
         self.count += 1
         return events

@@ -1,0 +1,102 @@
+"""Gravity estimates: the gyro-aided one (tilt mode 'gyro') against a sample-by-sample
+reference, across chunkings, and against the plain low-pass on a swinging device."""
+
+from itertools import pairwise
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pdr.pipeline.filters import smoothing_factor
+from pdr.pipeline.gravity import (
+    GravityEstimate,
+    GyroAidedGravity,
+    complementary_recurrence,
+    unit_up,
+)
+from pdr.settings import Tilt
+
+RATE = 100.0
+
+
+def test_gyro_aided_gravity_is_the_complementary_recurrence():
+    """g_k = (1 − α) ΔR_kᵀ g_{k−1} + α a_k, sample by sample, for any chunking."""
+    rng = np.random.default_rng(1)
+    n, tau = 3000, 1.5
+    t = np.arange(n) / RATE
+    rates = rng.normal(0.0, 1.0, (n, 3))
+    acc = rng.normal(0.0, 1.0, (n, 3)) + np.array([0.0, 0.0, 9.81])
+    whole = GyroAidedGravity(tau, 0.0, RATE)(t, acc, rates)
+    alpha = 1.0 - np.exp(-1.0 / (tau * RATE))
+    expected = np.empty_like(acc)
+    expected[0] = acc[0]
+    for k in range(1, n):
+        turn = Rotation.from_rotvec(rates[k] / RATE).as_matrix()
+        expected[k] = (1.0 - alpha) * turn.T @ expected[k - 1] + alpha * acc[k]
+    assert np.abs(whole - expected).max() < 1e-9
+    streamed = GyroAidedGravity(tau, 0.0, RATE)
+    cuts = [0, 1, 2, 40, 41, 1000, 2999, n]
+    parts = [streamed(t[a:b], acc[a:b], rates[a:b]) for a, b in pairwise(cuts)]
+    assert np.array_equal(np.vstack(parts), whole)  # one loop: the same additions
+
+
+def test_the_compiled_loop_is_the_python_source():
+    rng = np.random.default_rng(2)
+    acc, rates = rng.normal(size=(500, 3)), rng.normal(size=(500, 3))
+    dt = np.full(500, 0.01)
+    dt[::7] = 0.0  # repeated time stamps: no rotation, the tiny-angle branch
+    t = np.cumsum(dt) + 0.01
+    dt[0] = 0.0  # the first sample has no interval before it
+    tau = 1.0
+    plain = np.empty((500, 3))
+    complementary_recurrence(np.concatenate((acc[0], np.zeros(3))), acc, rates, dt,
+                             smoothing_factor(tau, RATE), 0.0, plain)
+    assert np.allclose(GyroAidedGravity(tau, 0.0, RATE)(t, acc, rates), plain, rtol=0.0, atol=1e-12)
+
+
+def test_gyro_aided_gravity_follows_a_swinging_thigh():
+    """A device swinging ±15° at 1 Hz: the low-pass lags by degrees, the gyro-aided
+    estimate stays within one (the rate is integrated by rectangles)."""
+    t = np.arange(0.0, 30.0, 1.0 / RATE)
+    angle = np.radians(15.0) * np.sin(2.0 * np.pi * t)
+    rate = np.radians(15.0) * 2.0 * np.pi * np.cos(2.0 * np.pi * t)
+    rates = np.column_stack((rate, np.zeros_like(t), np.zeros_like(t)))  # about body x
+    # a world-fixed up vector seen from the device rolled by `angle` about x
+    true_up = np.column_stack((np.zeros_like(t), np.sin(angle), np.cos(angle)))
+    acc = 9.81 * true_up
+    late = t > 20.0
+
+    def worst_deg(estimate: np.ndarray) -> float:
+        cosine = np.einsum("ij,ij->i", unit_up(estimate), true_up)[late]
+        return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))).max())
+
+    aided = GyroAidedGravity(8.0, 0.0, RATE)(t, acc, rates)
+    low_pass = GravityEstimate(Tilt(mode="continuous", gravity_tau_s=2.0), RATE)(t, acc)
+    assert worst_deg(aided) < 1.0
+    assert worst_deg(low_pass) > 10.0
+
+
+@pytest.mark.parametrize("mode", ["initial", "continuous"])
+def test_plain_estimates_ignore_the_gyro_mode_setting(mode):
+    acc = np.tile((0.0, 0.0, 9.81), (50, 1))
+    est = GravityEstimate(Tilt(mode=mode), RATE)(np.arange(50) / RATE, acc)
+    assert np.allclose(est, acc)
+
+
+def test_the_bias_estimate_learns_a_constant_horizontal_gyro_bias():
+    """A still device whose gyro reads 0.5 °/s about x and −0.3 °/s about y: without the
+    estimate gravity is pulled off by about b·τ; with it the bias is learnt and the tilt
+    error vanishes."""
+    t = np.arange(0.0, 300.0, 1.0 / RATE)
+    bias = np.radians([0.5, -0.3, 0.0])
+    rates = np.tile(bias, (len(t), 1))
+    acc = np.tile((0.0, 0.0, 9.81), (len(t), 1))
+
+    def tilt_deg(estimate: np.ndarray) -> float:
+        return float(np.degrees(np.arccos(unit_up(estimate)[-1, 2])))
+
+    plain = GyroAidedGravity(8.0, 0.0, RATE)
+    assert tilt_deg(plain(t, acc, rates)) > 3.0
+    learning = GyroAidedGravity(8.0, 10.0, RATE)
+    assert tilt_deg(learning(t, acc, rates)) < 0.05
+    assert np.allclose(learning.bias[:2], bias[:2], atol=np.radians(0.01))
