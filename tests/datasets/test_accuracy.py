@@ -35,6 +35,9 @@ def test_competition_waypoints(datasets, default_settings):
     matched = result["map_matched"]["overall_mean"]
     assert matched <= BASELINE["msft_map_matched_mean_waypoint_error_m_max"]
     assert matched < result["overall_mean"]
+    smoothed = result["map_matched"]["overall_smoothed_mean"]
+    assert smoothed <= BASELINE["msft_map_matched_smoothed_mean_waypoint_error_m_max"]
+    assert smoothed < matched  # hindsight helps
 
 
 def test_pocket_walking_heading(datasets, default_settings):

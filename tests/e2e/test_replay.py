@@ -143,3 +143,30 @@ def test_play_pause_seek_and_speed_move_the_cursor_and_the_plots(
     expect(speed).to_have_value("5")
     shot("keys")
     assert page_errors == []
+
+
+def test_a_walk_on_a_map_with_walls_shows_its_hindsight_track(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    campus = next(m for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
+    view.get_by_label("Map", exact=True).select_option(campus["id"])
+    view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt")).click()
+    legend = view.get_by_label("Smoothed track legend", exact=True)
+    expect(legend).to_be_visible(timeout=15_000)
+    page.wait_for_timeout(300)
+    purple = page.get_by_role("img", name="Track map").evaluate("""(c) => {
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        let n = 0;
+        for (let i = 0; i < d.length; i += 4) {
+            const r = d[i], g = d[i + 1], b = d[i + 2];
+            if (b > 180 && r > 80 && r < 170 && g < 110) n++;
+        }
+        return n;
+    }""")
+    shot("hindsight")
+    assert purple > 200, purple  # the dashed hindsight track is drawn
+    # without a floor plan there are no walls, so no hindsight track
+    view.get_by_label("Map", exact=True).select_option("")
+    expect(legend).to_be_hidden(timeout=15_000)
+    assert page_errors == []

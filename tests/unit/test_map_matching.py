@@ -39,6 +39,31 @@ def test_the_matched_track_stays_between_the_walls():
     assert positions[-1][1] == pytest.approx(60 * 0.7 * math.cos(math.radians(8.0)), rel=0.15)
 
 
+def test_hindsight_keeps_the_early_track_nearer_the_corridor_axis():
+    """Walking up a corridor's axis with the heading 8° off: the filtered mean learns which
+    heading offsets survive only when the walls are reached, the smoothed track knows it
+    from the start."""
+    matcher = MapMatcher(MapMatching(), corridor(), (0.0, 0.0), history=True)
+    filtered = np.array([matcher.step(0.7, math.radians(8.0)) for _ in range(60)])
+    smoothed = matcher.smoothed()
+    assert smoothed.shape == (60, 2)
+    assert np.allclose(smoothed[-1], filtered[-1])  # the last step: the same particles
+    assert np.abs(smoothed[:, 0]).mean() < 0.7 * np.abs(filtered[:, 0]).mean()
+    assert np.all(np.abs(smoothed[:, 0]) < 1.0)
+
+
+def test_without_walls_in_reach_hindsight_changes_nothing():
+    far = np.array([[100.0, -1.0, 100.0, 1.0]])
+    matcher = MapMatcher(MapMatching(), far, (0.0, 0.0), history=True)
+    filtered = np.array([matcher.step(0.7, 0.3) for _ in range(20)])
+    assert np.allclose(matcher.smoothed(), filtered)
+
+
+def test_smoothing_needs_the_history():
+    with pytest.raises(ValueError, match="history"):
+        MapMatcher(MapMatching(), corridor(), (0.0, 0.0)).smoothed()
+
+
 def test_a_dead_end_does_not_stop_the_track():
     matcher = MapMatcher(MapMatching(), np.array([[-5.0, 2.0, 5.0, 2.0]]), (0.0, 0.0))
     ys = [matcher.step(0.7, 0.0)[1] for _ in range(10)]

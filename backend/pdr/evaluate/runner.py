@@ -16,6 +16,7 @@ map's north; it is not tuned.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -131,7 +132,7 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
     the map's walls)."""
     site_settings = with_changes(settings, MSFT_SITE)
     walls = sites.msft_walls(folder / "site1-F1") if map_matching else None
-    rows, all_errors = [], []
+    rows, all_errors, all_smoothed = [], [], []
     for path in sorted((folder / "site1-F1" / "path_data_files").glob("*.txt")):
         waypoints = groundtruth.msft_waypoints(path)
         result, seconds = _timed(path, site_settings, walls=walls,
@@ -141,8 +142,16 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
                   "waypoints": waypoints.tolist()}
         rows.append({"walk": path.stem, **row, "seconds": seconds, "detail": detail})
         all_errors.extend(errors)
-    return {"rows": rows, **{f"overall_{k}": v for k, v in
-                             metrics.error_stats(np.array(all_errors)).items()}}
+        if result.smoothed is not None:
+            smoothed = dataclasses.replace(result, steps=[
+                dataclasses.replace(s, x=float(x), y=float(y))
+                for s, (x, y) in zip(result.steps, result.smoothed, strict=True)])
+            all_smoothed.extend(waypoint_score(smoothed, waypoints)[1])
+    overall = {f"overall_{k}": v for k, v in metrics.error_stats(np.array(all_errors)).items()}
+    if all_smoothed:
+        overall |= {f"overall_smoothed_{k}": v
+                    for k, v in metrics.error_stats(np.array(all_smoothed)).items()}
+    return {"rows": rows, **overall}
 
 
 def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
@@ -299,6 +308,10 @@ def print_report(report: dict[str, Any]) -> None:
         if mm:
             print(f"matched to the map's walls: mean {mm['overall_mean']:.2f} m, 75th "
                   f"percentile {mm['overall_p75']:.2f} m, max {mm['overall_max']:.2f} m")
+            if "overall_smoothed_mean" in mm:
+                print(f"  smoothed with hindsight: mean {mm['overall_smoothed_mean']:.2f} m, 75th"
+                      f" percentile {mm['overall_smoothed_p75']:.2f} m, max "
+                      f"{mm['overall_smoothed_max']:.2f} m")
     if "tyrex-pocket" in sets:
         ty = sets["tyrex-pocket"]
         print("\nTyrex pocket walks (walking heading vs optical track, RMSE after offset, deg)")

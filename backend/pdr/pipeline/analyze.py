@@ -31,6 +31,7 @@ class Analysis:
     signal: SignalSeries
     start: tuple[float, float]
     notes: tuple[str, ...]
+    smoothed: FloatArray | None = None  # map-matched positions with hindsight, per step
 
     @property
     def distance_m(self) -> float:
@@ -39,23 +40,25 @@ class Analysis:
 
 def make_tracker(recording: Recording, settings: Settings, *,
                  start: tuple[float, float] = (0.0, 0.0),
-                 heading_deg: float | None = None, walls: FloatArray | None = None) -> Tracker:
+                 heading_deg: float | None = None, walls: FloatArray | None = None,
+                 history: bool = False) -> Tracker:
     """A tracker set up for ``recording``'s sensors, rate and declared mounting; ``walls``
-    (rows ``x0, y0, x1, y1`` in map metres) turn on map matching."""
+    (rows ``x0, y0, x1, y1`` in map metres) turn on map matching, ``history`` its
+    smoothing."""
     if len(recording) < 2:
         raise PipelineError("the recording has fewer than two samples")
     declared = recording.meta.get("mounting")
     matrix = mounting_matrix(settings.mounting, declared if isinstance(declared, str) else None)
     return Tracker(settings, recording.sample_rate_hz, matrix,
                    has_gyro=recording.gyro is not None, has_mag=recording.mag is not None,
-                   start=start, heading_deg=heading_deg, walls=walls)
+                   start=start, heading_deg=heading_deg, walls=walls, history=history)
 
 
 def analyze(recording: Recording, settings: Settings, *, start: tuple[float, float] = (0.0, 0.0),
             heading_deg: float | None = None, walls: FloatArray | None = None) -> Analysis:
     """Run the pipeline over a whole recording (matched to ``walls`` when given)."""
     tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg,
-                           walls=walls)
+                           walls=walls, history=True)
     events = tracker.feed(recording.t, recording.acc, recording.gyro, recording.mag)
     events += tracker.finish()
     steps = [e for e in events if isinstance(e, StepEvent)]
@@ -67,7 +70,8 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
                           [v for p in signals for v in p.vertical_acc])
     return Analysis(recording, settings, steps, disturbances, tracker.candidates, headings,
                     signal, start,
-                    _notes(recording, settings, heading_deg, tracker.dropped_samples))
+                    _notes(recording, settings, heading_deg, tracker.dropped_samples),
+                    tracker.smoothed_positions())
 
 
 def join_headings(parts: list[HeadingSeries], has_gyro: bool, has_mag: bool) -> HeadingSeries:
@@ -156,6 +160,7 @@ def to_json(analysis: Analysis) -> dict[str, Any]:
         "candidates": [{"t": c.t, "verdict": c.verdict, "value": c.value}
                        for c in analysis.candidates],
         "start": list(analysis.start),
+        "smoothed_track": None if analysis.smoothed is None else analysis.smoothed.tolist(),
         "signals": {"t": analysis.signal.t, "vertical_acc": analysis.signal.vertical_acc},
         "headings": {"t": analysis.headings.t, "heading_deg": analysis.headings.heading_deg,
                      "compass_deg": analysis.headings.compass_deg,

@@ -10,6 +10,14 @@ error, or a door the map lacks), the step is taken without walls, so the track n
 
 The random draws are seeded and happen in the same order in a streaming run and a batch
 run, which therefore give the same positions.
+
+Offline, with ``history``, the matcher also keeps every step's particles and who
+descended from whom, and :meth:`MapMatcher.smoothed` traces the final particles back
+through their ancestry: each step's smoothed position is the mean, over the final
+particles, of where their ancestors stood then. Those are whole paths that never crossed a
+wall and that explain the walk up to its end, so a turn that was only resolved later (the
+corridor turned out to be the other one) corrects the positions before it, which the
+filtered mean, knowing only the past, cannot do.
 """
 
 from __future__ import annotations
@@ -38,8 +46,10 @@ class MapMatcher:
     """Particle filter over wall segments ``(N, 4)`` rows ``x0, y0, x1, y1`` (metres)."""
 
     def __init__(self, settings: MapMatching, walls: FloatArray,
-                 start: tuple[float, float]) -> None:
+                 start: tuple[float, float], *, history: bool = False) -> None:
         self._s = settings
+        self._history: list[tuple[FloatArray, FloatArray, np.ndarray | None]] | None = \
+            [] if history else None
         self._walls = np.asarray(walls, dtype=float).reshape(-1, 4)
         self._rng = np.random.default_rng(settings.seed)
         n = settings.particles
@@ -64,9 +74,29 @@ class MapMatcher:
             p.heading_offset = self._rng.normal(0.0, 2 * math.radians(s.heading_offset_deg), n)
             new_x, new_y, alive = self._move(length, heading)
         p.x, p.y = new_x, new_y
-        if alive.any() and not alive.all():
-            self._resample(alive)
+        parents = self._resample(alive) if alive.any() and not alive.all() else None
+        if self._history is not None:  # compact: ~3 kB a step for 300 particles
+            self._history.append((new_x.astype(np.float32), new_y.astype(np.float32),
+                                  None if parents is None else parents.astype(np.int16)))
         return float(self._p.x.mean()), float(self._p.y.mean())
+
+    @property
+    def keeps_history(self) -> bool:
+        return self._history is not None
+
+    def smoothed(self) -> FloatArray:
+        """Rows ``x, y``, one per step so far: the final particles' ancestors' mean
+        (needs ``history``)."""
+        if self._history is None:
+            raise ValueError("the matcher was made without history")
+        out = np.empty((len(self._history), 2))
+        ancestors = np.arange(self._s.particles)
+        for k in range(len(self._history) - 1, -1, -1):
+            x, y, parents = self._history[k]
+            if parents is not None:
+                ancestors = parents[ancestors]
+            out[k] = x[ancestors].mean(dtype=float), y[ancestors].mean(dtype=float)
+        return out
 
     def _move(self, length: float, heading: float) -> tuple[FloatArray, FloatArray, BoolArray]:
         """Each particle's next position and whether it got there without crossing a wall."""
@@ -90,13 +120,15 @@ class MapMatcher:
         near: FloatArray = w[keep]
         return near
 
-    def _resample(self, alive: BoolArray) -> None:
-        """Systematic resampling among the survivors (a wall gives a 0/1 likelihood)."""
+    def _resample(self, alive: BoolArray) -> np.ndarray:
+        """Systematic resampling among the survivors (a wall gives a 0/1 likelihood);
+        returns each new particle's parent."""
         p, n = self._p, self._s.particles
         weight = alive.astype(float) / float(alive.sum())
         pointers = (self._rng.random() + np.arange(n)) / n
         index = np.minimum(np.searchsorted(np.cumsum(weight), pointers), n - 1)
         self._p = _Particles(p.x[index], p.y[index], p.heading_offset[index], p.scale[index])
+        return index
 
 
 def crosses(x0: FloatArray, y0: FloatArray, x1: FloatArray, y1: FloatArray,

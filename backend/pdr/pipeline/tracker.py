@@ -194,10 +194,10 @@ class _StepStage:
 
     def __init__(self, settings: Settings, start: tuple[float, float],
                  heading_deg: float | None, has_gyro: bool, has_mag: bool,
-                 walls: FloatArray | None) -> None:
+                 walls: FloatArray | None, history: bool) -> None:
         self._s = settings
         self._x, self._y = start
-        self._matcher = MapMatcher(settings.map_matching, walls, start) \
+        self.matcher = MapMatcher(settings.map_matching, walls, start, history=history) \
             if walls is not None and len(walls) and settings.map_matching.enabled else None
         self._given = None if heading_deg is None else math.radians(heading_deg)
         self._has_gyro, self._has_mag = has_gyro, has_mag
@@ -232,8 +232,8 @@ class _StepStage:
                                     s.disturbance)
         compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
         self._x, self._y = tracking.advance(self._x, self._y, length, heading_filter.x)
-        x, y = (self._x, self._y) if self._matcher is None else \
-            self._matcher.step(length, heading_filter.x)
+        x, y = (self._x, self._y) if self.matcher is None else \
+            self.matcher.step(length, heading_filter.x)
         events: list[Event] = []
         if verdict.disturbed != self._disturbed:
             self._disturbed = verdict.disturbed
@@ -330,13 +330,17 @@ class Tracker:
     def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray, *,
                  has_gyro: bool, has_mag: bool, start: tuple[float, float] = (0.0, 0.0),
                  heading_deg: float | None = None, heading_interval_s: float = 0.1,
-                 signal_interval_s: float = 0.02, walls: FloatArray | None = None) -> None:
+                 signal_interval_s: float = 0.02, walls: FloatArray | None = None,
+                 history: bool = False) -> None:
+        """``walls`` turn on map matching; ``history`` keeps what :meth:`smoothed_positions`
+        needs (memory grows with the walk: for offline analysis, not live handsets)."""
         if not rate_hz > 0 or not math.isfinite(rate_hz):
             raise PipelineError(f"sample rate must be a positive number, not {rate_hz}")
         self.settings = settings
         self.has_gyro, self.has_mag = has_gyro, has_mag
         self._samples = _SampleStage(settings, rate_hz, mounting)
-        self._steps = _StepStage(settings, start, heading_deg, has_gyro, has_mag, walls)
+        self._steps = _StepStage(settings, start, heading_deg, has_gyro, has_mag, walls,
+                                 history)
         self._buffer = SampleBuffer()
         self._detector = StepDetector(settings.steps)
         self._last_t = -math.inf
@@ -363,6 +367,14 @@ class Tracker:
             return []
         segments, candidates = self._detector.finish(self._buffer)
         return self._emit(segments, candidates, self._buffer.end)
+
+    def smoothed_positions(self) -> FloatArray | None:
+        """Map-matched positions of every step so far, smoothed with hindsight (rows
+        ``x, y``); None without map matching or without ``history``."""
+        matcher = self._steps.matcher
+        if matcher is None or not matcher.keeps_history:
+            return None
+        return matcher.smoothed()
 
     def _emit(self, segments: list[Segment], candidates: list[Candidate],
               first_new: int) -> list[Event]:

@@ -9,7 +9,7 @@ import { SocketStream, type Stream } from "../api/stream";
 import type { Analysis, Table42Row } from "../api/types";
 import type { Context } from "../context";
 import { baseName, composePng, download, trackCsv, trackGeoJson } from "../export/export";
-import { levelIndex, trackFromSteps } from "../map/layers";
+import { levelIndex, type Track, trackFromSteps } from "../map/layers";
 import { joinSeries, TimePlot } from "../plots/timeplot";
 import { initialReplay, positionAt, reduceReplay, type ReplayState, SPEEDS, speedLabel, stepSpeed } from "../state/replay";
 import { Store } from "../state/store";
@@ -25,6 +25,11 @@ export class ReplayView {
   private store = new Store<ReplayState, Parameters<typeof reduceReplay>[1][number]>(initialReplay, reduceReplay);
   private stream: Stream | null = null;
   private analysis: Analysis | null = null;
+  private readonly smoothedLegend = h(
+    "ul",
+    { className: "legend", "aria-label": "Smoothed track legend", style: "display:none" },
+    h("li", {}, h("span", { className: "swatch dashed", style: `background:repeating-linear-gradient(90deg, ${SMOOTHED_COLOUR} 0 5px, transparent 5px 8px)` }), "map-matched with hindsight"),
+  );
   private loadToken = 0;
   private active = false;
   private dragging = false;
@@ -136,7 +141,7 @@ export class ReplayView {
       "section",
       { className: "view two-col", "aria-label": "Replay and analysis" },
       side,
-      h("div", { className: "main" }, this.title, timeline, this.pane.element, legend(), plotsBox),
+      h("div", { className: "main" }, this.title, timeline, this.pane.element, legend(), this.smoothedLegend, plotsBox),
     );
     this.store.subscribe((s, prev) => this.render(s, prev));
     ctx.on("selection", () => {
@@ -356,7 +361,8 @@ export class ReplayView {
         full.alpha = 0.4;
         full.markers = false;
       }
-      this.pane.tracks.tracks = full ? [full, played] : [played];
+      const smoothed = a && start ? smoothedTrack(a, start) : [];
+      this.pane.tracks.tracks = full ? [full, ...smoothed, played] : [played];
       this.pane.tracksChanged();
     }
     if (st !== prev.status) {
@@ -450,7 +456,9 @@ export class ReplayView {
     this.fillPlots(a);
     const st = trackFromSteps(a.steps, this.startPoint(a));
     st.alpha = 0.4;
-    this.pane.tracks.tracks = [st];
+    const smoothed = smoothedTrack(a, this.startPoint(a));
+    this.smoothedLegend.style.display = smoothed.length ? "" : "none";
+    this.pane.tracks.tracks = [st, ...smoothed];
     this.pane.tracksChanged(true);
   }
 
@@ -512,6 +520,15 @@ export class ReplayView {
 
 /** Where the walk starts: the first step's start position is not in the JSON, so the
  * point one step length behind the first step along its heading. */
+/** The map-matched track smoothed with hindsight, dashed, when the analysis has one. */
+export function smoothedTrack(a: Analysis, start: [number, number]): Track[] {
+  if (!a.smoothed_track || a.smoothed_track.length === 0) return [];
+  const t = trackFromSteps(a.smoothed_track.map(([x, y]) => ({ x, y })), start);
+  return [{ ...t, levels: undefined, colour: SMOOTHED_COLOUR, dash: [6, 4], width: 2 }];
+}
+
+export const SMOOTHED_COLOUR = "#7c3aed";
+
 export function startOf(a: Analysis): [number, number] {
   const s = a.steps[0];
   if (!s) return (a.summary.end ?? [0, 0]) as [number, number];

@@ -27,6 +27,9 @@ class AnalysisResult(BaseModel):
     headings: dict[str, Any]
     table_4_2: dict[str, Any] | None = Field(default=None, description="With declared "
                                              "waypoints: the thesis's Table 4.2 row.")
+    smoothed_track: list[list[float]] | None = Field(
+        default=None, description="With a map that has walls: the map-matched positions "
+        "with hindsight, one [x, y] per step.")
 
 
 @router.post("/recordings/{rec_id}/analysis", summary="Analyse a recording",
