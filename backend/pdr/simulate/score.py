@@ -87,6 +87,7 @@ class Score:
     estimated_steps: int
     rate: Rates
     m2: Rates
+    hindsight: dict[str, float] | None = None  # Table 4.2 of the smoothed map-matched track
 
 
 def _track(truth: GroundTruth) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -134,15 +135,22 @@ def score(analysis: Analysis, truth: GroundTruth) -> Score:
     steps = analysis.steps
     points = [[truth.start.t, truth.start.x, truth.start.y]]
     points += [[s.t_end, s.x, s.y] for s in truth.steps]
-    errors = waypoint_errors(np.array(points), [s.t for s in steps], [s.x for s in steps],
+    times = [s.t for s in steps]
+    errors = waypoint_errors(np.array(points), times, [s.x for s in steps],
                              [s.y for s in steps])
     row = table_row(truth.walked_distance_m, analysis.distance_m, errors)
+    hindsight = None
+    if analysis.smoothed is not None and len(analysis.smoothed) == len(steps):
+        smoothed = waypoint_errors(np.array(points), times, analysis.smoothed[:, 0].tolist(),
+                                   analysis.smoothed[:, 1].tolist())
+        hindsight = table_row(truth.walked_distance_m, analysis.distance_m, smoothed)
     labels, change = step_labels(steps, truth)
     rate_flags = np.array([s.rate_flag for s in steps], dtype=bool)
     m2_flags = np.array([s.disturbance_level != "low" for s in steps], dtype=bool)
     return Score(name=truth.name, table=row, route_length_m=truth.route_length_m,
                  true_steps=len(truth.steps), estimated_steps=len(steps),
-                 rate=_rates(rate_flags, labels, change), m2=_rates(m2_flags, labels, change))
+                 rate=_rates(rate_flags, labels, change), m2=_rates(m2_flags, labels, change),
+                 hindsight=hindsight)
 
 
 def _percent(value: float) -> str:
@@ -160,6 +168,10 @@ def score_lines(result: Score) -> list[str]:
         f"{_percent(row['distance_error_rate'])}, "
         f"max position error {row['max_position_error_m']:.1f} m "
         f"({_percent(row['max_position_error_rate'])})"]
+    if result.hindsight is not None:
+        lines.append(f"hindsight  map-matched track smoothed: max position error "
+                     f"{result.hindsight['max_position_error_m']:.1f} m "
+                     f"({_percent(result.hindsight['max_position_error_rate'])})")
     for name, rates in (("rate", result.rate), ("m2", result.m2)):
         lines.append(
             f"{name + ' det.':10s} {rates.detected}/{rates.disturbed} disturbed steps flagged "
@@ -183,5 +195,5 @@ def score_json(result: Score) -> dict[str, Any]:
 
     return {"name": result.name, "table_4_2": result.table,
             "route_length_m": result.route_length_m, "true_steps": result.true_steps,
-            "estimated_steps": result.estimated_steps,
+            "estimated_steps": result.estimated_steps, "hindsight_table_4_2": result.hindsight,
             "detectors": {"rate": rates(result.rate), "m2": rates(result.m2)}}
