@@ -136,7 +136,8 @@ class Tilt(_Frozen):
         default=0.0,
         ge=0.0,
         le=600.0,
-        description="With mode 'gyro': time constant of the gyro-bias estimate (s); 0: none.",
+        description="With mode 'gyro': time constant of the gyro-bias estimate (s); 0: none. "
+        "Damping ≈ this / (2 × gyro_tau_s): keep it near gyro_tau_s or above.",
     )
 
 

@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from pdr.errors import PipelineError
 from pdr.pipeline.filters import smoothing_factor
 from pdr.pipeline.gravity import (
+    MAX_GAP_S,
     GravityEstimate,
     GyroAidedGravity,
     complementary_recurrence,
@@ -40,18 +42,42 @@ def test_gyro_aided_gravity_is_the_complementary_recurrence():
     assert np.array_equal(np.vstack(parts), whole)  # one loop: the same additions
 
 
-def test_the_compiled_loop_is_the_python_source():
+@pytest.mark.parametrize("bias_tau", [0.0, 5.0])
+def test_the_compiled_loop_is_the_python_source(bias_tau):
     rng = np.random.default_rng(2)
     acc, rates = rng.normal(size=(500, 3)), rng.normal(size=(500, 3))
     dt = np.full(500, 0.01)
     dt[::7] = 0.0  # repeated time stamps: no rotation, the tiny-angle branch
+    dt[300] = 1.0  # a gap
     t = np.cumsum(dt) + 0.01
     dt[0] = 0.0  # the first sample has no interval before it
     tau = 1.0
     plain = np.empty((500, 3))
+    gain = 0.0 if bias_tau == 0 else 1.0 / bias_tau**2
     complementary_recurrence(np.concatenate((acc[0], np.zeros(3))), acc, rates, dt,
-                             smoothing_factor(tau, RATE), 0.0, plain)
-    assert np.allclose(GyroAidedGravity(tau, 0.0, RATE)(t, acc, rates), plain, rtol=0.0, atol=1e-12)
+                             smoothing_factor(tau, RATE), gain, MAX_GAP_S, plain)
+    compiled = GyroAidedGravity(tau, bias_tau, RATE)(t, acc, rates)
+    assert np.allclose(compiled, plain, rtol=0.0, atol=1e-12)
+    assert np.array_equal(plain[300], acc[300])  # restarted from the accelerometer
+
+
+def test_after_a_gap_the_estimate_starts_again_from_the_accelerometer():
+    """A 5 s gap (a board unplugged) on a swinging device: the rate before the gap must
+    not be integrated over it."""
+    t = np.concatenate((np.arange(0.0, 20.0, 0.01), np.arange(25.0, 40.0, 0.01)))
+    angle = np.radians(15.0) * np.sin(2.0 * np.pi * t)
+    rate = np.radians(15.0) * 2.0 * np.pi * np.cos(2.0 * np.pi * t)
+    rates = np.column_stack((rate, np.zeros_like(t), np.zeros_like(t)))
+    true_up = np.column_stack((np.zeros_like(t), np.sin(angle), np.cos(angle)))
+    estimate = unit_up(GyroAidedGravity(8.0, 0.0, RATE)(t, 9.81 * true_up, rates))
+    after = t >= 25.0
+    error = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", estimate, true_up), -1, 1)))
+    assert error[after].max() < 1.0
+
+
+def test_mismatched_lengths_are_refused_before_the_compiled_loop():
+    with pytest.raises(PipelineError, match="differ in length"):
+        GyroAidedGravity(8.0, 0.0, RATE)(np.arange(5) / RATE, np.ones((5, 3)), np.ones((4, 3)))
 
 
 def test_gyro_aided_gravity_follows_a_swinging_thigh():
@@ -76,11 +102,25 @@ def test_gyro_aided_gravity_follows_a_swinging_thigh():
     assert worst_deg(low_pass) > 10.0
 
 
-@pytest.mark.parametrize("mode", ["initial", "continuous"])
-def test_plain_estimates_ignore_the_gyro_mode_setting(mode):
-    acc = np.tile((0.0, 0.0, 9.81), (50, 1))
-    est = GravityEstimate(Tilt(mode=mode), RATE)(np.arange(50) / RATE, acc)
-    assert np.allclose(est, acc)
+def test_gyro_mode_changes_only_the_compass_tilt():
+    """Mode 'gyro' levels the magnetometer with the gyro-aided estimate; the vertical
+    signal and the yaw axis keep the plain low-pass, exactly as mode 'continuous'."""
+    from pdr import settings
+    from pdr.pipeline.analyze import analyze
+    from pdr.synthetic import walk
+
+    recording = walk(duration_s=30.0, rate_hz=100.0, turn_rate_dps=10.0, noise=0.3).recording
+    runs = {mode: analyze(recording, settings.with_changes(settings.preset("default"),
+                                                           {"tilt": {"mode": mode}}))
+            for mode in ("continuous", "gyro")}
+    plain, aided = runs["continuous"].steps, runs["gyro"].steps
+    assert [s.t for s in plain] == [s.t for s in aided]
+    def turned(steps):  # the gyro's turn since the first step (its start is the compass's)
+        return [s.gyro_deg - steps[0].gyro_deg for s in steps]
+
+    assert np.allclose(turned(plain), turned(aided), rtol=0.0, atol=1e-9)
+    assert [s.a_max for s in plain] == [s.a_max for s in aided]
+    assert any(abs(p.compass_deg - a.compass_deg) > 1e-6 for p, a in zip(plain, aided, strict=True))
 
 
 def test_the_bias_estimate_learns_a_constant_horizontal_gyro_bias():

@@ -95,3 +95,15 @@ def test_thesis_preset_does_not_match():
     rec = walk(duration_s=20.0).recording
     steps = analyze(rec, settings.preset("thesis"), heading_deg=30.0, walls=corridor()).steps
     assert all(st.x == st.dr_x and st.y == st.dr_y for st in steps)
+
+
+def test_over_its_memory_budget_the_history_is_dropped(monkeypatch):
+    from pdr.pipeline import map_matching
+
+    monkeypatch.setattr(map_matching, "HISTORY_BYTES", 300 * 10 * 5)  # five steps' worth
+    matcher = MapMatcher(MapMatching(), corridor(), (0.0, 0.0), history=True)
+    for _ in range(5):
+        matcher.step(0.7, 0.0)
+    assert matcher.keeps_history and len(matcher.smoothed()) == 5
+    matcher.step(0.7, 0.0)
+    assert not matcher.keeps_history

@@ -114,7 +114,9 @@ def test_a_score_has_table_4_2s_fields(straight):
     row = result.table
     assert row["distance_m"] == straight.truth.walked_distance_m
     assert row["estimated_distance_m"] == analysis.distance_m
-    assert 0.0 <= row["max_position_error_rate"] < 0.15  # the compass is not calibrated here
+    # the compass is not calibrated here; the gyro-aided tilt costs this straight waist walk
+    # (9.7 % with the plain low-pass, 11.1 % with it)
+    assert 0.0 <= row["max_position_error_rate"] < 0.15
     assert result.rate.disturbed == 0 and math.isnan(result.rate.detection_rate)
     assert result.rate.clean + result.rate.after_disturbance == len(analysis.steps)
     text = "\n".join(score_lines(result))

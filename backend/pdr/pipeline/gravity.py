@@ -14,17 +14,20 @@ pointing up. Estimators, chosen by ``tilt.mode``:
   measured over the sample interval and ``α`` the running mean's factor for
   ``gyro_tau_s``. A gyro bias ``b`` tilts the estimate by about ``b · τ``. The vertical
   signal and the yaw axis keep the ``continuous`` estimate: on the shared recordings the
-  gyro-aided one helped the compass but not those two. The recurrence is a loop over
-  samples, compiled by numba (the same Python source runs uncompiled in the tests).
+  gyro-aided one helped the compass but not those two. After a gap in the samples (more
+  than ``MAX_GAP_S`` or five sample intervals) the estimate restarts from the
+  accelerometer: one rate integrated over the whole gap would turn it anywhere. The
+  recurrence is a loop over samples, compiled by numba (the same Python source runs
+  uncompiled in the tests, and wherever numba is not installed, about 4.5 µs a sample).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-import numba
 import numpy as np
 
+from ..errors import PipelineError
 from ..samples import FloatArray
 from ..settings import Tilt
 from .filters import first_order_low_pass, smoothing_factor
@@ -81,12 +84,19 @@ def unit_up(gravity: FloatArray) -> FloatArray:
     return up
 
 
+MAX_GAP_S = 0.25
+
+
 class GyroAidedGravity:
     """Gravity carried by the 3-axis gyro, corrected by the accelerometer (mode ``gyro``),
-    with the gyro's bias about the horizontal axes estimated on the way."""
+    with, when ``bias_tau_s > 0``, the gyro's bias about the horizontal axes estimated on
+    the way. The bias loop is ``s² + s/τ + 1/τ_b²``: damped by ``ζ ≈ τ_b / (2τ)``, so
+    ``τ_b`` near ``τ`` or above (``gyro_tau_s`` 8 s with 10 s: ζ ≈ 0.6) settles without
+    ringing."""
 
     def __init__(self, tau_s: float, bias_tau_s: float, rate_hz: float) -> None:
         self._alpha = smoothing_factor(tau_s, rate_hz)
+        self._max_dt = max(MAX_GAP_S, 5.0 / rate_hz)
         self._bias_gain = 0.0 if bias_tau_s <= 0 else 1.0 / (bias_tau_s * bias_tau_s)
         self._state = np.zeros(6)  # gravity (m/s²), then the bias (rad/s)
         self._started = False
@@ -96,15 +106,22 @@ class GyroAidedGravity:
         """The estimate at each sample of the chunk (``rates``: body rad/s)."""
         if len(t) == 0:
             return np.empty((0, 3))
+        if acc.shape != (len(t), 3) or rates.shape != (len(t), 3):
+            raise PipelineError("gravity: time stamps, accelerations and rates differ in "
+                                "length")  # the compiled loop does not check bounds
         previous = t[0] if self._last_t is None else self._last_t
         dt = np.diff(t, prepend=previous)
         self._last_t = float(t[-1])
         if not self._started:
             self._state[:3], self._started = acc[0], True
         out = np.empty((len(t), 3))
-        _compiled_recurrence(self._state, np.ascontiguousarray(acc, dtype=float),
-                             np.ascontiguousarray(rates, dtype=float), dt, self._alpha,
-                             self._bias_gain, out)
+        args = (self._state, np.ascontiguousarray(acc, dtype=float),
+                np.ascontiguousarray(rates, dtype=float), dt, self._alpha, self._bias_gain,
+                self._max_dt, out)
+        try:
+            _compiled_recurrence(*args)
+        except OSError:  # numba compiled it but could not save its cache; it runs now
+            _compiled_recurrence(*args)
         return out
 
     @property
@@ -114,9 +131,10 @@ class GyroAidedGravity:
 
 
 def complementary_recurrence(state: FloatArray, acc: FloatArray, rates: FloatArray,
-                             dt: FloatArray, alpha: float, bias_gain: float,
+                             dt: FloatArray, alpha: float, bias_gain: float, max_dt: float,
                              out: FloatArray) -> None:
-    """``out_k = (1 − α) ΔR_kᵀ out_{k−1} + α a_k``, from and back into ``state``.
+    """``out_k = (1 − α) ΔR_kᵀ out_{k−1} + α a_k``, from and back into ``state``; after an
+    interval over ``max_dt``, ``out_k = a_k``.
 
     ``ΔR_k`` turns by ``θ = (ω_k − b) Δt_k`` (Rodrigues); a vector fixed in the world, seen
     from the body, turns the other way: ``v' = v cos θ − (n × v) sin θ + n (n · v)(1 − cos θ)``.
@@ -127,6 +145,10 @@ def complementary_recurrence(state: FloatArray, acc: FloatArray, rates: FloatArr
     gx, gy, gz = state[0], state[1], state[2]
     bx, by, bz = state[3], state[4], state[5]
     for k in range(acc.shape[0]):
+        if dt[k] > max_dt:  # a gap: start again from the accelerometer
+            gx, gy, gz = acc[k, 0], acc[k, 1], acc[k, 2]
+            out[k, 0], out[k, 1], out[k, 2] = gx, gy, gz
+            continue
         wx, wy, wz = (rates[k, 0] - bx) * dt[k], (rates[k, 1] - by) * dt[k], \
             (rates[k, 2] - bz) * dt[k]
         theta2 = wx * wx + wy * wy + wz * wz
@@ -153,7 +175,12 @@ def complementary_recurrence(state: FloatArray, acc: FloatArray, rates: FloatArr
 
 
 def _compile(function: Callable[..., None]) -> Callable[..., None]:
-    """``function`` compiled, cached on disk where numba finds a writable place."""
+    """``function`` compiled, cached on disk where numba finds a writable place; the
+    Python function itself where numba is not installed."""
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a dependency; this keeps pdr usable
+        return function
     try:
         compiled: Callable[..., None] = numba.njit(cache=True, nogil=True)(function)
     except RuntimeError:  # no writable cache directory: compile in each process
@@ -162,3 +189,9 @@ def _compile(function: Callable[..., None]) -> Callable[..., None]:
 
 
 _compiled_recurrence = _compile(complementary_recurrence)
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the loop now, so that the first live chunk does not
+    wait for it."""
+    GyroAidedGravity(1.0, 1.0, 100.0)(np.arange(3) / 100.0, np.ones((3, 3)), np.zeros((3, 3)))

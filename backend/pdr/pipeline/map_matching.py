@@ -33,6 +33,9 @@ from ..settings import MapMatching
 
 BoolArray = NDArray[np.bool_]
 
+#: The most memory the smoothing history may take (bytes): 300 particles for some 20 hours.
+HISTORY_BYTES = 256 * 1024 * 1024
+
 
 @dataclass
 class _Particles:
@@ -75,10 +78,20 @@ class MapMatcher:
             new_x, new_y, alive = self._move(length, heading)
         p.x, p.y = new_x, new_y
         parents = self._resample(alive) if alive.any() and not alive.all() else None
-        if self._history is not None:  # compact: ~3 kB a step for 300 particles
-            self._history.append((new_x.astype(np.float32), new_y.astype(np.float32),
-                                  None if parents is None else parents.astype(np.int16)))
+        if self._history is not None:
+            self._remember(new_x, new_y, parents)
         return float(self._p.x.mean()), float(self._p.y.mean())
+
+    def _remember(self, x: FloatArray, y: FloatArray, parents: np.ndarray | None) -> None:
+        """Keep a step's particles, compactly (about 3 kB a step for 300 particles); past
+        ``HISTORY_BYTES`` the history is dropped and there is no smoothed track."""
+        assert self._history is not None
+        index_type = np.int16 if self._s.particles <= np.iinfo(np.int16).max else np.int32
+        self._history.append((x.astype(np.float32), y.astype(np.float32),
+                              None if parents is None else parents.astype(index_type)))
+        per_step = self._s.particles * (8 + np.dtype(index_type).itemsize)
+        if len(self._history) * per_step > HISTORY_BYTES:
+            self._history = None
 
     @property
     def keeps_history(self) -> bool:
@@ -88,7 +101,7 @@ class MapMatcher:
         """Rows ``x, y``, one per step so far: the final particles' ancestors' mean
         (needs ``history``)."""
         if self._history is None:
-            raise ValueError("the matcher was made without history")
+            raise ValueError("the matcher keeps no history (made without, or over its budget)")
         out = np.empty((len(self._history), 2))
         ancestors = np.arange(self._s.particles)
         for k in range(len(self._history) - 1, -1, -1):

@@ -33,7 +33,7 @@ from .. import __version__, maps
 from ..analysis_inputs import Inputs, analysis_json
 from ..analysis_inputs import resolve as resolve_inputs
 from ..samples import Recording
-from ..settings import Settings, with_changes
+from ..settings import PRESETS, Settings, preset, with_changes
 from ..simulate.truth import GroundTruth, TruthError, load_truth, truth_path
 from .catalog import Catalog, dumps
 from .problems import ApiError
@@ -127,15 +127,22 @@ def truth_of(path: Path) -> GroundTruth | None:
         return None
 
 
+#: Raise when the analysis's output changes without a settings change (4: the hindsight track).
+ANALYSIS_REVISION = 4
+_PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
+
+
 def request_key(store: Store, body: AnalysisBody) -> str:
     """The cache key of a request: the request itself, what its profile and map hold now,
-    and the code's version (a recording's own inputs never change)."""
+    the presets' settings (a changed default invalidates the cache) and the code's version
+    and ``ANALYSIS_REVISION`` (a recording's own inputs never change)."""
     profile = store.profile(body.profile) if body.profile is not None else None
     floor = store.map(body.map) if body.map is not None else None
     text = json.dumps({"body": body.model_dump(mode="json"),
                        "profile": None if profile is None else profile.settings,
                        "map": None if floor is None else floor.revision,
-                       "version": __version__, "key": 3}, sort_keys=True)
+                       "presets": _PRESET_SETTINGS,
+                       "version": __version__, "key": ANALYSIS_REVISION}, sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 

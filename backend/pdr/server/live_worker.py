@@ -34,6 +34,7 @@ from typing import Any
 
 from ..errors import PdrError
 from ..inemo.output_mode import OutputMode
+from ..pipeline.gravity import warm_up
 from ..settings import Settings
 from ..sources.live import LiveSource
 from .handset import Handset, HandsetSetup
@@ -56,6 +57,7 @@ class WorkerOptions:
 
 def worker_main(conn: Connection, options: WorkerOptions) -> None:
     """Entry point of the worker (process or thread): serve until ``("stop",)``."""
+    warm_up()
     Worker(conn, options).run()
 
 

@@ -83,6 +83,8 @@ export interface Analysis {
   readonly table_4_2?: Table42Row;
   /** A simulated walk's score against its ground truth (its Table 4.2 row has no waypoints). */
   readonly truth?: { readonly table_4_2?: Partial<Table42Row> };
+  /** Where the pipeline started the track (m); absent in older servers. */
+  readonly start?: [number, number];
   /** Map-matched positions with hindsight, one [x, y] per step (null without map matching). */
   readonly smoothed_track?: [number, number][] | null;
   /** Optional (asked of the server): the smoothed vertical acceleration, decimated. */

@@ -173,6 +173,7 @@ export class ReplayView {
     this.stream?.close();
     this.stream = null;
     this.store.reset(initialReplay);
+    this.smoothedLegend.style.display = "none";
     void this.pane.setMap(this.ctx.mapId);
     if (!id) {
       this.analysis = null;
@@ -518,16 +519,19 @@ export class ReplayView {
   }
 }
 
-/** Where the walk starts: the first step's start position is not in the JSON, so the
- * point one step length behind the first step along its heading. */
-/** The map-matched track smoothed with hindsight, dashed, when the analysis has one. */
+/** The map-matched track smoothed with hindsight, dashed, when the analysis has one; it
+ * starts where the matcher started (the analysis's own start), else at ``start``. */
 export function smoothedTrack(a: Analysis, start: [number, number]): Track[] {
   if (!a.smoothed_track || a.smoothed_track.length === 0) return [];
-  const t = trackFromSteps(a.smoothed_track.map(([x, y]) => ({ x, y })), start);
+  const from: [number, number] = a.start ? [a.start[0], a.start[1]] : start;
+  const t = trackFromSteps(a.smoothed_track.map(([x, y]) => ({ x, y })), from);
   return [{ ...t, levels: undefined, colour: SMOOTHED_COLOUR, dash: [6, 4], width: 2 }];
 }
 
 export const SMOOTHED_COLOUR = "#7c3aed";
+
+/** Where the walk starts: the first step's start position is not in the JSON, so the
+ * point one step length behind the first step along its heading. */
 
 export function startOf(a: Analysis): [number, number] {
   const s = a.steps[0];
