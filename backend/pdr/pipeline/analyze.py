@@ -1,4 +1,5 @@
-"""Whole-recording analysis: the streaming tracker fed one chunk, and its summary.
+"""Whole-recording analysis: the streaming tracker fed the recording in large chunks, and its
+summary.
 
 ``analyze`` is what ``pdr analyze`` prints; :func:`to_json` gives the documented JSON.
 """
@@ -15,7 +16,11 @@ from ..samples import FloatArray, Recording
 from ..settings import Settings
 from .mounting import mounting_matrix
 from .step_detection import Candidate
-from .tracker import DisturbanceEvent, HeadingSeries, SignalSeries, StepEvent, Tracker
+from .tracker import DisturbanceEvent, Event, HeadingSeries, SignalSeries, StepEvent, Tracker
+
+#: A whole recording is fed to the tracker in chunks of this many samples (11 minutes at
+#: 100 Hz): as fast as one chunk, with a fraction of the temporary arrays.
+CHUNK_SAMPLES = 65536
 
 
 @dataclass(frozen=True)
@@ -59,7 +64,12 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
     """Run the pipeline over a whole recording (matched to ``walls`` when given)."""
     tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg,
                            walls=walls, history=True)
-    events = tracker.feed(recording.t, recording.acc, recording.gyro, recording.mag)
+    events: list[Event] = []
+    for begin in range(0, len(recording), CHUNK_SAMPLES):
+        end = begin + CHUNK_SAMPLES
+        events += tracker.feed(recording.t[begin:end], recording.acc[begin:end],
+                               None if recording.gyro is None else recording.gyro[begin:end],
+                               None if recording.mag is None else recording.mag[begin:end])
     events += tracker.finish()
     steps = [e for e in events if isinstance(e, StepEvent)]
     disturbances = [e for e in events if isinstance(e, DisturbanceEvent)]

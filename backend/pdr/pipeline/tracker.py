@@ -2,7 +2,7 @@
 
 One object holds the whole pipeline's state. ``feed`` takes a chunk of samples (one or
 many) and returns the events it completed; ``finish`` closes the last step. The batch
-analysis (:mod:`.analyze`) is this same tracker fed the whole recording as one chunk, so
+analysis (:mod:`.analyze`) is this same tracker fed the whole recording in large chunks, so
 the two cannot disagree in their math.
 """
 
