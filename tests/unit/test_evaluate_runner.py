@@ -71,3 +71,25 @@ def test_report_is_one_self_contained_page(tmp_path):
     assert text.startswith("<!doctype html>") and text.count("data:image/png;base64,") == 1
     assert text.count('<use href="#floor"') == 1 and "p1: RMSE filter 5.0°" in text
     assert "http" not in text.replace("http-equiv", "")
+
+
+def test_report_draws_the_hindsight_track_when_there_is_one(tmp_path):
+    site = tmp_path / "data" / "msft-indoor-2020" / "site1-F1"
+    site.mkdir(parents=True)
+    (site / "floor_info.json").write_text(json.dumps({"map_info": {"width": 10, "height": 5}}))
+    (site / "floor_image.png").write_bytes(b"\x89PNG fake")
+    detail = {"track": [[0, 1, 1], [1, 2, 2]], "waypoints": [[0, 1, 1], [1, 3, 2]]}
+    row = {"walk": "w1", "mean": 1.0, "max_position_error_m": 2.0, "distance_m": 4.0,
+           "estimated_distance_m": 4.2, "distance_error_rate": 0.05, "p75": 1.0,
+           "max_position_error_rate": 0.5, "end_error_rate": 0.1, "detail": detail}
+    matched = {"walk": "w1", "mean": 0.8, "p75": 0.9, "max": 1.0, "smoothed_mean": 0.6,
+               "detail": {**detail, "smoothed": [[0, 1, 1.5], [1, 2.5, 2]]}}
+    report = {"preset": "default", "missing": [],
+              "sets": {"msft-indoor-2020": {
+                  "rows": [row], "overall_mean": 1.0, "overall_p75": 1.0, "overall_max": 2.0,
+                  "map_matched": {"rows": [matched], "overall_mean": 0.8, "overall_p75": 0.9,
+                                  "overall_max": 1.0, "overall_smoothed_mean": 0.6,
+                                  "overall_smoothed_p75": 0.7, "overall_smoothed_max": 0.9}}}}
+    text = write_report(report, tmp_path / "data", tmp_path / "out").read_text()
+    assert text.count("stroke-dasharray") == 1 and "with hindsight, mean 0.60 m" in text
+    assert "smoothed with hindsight: mean 0.60 m" in text  # the printed summary too

@@ -19,7 +19,8 @@ from typing import Any
 from ..errors import PdrError
 
 SITE = Path("msft-indoor-2020") / "site1-F1"
-COLOURS = {"truth": "#111", "filter": "#d62728", "compass": "#1f77b4", "gyro": "#2ca02c"}
+COLOURS = {"truth": "#111", "filter": "#d62728", "compass": "#1f77b4", "gyro": "#2ca02c",
+           "smoothed": "#7c3aed"}
 
 
 def write_report(report: dict[str, Any], datasets: Path, out_dir: Path) -> Path:
@@ -85,6 +86,8 @@ def _track_figure(row: dict[str, Any], floor: _Floor, matched: dict[str, Any] | 
     track = [(x, height - y) for _, x, y in row["detail"]["track"]]
     snapped = [] if matched is None else [(x, height - y) for _, x, y in
                                           matched["detail"]["track"]]
+    hindsight = [] if matched is None else [(x, height - y) for _, x, y in
+                                            matched["detail"].get("smoothed", [])]
     truth = [(x, height - y) for _, x, y in row["detail"]["waypoints"]]
     marks = "".join(f'<circle cx="{x:.2f}" cy="{y:.2f}" r="0.6" fill="{COLOURS["truth"]}"/>'
                     for x, y in truth)
@@ -97,11 +100,15 @@ def _track_figure(row: dict[str, Any], floor: _Floor, matched: dict[str, Any] | 
            f'<use href="#floor" opacity="0.6"/>'
            f'{_polyline(truth, COLOURS["truth"], 0.4)}{_polyline(track, COLOURS["filter"], 0.4)}'
            f'{_polyline(snapped, COLOURS["gyro"], 0.4) if snapped else ""}'
+           f'{_polyline(hindsight, COLOURS["smoothed"], 0.4, dash="1 0.6") if hindsight else ""}'
            f"{marks}</svg>")
     caption = (f"{html.escape(row['walk'])}: mean waypoint error {row['mean']:.2f} m, max "
                f"{row['max_position_error_m']:.2f} m (black: waypoints, red: dead reckoning")
     if matched is not None:
         caption += f"; green: matched to the walls, mean {matched['mean']:.2f} m"
+        if matched.get("smoothed_mean") is not None:
+            caption += (f"; dashed purple: matched with hindsight, mean "
+                        f"{matched['smoothed_mean']:.2f} m")
     caption += ")"
     return f"<figure>{svg}<figcaption>{caption}</figcaption></figure>"
 
@@ -129,10 +136,12 @@ def _heading_figure(row: dict[str, Any]) -> str:
     return f"<figure>{svg}<figcaption>{caption}</figcaption></figure>"
 
 
-def _polyline(points: list[tuple[float, float]], colour: str, width: float) -> str:
+def _polyline(points: list[tuple[float, float]], colour: str, width: float,
+              dash: str | None = None) -> str:
     coords = " ".join(f"{x:.2f},{y:.2f}" for x, y in points)
+    dashes = "" if dash is None else f' stroke-dasharray="{dash}"'
     return (f'<polyline points="{coords}" fill="none" stroke="{colour}" '
-            f'stroke-width="{width}"/>')
+            f'stroke-width="{width}"{dashes}/>')
 
 
 def _dots(points: list[tuple[float, float]], colour: str) -> str:

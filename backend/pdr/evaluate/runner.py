@@ -120,7 +120,8 @@ def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
     matched = score_msft(folder, settings, map_matching=True)
     plain["map_matched"] = {
         "rows": [{"walk": r["walk"], "mean": r["mean"], "p75": r["p75"],
-                  "max": r["max_position_error_m"], "detail": r["detail"]}
+                  "max": r["max_position_error_m"], "smoothed_mean": r.get("smoothed_mean"),
+                  "detail": r["detail"]}
                  for r in matched["rows"]],
         **{k: v for k, v in matched.items() if k.startswith("overall_")}}
     return plain
@@ -146,7 +147,10 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
             smoothed = dataclasses.replace(result, steps=[
                 dataclasses.replace(s, x=float(x), y=float(y))
                 for s, (x, y) in zip(result.steps, result.smoothed, strict=True)])
-            all_smoothed.extend(waypoint_score(smoothed, waypoints)[1])
+            smoothed_row, smoothed_errors = waypoint_score(smoothed, waypoints)
+            rows[-1]["smoothed_mean"] = smoothed_row["mean"]
+            detail["smoothed"] = [[s.t, s.x, s.y] for s in smoothed.steps]
+            all_smoothed.extend(smoothed_errors)
     overall = {f"overall_{k}": v for k, v in metrics.error_stats(np.array(all_errors)).items()}
     if all_smoothed:
         overall |= {f"overall_smoothed_{k}": v
