@@ -13,7 +13,6 @@ fails them.
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,16 +23,7 @@ from pdr.samples import Recording
 from pdr.simulate import PERSONS, simulate
 from pdr.simulate.campus import campus_map
 
-DATASETS = Path(__file__).resolve().parents[2].parent / "shared" / "datasets"
 MAP = campus_map()
-
-
-@pytest.fixture(scope="module")
-def shared() -> Path:
-    if not DATASETS.is_dir():
-        pytest.skip(f"the shared datasets are not at {DATASETS} (a fresh clone without "
-                    "../shared): the simulator's realism cannot be checked")
-    return DATASETS
 
 
 def vertical(rec: Recording, margin_s: float) -> tuple[np.ndarray, float]:
@@ -103,10 +93,10 @@ def steady(sim) -> Recording:
                    mag=rec.mag[keep])
 
 
-def test_waist_gait_frequency_and_vertical_range_match_the_lower_back_recordings(shared,
+def test_waist_gait_frequency_and_vertical_range_match_the_lower_back_recordings(datasets,
                                                                                 walks):
     real = [vertical(read_recording(p), 1.0)
-            for p in sorted((shared / "mobgap-lowerback").glob("*Test5*_lowerback_imu.csv"))]
+            for p in sorted((datasets / "mobgap-lowerback").glob("*Test5*_lowerback_imu.csv"))]
     freqs = [dominant_hz(v, fs) for v, fs in real]
     ranges = [swing(v) for v, _ in real]
     for who in PERSONS:
@@ -125,10 +115,10 @@ def _same_harmonics(real: list[tuple[float, float]], simulated: list[tuple[float
             assert 0.5 * low <= sim[kind] <= 1.6 * high, ("step harmonic", "stride")[kind]
 
 
-def test_pocket_gait_frequency_and_vertical_range_match_the_front_pocket_recordings(shared,
+def test_pocket_gait_frequency_and_vertical_range_match_the_front_pocket_recordings(datasets,
                                                                                    walks):
-    folders = sorted((shared / "oxford-step-counter" / "data").glob("*FrontPocket*"))
-    folders += sorted((shared / "tyrex-pocket").glob("*_FrontPocket"))
+    folders = sorted((datasets / "oxford-step-counter" / "data").glob("*FrontPocket*"))
+    folders += sorted((datasets / "tyrex-pocket").glob("*_FrontPocket"))
     real = [vertical(read_recording(p), 10.0) for p in folders]
     freqs = [dominant_hz(v, fs) for v, fs in real]
     ranges = [swing(v) for v, _ in real]
@@ -142,8 +132,8 @@ def test_pocket_gait_frequency_and_vertical_range_match_the_front_pocket_recordi
                      for who in PERSONS for where in ("front-pocket", "side-pocket")])
 
 
-def test_a_pocket_turns_as_fast_as_a_real_one_at_the_same_pace(shared):
-    real_folder = shared / "tyrex-pocket" / "Guillaume_Nexus5_NoDist_FrontPocket"
+def test_a_pocket_turns_as_fast_as_a_real_one_at_the_same_pace(datasets):
+    real_folder = datasets / "tyrex-pocket" / "Guillaume_Nexus5_NoDist_FrontPocket"
     real = read_recording(real_folder)
     v, fs = vertical(real, 10.0)
     # a walker with this recording's cadence at a typical step length for it
@@ -155,9 +145,9 @@ def test_a_pocket_turns_as_fast_as_a_real_one_at_the_same_pace(shared):
     assert 0.7 <= ratio <= 1.4
 
 
-def test_field_magnitude_and_disturbances_match_the_pocket_recordings(shared, walks):
+def test_field_magnitude_and_disturbances_match_the_pocket_recordings(datasets, walks):
     def magnitude(name: str) -> np.ndarray:
-        rec = read_recording(shared / "tyrex-pocket" / name)
+        rec = read_recording(datasets / "tyrex-pocket" / name)
         return np.linalg.norm(rec.mag, axis=1)
 
     clean_real = np.concatenate([magnitude("Guillaume_Nexus5_NoDist_FrontPocket"),

@@ -21,6 +21,11 @@ from pdr.settings import Tilt
 RATE = 100.0
 
 
+def intervals(t: np.ndarray) -> np.ndarray:
+    """Each sample's interval since the one before (0 for the first), as the tracker gives."""
+    return np.diff(t, prepend=t[0])
+
+
 def test_gyro_aided_gravity_is_the_complementary_recurrence():
     """g_k = (1 − α) ΔR_kᵀ g_{k−1} + α a_k, sample by sample, for any chunking."""
     rng = np.random.default_rng(1)
@@ -28,7 +33,8 @@ def test_gyro_aided_gravity_is_the_complementary_recurrence():
     t = np.arange(n) / RATE
     rates = rng.normal(0.0, 1.0, (n, 3))
     acc = rng.normal(0.0, 1.0, (n, 3)) + np.array([0.0, 0.0, 9.81])
-    whole = GyroAidedGravity(tau, 0.0, RATE)(t, acc, rates)
+    dt = intervals(t)
+    whole = GyroAidedGravity(tau, 0.0, RATE)(dt, acc, rates)
     alpha = 1.0 - np.exp(-1.0 / (tau * RATE))
     expected = np.empty_like(acc)
     expected[0] = acc[0]
@@ -38,7 +44,7 @@ def test_gyro_aided_gravity_is_the_complementary_recurrence():
     assert np.abs(whole - expected).max() < 1e-9
     streamed = GyroAidedGravity(tau, 0.0, RATE)
     cuts = [0, 1, 2, 40, 41, 1000, 2999, n]
-    parts = [streamed(t[a:b], acc[a:b], rates[a:b]) for a, b in pairwise(cuts)]
+    parts = [streamed(dt[a:b], acc[a:b], rates[a:b]) for a, b in pairwise(cuts)]
     assert np.array_equal(np.vstack(parts), whole)  # one loop: the same additions
 
 
@@ -49,14 +55,13 @@ def test_the_compiled_loop_is_the_python_source(bias_tau):
     dt = np.full(500, 0.01)
     dt[::7] = 0.0  # repeated time stamps: no rotation, the tiny-angle branch
     dt[300] = 1.0  # a gap
-    t = np.cumsum(dt) + 0.01
     dt[0] = 0.0  # the first sample has no interval before it
     tau = 1.0
     plain = np.empty((500, 3))
     gain = 0.0 if bias_tau == 0 else 1.0 / bias_tau**2
     complementary_recurrence(np.concatenate((acc[0], np.zeros(3))), acc, rates, dt,
                              smoothing_factor(tau, RATE), gain, MAX_GAP_S, plain)
-    compiled = GyroAidedGravity(tau, bias_tau, RATE)(t, acc, rates)
+    compiled = GyroAidedGravity(tau, bias_tau, RATE)(dt, acc, rates)
     assert np.allclose(compiled, plain, rtol=0.0, atol=1e-12)
     assert np.array_equal(plain[300], acc[300])  # restarted from the accelerometer
 
@@ -69,7 +74,7 @@ def test_after_a_gap_the_estimate_starts_again_from_the_accelerometer():
     rate = np.radians(15.0) * 2.0 * np.pi * np.cos(2.0 * np.pi * t)
     rates = np.column_stack((rate, np.zeros_like(t), np.zeros_like(t)))
     true_up = np.column_stack((np.zeros_like(t), np.sin(angle), np.cos(angle)))
-    estimate = unit_up(GyroAidedGravity(8.0, 0.0, RATE)(t, 9.81 * true_up, rates))
+    estimate = unit_up(GyroAidedGravity(8.0, 0.0, RATE)(intervals(t), 9.81 * true_up, rates))
     after = t >= 25.0
     error = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", estimate, true_up), -1, 1)))
     assert error[after].max() < 1.0
@@ -77,7 +82,7 @@ def test_after_a_gap_the_estimate_starts_again_from_the_accelerometer():
 
 def test_mismatched_lengths_are_refused_before_the_compiled_loop():
     with pytest.raises(PipelineError, match="differ in length"):
-        GyroAidedGravity(8.0, 0.0, RATE)(np.arange(5) / RATE, np.ones((5, 3)), np.ones((4, 3)))
+        GyroAidedGravity(8.0, 0.0, RATE)(np.full(5, 0.01), np.ones((5, 3)), np.ones((4, 3)))
 
 
 def test_gyro_aided_gravity_follows_a_swinging_thigh():
@@ -96,7 +101,7 @@ def test_gyro_aided_gravity_follows_a_swinging_thigh():
         cosine = np.einsum("ij,ij->i", unit_up(estimate), true_up)[late]
         return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))).max())
 
-    aided = GyroAidedGravity(8.0, 0.0, RATE)(t, acc, rates)
+    aided = GyroAidedGravity(8.0, 0.0, RATE)(intervals(t), acc, rates)
     low_pass = GravityEstimate(Tilt(mode="continuous", gravity_tau_s=2.0), RATE)(t, acc)
     assert worst_deg(aided) < 1.0
     assert worst_deg(low_pass) > 10.0
@@ -136,7 +141,7 @@ def test_the_bias_estimate_learns_a_constant_horizontal_gyro_bias():
         return float(np.degrees(np.arccos(unit_up(estimate)[-1, 2])))
 
     plain = GyroAidedGravity(8.0, 0.0, RATE)
-    assert tilt_deg(plain(t, acc, rates)) > 3.0
+    assert tilt_deg(plain(intervals(t), acc, rates)) > 3.0
     learning = GyroAidedGravity(8.0, 10.0, RATE)
-    assert tilt_deg(learning(t, acc, rates)) < 0.05
+    assert tilt_deg(learning(intervals(t), acc, rates)) < 0.05
     assert np.allclose(learning.bias[:2], bias[:2], atol=np.radians(0.01))

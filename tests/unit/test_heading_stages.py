@@ -76,12 +76,12 @@ def test_magnitude_reference_is_the_median_of_past_steps():
 
 
 def test_gate_choices():
-    d = disturbance.judge(40.0, True, 12.0, Disturbance(gate="rate"))
+    d = disturbance.judge(True, 12.0, Disturbance(gate="rate"))
     assert d.rate_flag and d.level == "high" and d.disturbed
-    assert not disturbance.judge(40.0, False, 12.0, Disturbance(gate="rate")).disturbed
-    assert not disturbance.judge(40.0, True, 0.0, Disturbance(gate="m2")).disturbed
-    assert disturbance.judge(0.0, False, 12.0, Disturbance(gate="either")).disturbed
-    assert not disturbance.judge(99.0, True, 99.0, Disturbance(gate="none")).disturbed
+    assert not disturbance.judge(False, 12.0, Disturbance(gate="rate")).disturbed
+    assert not disturbance.judge(True, 0.0, Disturbance(gate="m2")).disturbed
+    assert disturbance.judge(False, 12.0, Disturbance(gate="either")).disturbed
+    assert not disturbance.judge(True, 99.0, Disturbance(gate="none")).disturbed
 
 
 def test_kalman_equations_2_22_to_2_26():

@@ -16,7 +16,6 @@ map's north; it is not tuned.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from pathlib import Path
@@ -143,10 +142,8 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
                   "waypoints": waypoints.tolist()}
         rows.append({"walk": path.stem, **row, "seconds": seconds, "detail": detail})
         all_errors.extend(errors)
-        if result.smoothed is not None:
-            smoothed = dataclasses.replace(result, steps=[
-                dataclasses.replace(s, x=float(x), y=float(y))
-                for s, (x, y) in zip(result.steps, result.smoothed, strict=True)])
+        smoothed = result.hindsight()
+        if smoothed is not None:
             smoothed_row, smoothed_errors = waypoint_score(smoothed, waypoints)
             rows[-1]["smoothed_mean"] = smoothed_row["mean"]
             detail["smoothed"] = [[s.t, s.x, s.y] for s in smoothed.steps]

@@ -42,6 +42,14 @@ class Analysis:
     def distance_m(self) -> float:
         return float(sum(s.length_m for s in self.steps))
 
+    def hindsight(self) -> Analysis | None:
+        """This analysis with each step at its smoothed map-matched position, if any."""
+        if self.smoothed is None:
+            return None
+        steps = [dataclasses.replace(s, x=float(x), y=float(y))
+                 for s, (x, y) in zip(self.steps, self.smoothed, strict=True)]
+        return dataclasses.replace(self, steps=steps)
+
 
 def make_tracker(recording: Recording, settings: Settings, *,
                  start: tuple[float, float] = (0.0, 0.0),
@@ -66,10 +74,8 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
                            walls=walls, history=True)
     events: list[Event] = []
     for begin in range(0, len(recording), CHUNK_SAMPLES):
-        end = begin + CHUNK_SAMPLES
-        events += tracker.feed(recording.t[begin:end], recording.acc[begin:end],
-                               None if recording.gyro is None else recording.gyro[begin:end],
-                               None if recording.mag is None else recording.mag[begin:end])
+        part = recording.slice(begin, begin + CHUNK_SAMPLES)
+        events += tracker.feed(part.t, part.acc, part.gyro, part.mag)
     events += tracker.finish()
     steps = [e for e in events if isinstance(e, StepEvent)]
     disturbances = [e for e in events if isinstance(e, DisturbanceEvent)]

@@ -83,18 +83,15 @@ class RateDetector:
 class Verdict:
     """Both detectors' findings for one step, and whether the compass is gated out."""
 
-    rate_difference_dps: float
     rate_flag: bool
-    m2_deviation_uT: float
     level: str
     disturbed: bool
 
 
-def judge(rate_diff_dps: float, rate_flag: bool, deviation_uT: float,
-          settings: Disturbance) -> Verdict:
-    """Combine the detectors as ``settings.gate`` says."""
+def judge(rate_flag: bool, deviation_uT: float, settings: Disturbance) -> Verdict:
+    """Combine the rate detector's flag and the m2 level as ``settings.gate`` says."""
     level = m2_level(deviation_uT, settings)
     m2_flag = LEVELS.index(level) >= LEVELS.index(settings.m2_gate_level)
     gated = {"rate": rate_flag, "m2": m2_flag, "either": rate_flag or m2_flag,
              "none": False}[settings.gate]
-    return Verdict(rate_diff_dps, rate_flag, deviation_uT, level, gated)
+    return Verdict(rate_flag, level, gated)

@@ -100,23 +100,21 @@ class GyroAidedGravity:
         self._bias_gain = 0.0 if bias_tau_s <= 0 else 1.0 / (bias_tau_s * bias_tau_s)
         self._state = np.zeros(6)  # gravity (m/s²), then the bias (rad/s)
         self._started = False
-        self._last_t: float | None = None
 
-    def __call__(self, t: FloatArray, acc: FloatArray, rates: FloatArray) -> FloatArray:
-        """The estimate at each sample of the chunk (``rates``: body rad/s)."""
-        if len(t) == 0:
+    def __call__(self, dt: FloatArray, acc: FloatArray, rates: FloatArray) -> FloatArray:
+        """The estimate at each sample of the chunk; ``dt`` is each sample's interval since
+        the one before (0 for the very first), ``rates`` the body rates (rad/s)."""
+        if len(dt) == 0:
             return np.empty((0, 3))
-        if acc.shape != (len(t), 3) or rates.shape != (len(t), 3):
-            raise PipelineError("gravity: time stamps, accelerations and rates differ in "
+        if acc.shape != (len(dt), 3) or rates.shape != (len(dt), 3):
+            raise PipelineError("gravity: intervals, accelerations and rates differ in "
                                 "length")  # the compiled loop does not check bounds
-        previous = t[0] if self._last_t is None else self._last_t
-        dt = np.diff(t, prepend=previous)
-        self._last_t = float(t[-1])
         if not self._started:
             self._state[:3], self._started = acc[0], True
-        out = np.empty((len(t), 3))
+        out = np.empty((len(dt), 3))
         args = (self._state, np.ascontiguousarray(acc, dtype=float),
-                np.ascontiguousarray(rates, dtype=float), dt, self._alpha, self._bias_gain,
+                np.ascontiguousarray(rates, dtype=float), np.ascontiguousarray(dt, dtype=float),
+                self._alpha, self._bias_gain,
                 self._max_dt, out)
         try:
             _compiled_recurrence(*args)
@@ -194,4 +192,4 @@ _compiled_recurrence = _compile(complementary_recurrence)
 def warm_up() -> None:
     """Compile (or load from the cache) the loop now, so that the first live chunk does not
     wait for it."""
-    GyroAidedGravity(1.0, 1.0, 100.0)(np.arange(3) / 100.0, np.ones((3, 3)), np.zeros((3, 3)))
+    GyroAidedGravity(1.0, 1.0, 100.0)(np.full(3, 0.01), np.ones((3, 3)), np.zeros((3, 3)))

@@ -53,6 +53,10 @@ class MapMatcher:
         self._s = settings
         self._history: list[tuple[FloatArray, FloatArray, np.ndarray | None]] | None = \
             [] if history else None
+        self._parent_type = np.int16 if settings.particles <= np.iinfo(np.int16).max \
+            else np.int32
+        self._history_steps = HISTORY_BYTES // (
+            settings.particles * (8 + np.dtype(self._parent_type).itemsize))
         self._walls = np.asarray(walls, dtype=float).reshape(-1, 4)
         self._rng = np.random.default_rng(settings.seed)
         n = settings.particles
@@ -86,11 +90,9 @@ class MapMatcher:
         """Keep a step's particles, compactly (about 3 kB a step for 300 particles); past
         ``HISTORY_BYTES`` the history is dropped and there is no smoothed track."""
         assert self._history is not None
-        index_type = np.int16 if self._s.particles <= np.iinfo(np.int16).max else np.int32
         self._history.append((x.astype(np.float32), y.astype(np.float32),
-                              None if parents is None else parents.astype(index_type)))
-        per_step = self._s.particles * (8 + np.dtype(index_type).itemsize)
-        if len(self._history) * per_step > HISTORY_BYTES:
+                              None if parents is None else parents.astype(self._parent_type)))
+        if len(self._history) > self._history_steps:
             self._history = None
 
     @property

@@ -162,13 +162,14 @@ class _SampleStage:
                  mag: FloatArray | None) -> dict[str, FloatArray]:
         acc_b = to_body(acc, self._mounting)
         gyro_b = None if gyro is None else rates_to_body(gyro, self._mounting)
+        dt = None if gyro_b is None else self._intervals(t)
         gravity = self._gravity(t, acc_b)
         up = unit_up(gravity)
         out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
         if mag is not None:
             mag_b = to_body(compass.calibrate(mag, self._s.compass), self._mounting)
-            tilt = gravity if self._tilt_gravity is None or gyro_b is None \
-                else self._tilt_gravity(t, acc_b, gyro_b)
+            tilt = gravity if self._tilt_gravity is None or gyro_b is None or dt is None \
+                else self._tilt_gravity(dt, acc_b, gyro_b)
             levelled = (level_caruso(mag_b, tilt) if self._s.tilt.method == "caruso"
                         else level_projection(mag_b, unit_up(tilt)))
             heading = compass.heading(levelled)
@@ -176,10 +177,10 @@ class _SampleStage:
             if self._s.continuity.method == "thesis":
                 out["compass"] = heading
             out["field"] = np.sqrt(np.einsum("ij,ij->i", mag_b, mag_b))
-        if gyro_b is not None:
+        if gyro_b is not None and dt is not None:
             yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
                 np.einsum("ij,ij->i", gyro_b, up)
-            out["gyro"] = self._yaw_integral(yaw * self._intervals(t))
+            out["gyro"] = self._yaw_integral(yaw * dt)
         return out
 
     def _intervals(self, t: FloatArray) -> FloatArray:
@@ -228,8 +229,7 @@ class _StepStage:
         heading_filter = self._heading_filter(measured, gyro)
         rate_diff, rate_flag = self._rate(t_mid, measured, gyro) \
             if measured is not None and self._has_gyro else (None, False)
-        verdict = disturbance.judge(rate_diff or 0.0, rate_flag, deviation or 0.0,
-                                    s.disturbance)
+        verdict = disturbance.judge(rate_flag, deviation or 0.0, s.disturbance)
         compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
         self._x, self._y = tracking.advance(self._x, self._y, length, heading_filter.x)
         x, y = (self._x, self._y) if self.matcher is None else \

@@ -61,10 +61,7 @@ async def replay_endpoint(
         autoplay: bool = False, truth: bool = True) -> None:
     """A replay of one recording (see :mod:`.replay` for the protocol)."""
     services = get_services(websocket)
-    await websocket.accept()
-    if not origin_allowed(websocket, services.config.cors_origins):
-        await _refuse(websocket, ProblemMessage(kind="forbidden", message=ORIGIN_REFUSED),
-                      CLOSE_FORBIDDEN)
+    if not await _accept(websocket, services):
         return
     try:
         session = await _replay_session(services, rec_id, profile, map, speed, autoplay,
@@ -122,10 +119,7 @@ def _replay_controls(session: ReplaySession) -> Callable[[str], None]:
 async def live_endpoint(websocket: WebSocket) -> None:
     """Every live handset: a snapshot first, then steps, positions, states and alarms."""
     services = get_services(websocket)
-    await websocket.accept()
-    if not origin_allowed(websocket, services.config.cors_origins):
-        await _refuse(websocket, ProblemMessage(kind="forbidden", message=ORIGIN_REFUSED),
-                      CLOSE_FORBIDDEN)
+    if not await _accept(websocket, services):
         return
     hub = services.hub
     queue = hub.new_queue()
@@ -139,6 +133,16 @@ async def live_endpoint(websocket: WebSocket) -> None:
 
     await _serve(websocket, queue, None, on_text, hub.disconnected,
                  on_end=lambda: hub.detach(TOPIC, queue))
+
+
+async def _accept(websocket: WebSocket, services: AppServices) -> bool:
+    """Accept the connection; a page from an origin not allowed is told why and closed."""
+    await websocket.accept()
+    if origin_allowed(websocket, services.config.cors_origins):
+        return True
+    await _refuse(websocket, ProblemMessage(kind="forbidden", message=ORIGIN_REFUSED),
+                  CLOSE_FORBIDDEN)
+    return False
 
 
 def origin_allowed(websocket: WebSocket, allowed: tuple[str, ...]) -> bool:

@@ -130,27 +130,28 @@ def _rates(flags: np.ndarray, labels: np.ndarray, change: FloatArray) -> Rates:
                  by_change=tuple(bins))
 
 
+def _table(analysis: Analysis, truth: GroundTruth) -> dict[str, float]:
+    """Table 4.2's row of the analysis's track against the true step ends."""
+    points = [[truth.start.t, truth.start.x, truth.start.y]]
+    points += [[s.t_end, s.x, s.y] for s in truth.steps]
+    steps = analysis.steps
+    errors = waypoint_errors(np.array(points), [s.t for s in steps], [s.x for s in steps],
+                             [s.y for s in steps])
+    return table_row(truth.walked_distance_m, analysis.distance_m, errors)
+
+
 def score(analysis: Analysis, truth: GroundTruth) -> Score:
     """The analysis of a simulated walk scored against its ground truth."""
     steps = analysis.steps
-    points = [[truth.start.t, truth.start.x, truth.start.y]]
-    points += [[s.t_end, s.x, s.y] for s in truth.steps]
-    times = [s.t for s in steps]
-    errors = waypoint_errors(np.array(points), times, [s.x for s in steps],
-                             [s.y for s in steps])
-    row = table_row(truth.walked_distance_m, analysis.distance_m, errors)
-    hindsight = None
-    if analysis.smoothed is not None and len(analysis.smoothed) == len(steps):
-        smoothed = waypoint_errors(np.array(points), times, analysis.smoothed[:, 0].tolist(),
-                                   analysis.smoothed[:, 1].tolist())
-        hindsight = table_row(truth.walked_distance_m, analysis.distance_m, smoothed)
+    smoothed = analysis.hindsight()
     labels, change = step_labels(steps, truth)
     rate_flags = np.array([s.rate_flag for s in steps], dtype=bool)
     m2_flags = np.array([s.disturbance_level != "low" for s in steps], dtype=bool)
-    return Score(name=truth.name, table=row, route_length_m=truth.route_length_m,
+    return Score(name=truth.name, table=_table(analysis, truth),
+                 route_length_m=truth.route_length_m,
                  true_steps=len(truth.steps), estimated_steps=len(steps),
                  rate=_rates(rate_flags, labels, change), m2=_rates(m2_flags, labels, change),
-                 hindsight=hindsight)
+                 hindsight=None if smoothed is None else _table(smoothed, truth))
 
 
 def _percent(value: float) -> str:

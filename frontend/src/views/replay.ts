@@ -25,6 +25,8 @@ export class ReplayView {
   private store = new Store<ReplayState, Parameters<typeof reduceReplay>[1][number]>(initialReplay, reduceReplay);
   private stream: Stream | null = null;
   private analysis: Analysis | null = null;
+  /** The analysis's whole track (faint) and its hindsight track, built once per analysis. */
+  private backdrop: Track[] = [];
   private readonly smoothedLegend = h(
     "ul",
     { className: "legend", "aria-label": "Smoothed track legend", style: "display:none" },
@@ -357,13 +359,7 @@ export class ReplayView {
       const start = a ? this.startPoint(a) : null;
       const played = trackFromSteps(s.steps, start);
       played.markers = true;
-      const full = a ? trackFromSteps(a.steps, start) : null;
-      if (full) {
-        full.alpha = 0.4;
-        full.markers = false;
-      }
-      const smoothed = a && start ? smoothedTrack(a, start) : [];
-      this.pane.tracks.tracks = full ? [full, ...smoothed, played] : [played];
+      this.pane.tracks.tracks = a ? [...this.backdrop, played] : [played];
       this.pane.tracksChanged();
     }
     if (st !== prev.status) {
@@ -455,11 +451,13 @@ export class ReplayView {
       );
     }
     this.fillPlots(a);
-    const st = trackFromSteps(a.steps, this.startPoint(a));
-    st.alpha = 0.4;
+    const full = trackFromSteps(a.steps, this.startPoint(a));
+    full.alpha = 0.4;
+    full.markers = false;
     const smoothed = smoothedTrack(a, this.startPoint(a));
     this.smoothedLegend.style.display = smoothed.length ? "" : "none";
-    this.pane.tracks.tracks = [st, ...smoothed];
+    this.backdrop = [full, ...smoothed];
+    this.pane.tracks.tracks = this.backdrop;
     this.pane.tracksChanged(true);
   }
 
