@@ -253,6 +253,20 @@ def test_bundled_data_is_loaded_once(configure: Any, open_client: Any, demo_path
     assert second.get("/api/recordings").json() == []  # deleted stays deleted
 
 
+def test_a_bundled_recording_with_another_kind_of_truth_is_loaded_without_it(
+        configure: Any, open_client: Any, demo_path: Path, tmp_path: Path) -> None:
+    """The compass-calibration turn's truth is not a walk's: the turn is still bundled."""
+    turn = demo_path.parent / "compass-calibration.txt"
+    if not turn.is_file():
+        pytest.skip("the compass-calibration recording is not bundled")
+    bundled = tmp_path / "bundled"
+    bundled.mkdir()
+    shutil.copy(turn, bundled / turn.name)
+    shutil.copy(turn.with_name("compass-calibration.truth.json"), bundled)
+    served = open_client(configure(bundled_recordings=bundled))
+    assert [r["name"] for r in served.get("/api/recordings").json()] == [turn.name]
+
+
 def test_a_simulated_walk_with_its_truth_and_a_map(client: TestClient, auth: dict[str, str],
                                                    demo_path: Path, configure: Any,
                                                    open_client: Any,

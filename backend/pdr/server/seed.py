@@ -23,7 +23,7 @@ from pathlib import Path
 from .. import maps
 from ..errors import FormatError
 from ..formats import detect_format
-from ..simulate.truth import truth_path
+from ..simulate.truth import TruthError, load_truth, truth_path
 from .catalog import Catalog
 from .problems import ApiError
 from .settings_input import parse_settings
@@ -71,14 +71,26 @@ def _seed_recording(catalog: Catalog, path: Path) -> bool:
         detect_format(path)
     except FormatError:
         return False  # not a recording: a README, a ground truth file
-    truth = truth_path(path)
     try:
         catalog.import_file(path, name=path.name, origin="bundled", move=False,
-                            truth=truth if truth.is_file() else None)
+                            truth=_walk_truth(path))
     except ApiError as error:
         log.warning("bundled recording %s not loaded: %s", path, error.problem.detail)
         return False
     return True
+
+
+def _walk_truth(recording: Path) -> Path | None:
+    """The walk's ground truth beside ``recording``; None when there is none, or when it is
+    another kind of truth (the compass-calibration turn's), which the recording goes without."""
+    truth = truth_path(recording)
+    if not truth.is_file():
+        return None
+    try:
+        load_truth(truth)
+    except TruthError:
+        return None
+    return truth
 
 
 def _seed_profile(catalog: Catalog, path: Path) -> bool:
