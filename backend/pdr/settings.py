@@ -253,10 +253,12 @@ class Kalman(_Frozen):
 class Gyro(_Frozen):
     """Which angular rate drives the filter."""
 
-    yaw: Literal["body_z", "gravity"] = Field(
-        default="gravity",
+    yaw: Literal["body_z", "gravity", "forward"] = Field(
+        default="forward",
         description="'body_z': the single yaw gyro of the iNEMO (thesis); "
-        "'gravity': the 3-axis rate projected on the running gravity estimate.",
+        "'gravity': the 3-axis rate projected on the running gravity estimate; "
+        "'forward': the heading of the forward axis in the attitude the 3-axis gyro "
+        "carries, levelled by the tilt estimate (exact on a swinging thigh).",
     )
 
 

@@ -44,6 +44,8 @@ def test_pocket_walking_heading(datasets, default_settings):
     result = runner.evaluate_tyrex(datasets / "tyrex-pocket", default_settings)
     assert result["dist_filter_rmse_deg"] <= BASELINE["tyrex_dist_filter_rmse_deg_max"]
     assert result["nodist_filter_rmse_deg"] <= BASELINE["tyrex_nodist_filter_rmse_deg_max"]
+    assert result["dist_gyro_rmse_deg"] <= BASELINE["tyrex_dist_gyro_rmse_deg_max"]
+    assert result["nodist_gyro_rmse_deg"] <= BASELINE["tyrex_nodist_gyro_rmse_deg_max"]
     # the filter beats the compass alone, with and without disturbance
     assert result["dist_filter_rmse_deg"] < result["dist_compass_rmse_deg"]
     assert result["nodist_filter_rmse_deg"] < result["nodist_compass_rmse_deg"]

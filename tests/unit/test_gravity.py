@@ -109,14 +109,16 @@ def test_gyro_aided_gravity_follows_a_swinging_thigh():
 
 def test_gyro_mode_changes_only_the_compass_tilt():
     """Mode 'gyro' levels the magnetometer with the gyro-aided estimate; the vertical
-    signal and the yaw axis keep the plain low-pass, exactly as mode 'continuous'."""
+    signal and the projected yaw rate (gyro.yaw 'gravity') keep the plain low-pass,
+    exactly as mode 'continuous'."""
     from pdr import settings
     from pdr.pipeline.analyze import analyze
     from pdr.synthetic import walk
 
     recording = walk(duration_s=30.0, rate_hz=100.0, turn_rate_dps=10.0, noise=0.3).recording
     runs = {mode: analyze(recording, settings.with_changes(settings.preset("default"),
-                                                           {"tilt": {"mode": mode}}))
+                                                           {"tilt": {"mode": mode},
+                                                            "gyro": {"yaw": "gravity"}}))
             for mode in ("continuous", "gyro")}
     plain, aided = runs["continuous"].steps, runs["gyro"].steps
     assert [s.t for s in plain] == [s.t for s in aided]

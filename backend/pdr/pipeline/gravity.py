@@ -23,13 +23,12 @@ pointing up. Estimators, chosen by ``tilt.mode``:
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from ..errors import PipelineError
 from ..samples import FloatArray
 from ..settings import Tilt
+from .compiled import compile_loop
 from .filters import first_order_low_pass, smoothing_factor
 
 
@@ -172,24 +171,5 @@ def complementary_recurrence(state: FloatArray, acc: FloatArray, rates: FloatArr
     state[0], state[1], state[2], state[3], state[4], state[5] = gx, gy, gz, bx, by, bz
 
 
-def _compile(function: Callable[..., None]) -> Callable[..., None]:
-    """``function`` compiled, cached on disk where numba finds a writable place; the
-    Python function itself where numba is not installed."""
-    try:
-        import numba
-    except ImportError:  # pragma: no cover - numba is a dependency; this keeps pdr usable
-        return function
-    try:
-        compiled: Callable[..., None] = numba.njit(cache=True, nogil=True)(function)
-    except RuntimeError:  # no writable cache directory: compile in each process
-        compiled = numba.njit(nogil=True)(function)
-    return compiled
+_compiled_recurrence = compile_loop(complementary_recurrence)
 
-
-_compiled_recurrence = _compile(complementary_recurrence)
-
-
-def warm_up() -> None:
-    """Compile (or load from the cache) the loop now, so that the first live chunk does not
-    wait for it."""
-    GyroAidedGravity(1.0, 1.0, 100.0)(np.full(3, 0.01), np.ones((3, 3)), np.zeros((3, 3)))

@@ -19,7 +19,8 @@ from ..settings import Settings
 from . import compass, continuity, disturbance, step_length, tracking
 from .buffer import SampleBuffer
 from .filters import Integrator
-from .gravity import GravityEstimate, GyroAidedGravity, unit_up
+from .forward_heading import ForwardHeading
+from .gravity import MAX_GAP_S, GravityEstimate, GyroAidedGravity, unit_up
 from .kalman import HeadingFilter
 from .map_matching import MapMatcher
 from .mounting import rates_to_body, to_body
@@ -156,6 +157,8 @@ class _SampleStage:
             if settings.tilt.mode == "gyro" else None
         self._vertical = VerticalSignal(settings.smoothing, rate_hz)
         self._yaw_integral = Integrator()
+        self._forward = ForwardHeading(max(MAX_GAP_S, 5.0 / rate_hz)) \
+            if settings.gyro.yaw == "forward" else None
         self._last_t: float | None = None
 
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
@@ -166,10 +169,10 @@ class _SampleStage:
         gravity = self._gravity(t, acc_b)
         up = unit_up(gravity)
         out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
+        tilt = self._tilt(gravity, acc_b, gyro_b, dt) \
+            if mag is not None or self._forward is not None else gravity
         if mag is not None:
             mag_b = to_body(compass.calibrate(mag, self._s.compass), self._mounting)
-            tilt = gravity if self._tilt_gravity is None or gyro_b is None or dt is None \
-                else self._tilt_gravity(dt, acc_b, gyro_b)
             levelled = (level_caruso(mag_b, tilt) if self._s.tilt.method == "caruso"
                         else level_projection(mag_b, unit_up(tilt)))
             heading = compass.heading(levelled)
@@ -178,10 +181,21 @@ class _SampleStage:
                 out["compass"] = heading
             out["field"] = np.sqrt(np.einsum("ij,ij->i", mag_b, mag_b))
         if gyro_b is not None and dt is not None:
-            yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
-                np.einsum("ij,ij->i", gyro_b, up)
-            out["gyro"] = self._yaw_integral(yaw * dt)
+            if self._forward is not None:
+                out["gyro"] = self._forward(dt, gyro_b, unit_up(tilt))
+            else:
+                yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
+                    np.einsum("ij,ij->i", gyro_b, up)
+                out["gyro"] = self._yaw_integral(yaw * dt)
         return out
+
+    def _tilt(self, gravity: FloatArray, acc_b: FloatArray, gyro_b: FloatArray | None,
+              dt: FloatArray | None) -> FloatArray:
+        """The gravity estimate of the tilt compensation: the gyro-aided one in mode
+        ``gyro`` (with a gyro), else the running one."""
+        if self._tilt_gravity is None or gyro_b is None or dt is None:
+            return gravity
+        return self._tilt_gravity(dt, acc_b, gyro_b)
 
     def _intervals(self, t: FloatArray) -> FloatArray:
         previous = t[0] if self._last_t is None else self._last_t

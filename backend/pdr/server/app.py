@@ -18,7 +18,7 @@ from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 
 from .. import __version__
-from ..pipeline.gravity import warm_up
+from ..pipeline.compiled import warm_up
 from . import openapi, problems, ws
 from .abort import AbortHandle
 from .catalog import Catalog
@@ -52,7 +52,7 @@ def create_app(config: ServerConfig | None = None, *, broker: Broker | None = No
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         services.hub.bind(asyncio.get_running_loop())
-        await asyncio.to_thread(warm_up)  # the compiled gravity loop, off the event loop
+        await asyncio.to_thread(warm_up)  # the compiled per-sample loops, off the event loop
         if config.seed_bundled:
             loaded = await asyncio.to_thread(seed, services.catalog, config.bundled_recordings,
                                              config.bundled_maps)

@@ -34,7 +34,7 @@ from typing import Any
 
 from ..errors import PdrError
 from ..inemo.output_mode import OutputMode
-from ..pipeline.gravity import warm_up
+from ..pipeline.compiled import warm_up
 from ..settings import Settings
 from ..sources.live import LiveSource
 from .handset import Handset, HandsetSetup
