@@ -147,3 +147,20 @@ def test_the_bias_estimate_learns_a_constant_horizontal_gyro_bias():
     learning = GyroAidedGravity(8.0, 10.0, RATE)
     assert tilt_deg(learning(intervals(t), acc, rates)) < 0.05
     assert np.allclose(learning.bias[:2], bias[:2], atol=np.radians(0.01))
+
+
+def test_the_bias_estimate_is_not_leant_by_accelerations_correlated_within_a_stride():
+    """Walking shakes the accelerometer vertically and forward in phase (3 and 2 m/s² at
+    2 Hz): their mean is gravity, but the mean of a / |a| leans forward by about
+    3·2/(2g²) rad ≈ 1.8°. The bias term, fed the accelerometer as measured, still learns
+    the true bias and leaves the mean tilt within a tenth of a degree."""
+    t = np.arange(0.0, 300.0, 1.0 / RATE)
+    wave = np.sin(2.0 * np.pi * 2.0 * t)
+    acc = np.column_stack((2.0 * wave, np.zeros_like(t), 9.81 + 3.0 * wave))
+    bias = np.radians([0.0, -0.4, 0.0])
+    rates = np.tile(bias, (len(t), 1))
+    learning = GyroAidedGravity(8.0, 8.0, RATE)
+    estimate = unit_up(learning(intervals(t), acc, rates))
+    mean_up = unit_up(estimate[t > 200.0].mean(axis=0, keepdims=True))[0]
+    assert np.degrees(np.arccos(mean_up[2])) < 0.1  # the normalised form: about 1.8°
+    assert learning.bias[1] == pytest.approx(bias[1], abs=np.radians(0.02))
