@@ -258,7 +258,8 @@ class Gyro(_Frozen):
         description="'body_z': the single yaw gyro of the iNEMO (thesis); "
         "'gravity': the 3-axis rate projected on the running gravity estimate; "
         "'forward': the heading of the forward axis in the attitude the 3-axis gyro "
-        "carries, levelled by the tilt estimate (exact on a swinging thigh).",
+        "carries, levelled by the tilt estimate (no coning on a swinging thigh; meant for "
+        "tilt.mode 'gyro').",
     )
 
 

@@ -133,3 +133,19 @@ def test_a_vertical_forward_axis_falls_back_to_the_projected_rate():
 def test_mismatched_lengths_are_refused_before_the_compiled_loop():
     with pytest.raises(PipelineError, match="differ in length"):
         ForwardHeading(MAX_DT)(np.full(5, 0.01), np.ones((5, 3)), np.ones((4, 3)))
+
+
+def test_a_forward_axis_circling_near_the_vertical_does_not_spin_the_heading():
+    """The forward axis 10° from the vertical (a phone sideways in a pocket, a wrong
+    mounting) and swinging through it: its projection flips round the up vector at every
+    swing, which a per-sample angle would count as turns (about 100° in 30 s when only a
+    6° cone round the vertical fell back). The projected rate carries the heading
+    there instead, so it stays within the swing's own few degrees."""
+    t = np.arange(0.0, 30.0, 1.0 / RATE)
+    phase = 2.0 * math.pi * 0.9 * t
+    swing = Rotation.from_euler("YX", np.column_stack(
+        (np.radians(12.0) * np.sin(phase), np.radians(6.0) * np.sin(phase))))  # no coning
+    nearly_up = Rotation.from_euler("Y", -80.0, degrees=True)  # body x 10° from the vertical
+    attitude = swing * nearly_up
+    _, heading = run(attitude)
+    assert np.abs(np.degrees(heading)).max() < 20.0

@@ -107,7 +107,7 @@ def test_gyro_aided_gravity_follows_a_swinging_thigh():
     assert worst_deg(low_pass) > 10.0
 
 
-def test_gyro_mode_changes_only_the_compass_tilt():
+def test_gyro_mode_leaves_the_vertical_signal_and_the_projected_yaw_rate():
     """Mode 'gyro' levels the magnetometer with the gyro-aided estimate; the vertical
     signal and the projected yaw rate (gyro.yaw 'gravity') keep the plain low-pass,
     exactly as mode 'continuous'."""
@@ -164,3 +164,4 @@ def test_the_bias_estimate_is_not_leant_by_accelerations_correlated_within_a_str
     mean_up = unit_up(estimate[t > 200.0].mean(axis=0, keepdims=True))[0]
     assert np.degrees(np.arccos(mean_up[2])) < 0.1  # the normalised form: about 1.8°
     assert learning.bias[1] == pytest.approx(bias[1], abs=np.radians(0.02))
+

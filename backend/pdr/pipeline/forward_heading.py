@@ -13,12 +13,18 @@ So this stage carries a horizontal reference direction, fixed in the world, in t
 frame: the gyro turns it, the up vector of the tilt estimate keeps it horizontal. The
 heading is the angle from the reference to the forward axis's horizontal projection,
 unwrapped; it turns the same way as the integral of the projected rate. While the forward
-axis points within ``DEGENERATE_SIN`` of the vertical its projection says nothing, and the
-projected rate carries the heading instead. (Weighting in the right axis by how horizontal
+axis points within 30° of the vertical (``DEGENERATE_SIN``) its projection swings round
+with every tilt, and the projected rate carries the heading instead. (Weighting in the right axis by how horizontal
 it is made the shared pocket walks worse: a phone's long axis along the thigh keeps a
 fifth of the weight at every swing, and its projection swings by tens of degrees.) After
-a gap in the samples the reference is kept (no rate over the gap), as the rate integral
-keeps its value.
+a gap in the samples the reference is kept (no rate over the gap) and the heading goes
+on from its value; a tilt that changed during the gap (the up vector restarts from the
+accelerometer) turns the forward axis's projection, and that turn stays in the heading.
+
+The heading is only as good as the up vector: a tilt error of δ moves the projection of
+a forward axis pitched by θ by up to about δ·tan θ. It is meant for ``tilt.mode = gyro``,
+whose estimate follows the swing; with the low-pass estimates (``continuous``) the shared
+pocket walks did better with ``gyro.yaw = gravity``.
 """
 
 from __future__ import annotations
@@ -31,8 +37,9 @@ from ..errors import PipelineError
 from ..samples import FloatArray
 from .compiled import compile_loop
 
-#: Below this horizontal share of the forward axis its heading is undefined (sin 6°).
-DEGENERATE_SIN = 0.1
+#: Below this horizontal share of the forward axis (cos 60°: the axis within 30° of the
+#: vertical) its projection swings round with every tilt: the projected rate turns instead.
+DEGENERATE_SIN = 0.5
 
 class ForwardHeading:
     """Running heading (rad) of the body's x axis, resumable across chunks."""
@@ -67,8 +74,9 @@ def forward_heading_recurrence(state: FloatArray, rates: FloatArray, up: FloatAr
     The reference ``r`` turns as gravity does in :mod:`.gravity` (Rodrigues, the world seen
     from the body), then loses its part along ``u``: ``r ← (r − (r·u) u) / ‖·‖``. With
     ``e = u × r``, the forward axis's angle is ``atan2(x·e, x·r) = atan2(e_x, r_x)``; its
-    change from the sample before, wrapped to ±π, is added to the heading. Where ``x`` is
-    within ``DEGENERATE_SIN`` of ``u`` the change is ``(ω · u) Δt`` instead.
+    change from the sample before, wrapped to ±π, is added to the heading. Where the
+    horizontal share of ``x`` is under ``DEGENERATE_SIN``, or the reference had to be
+    chosen again, the change is ``(ω · u) Δt`` instead.
     """
     rx, ry, rz = state[0], state[1], state[2]
     heading, previous, started = state[3], state[4], state[5]
@@ -93,14 +101,15 @@ def forward_heading_recurrence(state: FloatArray, rates: FloatArray, up: FloatAr
         dot = rx * ux + ry * uy + rz * uz
         rx, ry, rz = rx - dot * ux, ry - dot * uy, rz - dot * uz
         norm = np.sqrt(rx * rx + ry * ry + rz * rz)
-        if norm < 1e-9:  # the reference turned vertical: start again from the up vector
+        reseeded = norm < 1e-9
+        if reseeded:  # the reference turned vertical: start again from the up vector
             rx, ry, rz = _first_reference(ux, uy, uz)
         else:
             rx, ry, rz = rx / norm, ry / norm, rz / norm
         angle = np.arctan2(uy * rz - uz * ry, rx)  # (u × r)_x, r_x
         if started == 0.0:
             started = 1.0
-        elif 1.0 - ux * ux > DEGENERATE_SIN * DEGENERATE_SIN:  # |x − (x·u) u|²
+        elif not reseeded and 1.0 - ux * ux > DEGENERATE_SIN * DEGENERATE_SIN:  # |x_h|²
             heading += _wrapped(angle - previous)
         elif dt[k] <= max_dt:
             heading += (rates[k, 0] * ux + rates[k, 1] * uy + rates[k, 2] * uz) * dt[k]

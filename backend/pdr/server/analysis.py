@@ -128,7 +128,7 @@ def truth_of(path: Path) -> GroundTruth | None:
 
 
 #: Raise when the analysis's output changes without a settings change (4: the hindsight track).
-ANALYSIS_REVISION = 5
+ANALYSIS_REVISION = 6
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 
 
