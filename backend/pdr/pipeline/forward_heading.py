@@ -14,12 +14,13 @@ frame: the gyro turns it, the up vector of the tilt estimate keeps it horizontal
 heading is the angle from the reference to the forward axis's horizontal projection,
 unwrapped; it turns the same way as the integral of the projected rate. While the forward
 axis points within 30° of the vertical (``DEGENERATE_SIN``) its projection swings round
-with every tilt, and the projected rate carries the heading instead. (Weighting in the right axis by how horizontal
-it is made the shared pocket walks worse: a phone's long axis along the thigh keeps a
-fifth of the weight at every swing, and its projection swings by tens of degrees.) After
-a gap in the samples the reference is kept (no rate over the gap) and the heading goes
-on from its value; a tilt that changed during the gap (the up vector restarts from the
-accelerometer) turns the forward axis's projection, and that turn stays in the heading.
+with every tilt, and the projected rate carries the heading instead. (Weighting in the
+right axis by how horizontal it is made the shared pocket walks worse: a phone's long axis
+along the thigh keeps a fifth of the weight at every swing, and its projection swings by
+tens of degrees.) After a gap in the samples the reference is kept (no rate over the gap)
+and the heading goes on from its value; a tilt that changed during the gap (the up vector
+restarts from the accelerometer) turns the forward axis's projection, and that turn stays
+in the heading.
 
 The heading is only as good as the up vector: a tilt error of δ moves the projection of
 a forward axis pitched by θ by up to about δ·tan θ. It is meant for ``tilt.mode = gyro``,

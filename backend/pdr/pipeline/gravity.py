@@ -7,21 +7,20 @@ pointing up. Estimators, chosen by ``tilt.mode``:
   seconds, held fixed afterwards (a running mean until then, so it is causal).
 - ``continuous``: a first-order low-pass of the acceleration with ``gravity_tau_s``,
   which follows a phone that changes its tilt during the walk.
-- ``gyro`` (beyond the thesis), :class:`GyroAidedGravity`, for the tilt compensation
-  and the forward axis's heading (:mod:`.forward_heading`): a complementary filter. The 3-axis gyro carries the estimate through fast
-  rotations (a thigh swings ±15° at every stride) and the accelerometer corrects it
-  slowly: ``g_k = (1 − α) ΔR_kᵀ g_{k−1} + α a_k``, with ``ΔR_k`` the rotation the gyro
-  measured over the sample interval and ``α`` the running mean's factor for
-  ``gyro_tau_s``. A gyro bias ``b`` tilts the estimate by about ``b · τ``. The vertical
-  signal and the projected yaw rate (``gyro.yaw = gravity``) keep the ``continuous``
-  estimate: on the shared recordings the gyro-aided one helped the compass but not
-  those two. After a gap in the samples (more
-  than ``MAX_GAP_S`` or five sample intervals) the estimate restarts from the
-  accelerometer: one rate integrated over the whole gap would turn it anywhere. The
-  recurrence is a loop over samples, compiled by numba (:mod:`.compiled`). It starts from
-  the first sample as it is: starting from the mean of the first second instead was
-  principled, but took the competition walks from 2.64 to 2.80 m (their first compass
-  headings moved by enough to turn two walks by a metre).
+- ``gyro`` (beyond the thesis), :class:`GyroAidedGravity`, for the tilt compensation and
+  the forward axis's heading (:mod:`.forward_heading`): a complementary filter. The 3-axis
+  gyro carries the estimate through fast rotations (a thigh swings ±15° at every stride)
+  and the accelerometer corrects it slowly: ``g_k = (1 − α) ΔR_kᵀ g_{k−1} + α a_k``, with
+  ``ΔR_k`` the rotation the gyro measured over the sample interval and ``α`` the running
+  mean's factor for ``gyro_tau_s``. A gyro bias ``b`` tilts the estimate by about
+  ``b · τ``. The vertical signal and the projected yaw rate (``gyro.yaw = gravity``) keep the
+  ``continuous`` estimate: on the shared recordings the gyro-aided one helped the compass
+  but not those two. After a gap in the samples (more than ``MAX_GAP_S`` or five sample
+  intervals) the estimate restarts from the accelerometer: one rate integrated over the
+  whole gap would turn it anywhere. The recurrence is a loop over samples, compiled by
+  numba (:mod:`.compiled`). It starts from the first sample as it is: starting from the
+  mean of the first second instead was principled, but took the competition walks from 2.64
+  to 2.80 m (their first compass headings moved by enough to turn two walks by a metre).
 """
 
 from __future__ import annotations
