@@ -30,6 +30,20 @@ def compile_loop(function: F) -> F:
     return cast(F, compiled)
 
 
+def run_loop(loop: Callable[..., None], *args: object) -> None:
+    """Call a compiled loop; when numba compiled it but could not save its cache (an
+    ``OSError`` from the first call), the call is made again, and runs."""
+    try:
+        loop(*args)
+    except OSError:
+        loop(*args)
+
+
+def as_floats(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The arrays as contiguous float64, as the compiled loops take them."""
+    return tuple(np.ascontiguousarray(a, dtype=float) for a in arrays)
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every loop now, so that the first live chunk does
     not wait for them."""

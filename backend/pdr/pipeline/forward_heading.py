@@ -36,7 +36,7 @@ import numpy as np
 
 from ..errors import PipelineError
 from ..samples import FloatArray
-from .compiled import compile_loop
+from .compiled import as_floats, compile_loop, run_loop
 
 #: Below this horizontal share of the forward axis (cos 60°: the axis within 30° of the
 #: vertical) its projection swings round with every tilt: the projected rate turns instead.
@@ -58,13 +58,8 @@ class ForwardHeading:
             raise PipelineError("forward heading: intervals, rates and up vectors differ "
                                 "in length")  # the compiled loop does not check bounds
         out = np.empty(len(dt))
-        args = (self._state, np.ascontiguousarray(rates, dtype=float),
-                np.ascontiguousarray(up, dtype=float), np.ascontiguousarray(dt, dtype=float),
-                self._max_dt, out)
-        try:
-            _compiled_recurrence(*args)
-        except OSError:  # numba compiled it but could not save its cache; it runs now
-            _compiled_recurrence(*args)
+        run_loop(_compiled_recurrence, self._state, *as_floats(rates, up, dt), self._max_dt,
+                 out)
         return out
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import PipelineError
 from ..samples import FloatArray
 from ..settings import Tilt
-from .compiled import compile_loop
+from .compiled import as_floats, compile_loop, run_loop
 from .filters import first_order_low_pass, smoothing_factor
 
 
@@ -114,14 +114,8 @@ class GyroAidedGravity:
         if not self._started:
             self._state[:3], self._started = acc[0], True
         out = np.empty((len(dt), 3))
-        args = (self._state, np.ascontiguousarray(acc, dtype=float),
-                np.ascontiguousarray(rates, dtype=float), np.ascontiguousarray(dt, dtype=float),
-                self._alpha, self._bias_gain,
-                self._max_dt, out)
-        try:
-            _compiled_recurrence(*args)
-        except OSError:  # numba compiled it but could not save its cache; it runs now
-            _compiled_recurrence(*args)
+        run_loop(_compiled_recurrence, self._state, *as_floats(acc, rates, dt), self._alpha,
+                 self._bias_gain, self._max_dt, out)
         return out
 
     @property
