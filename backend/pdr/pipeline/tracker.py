@@ -171,10 +171,11 @@ class _SampleStage:
         out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
         tilt = self._tilt(gravity, acc_b, gyro_b, dt) \
             if mag is not None or self._forward is not None else gravity
+        tilt_up = unit_up(tilt) if tilt is not gravity else up
         if mag is not None:
             mag_b = to_body(compass.calibrate(mag, self._s.compass), self._mounting)
             levelled = (level_caruso(mag_b, tilt) if self._s.tilt.method == "caruso"
-                        else level_projection(mag_b, unit_up(tilt)))
+                        else level_projection(mag_b, tilt_up))
             heading = compass.heading(levelled)
             out["compass_sin"], out["compass_cos"] = np.sin(heading), np.cos(heading)
             if self._s.continuity.method == "thesis":
@@ -182,7 +183,7 @@ class _SampleStage:
             out["field"] = np.sqrt(np.einsum("ij,ij->i", mag_b, mag_b))
         if gyro_b is not None and dt is not None:
             if self._forward is not None:
-                out["gyro"] = self._forward(dt, gyro_b, unit_up(tilt))
+                out["gyro"] = self._forward(dt, gyro_b, tilt_up)
             else:
                 yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
                     np.einsum("ij,ij->i", gyro_b, up)
