@@ -27,12 +27,13 @@ import re
 from collections.abc import Sequence
 from itertools import pairwise
 from pathlib import Path
-from typing import Annotated, Final, Literal
+from typing import Annotated, Any, Final, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import PdrError
+from .pipeline.map_matching import crosses
 from .samples import FloatArray
 
 #: The value of the ``format`` key of every map file.
@@ -251,26 +252,13 @@ def point_in_polygon(polygon: Sequence[Point], x: float, y: float) -> bool:
     return inside
 
 
-def _segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool:
-    """Whether segment ab properly crosses segment cd (touching does not count)."""
-    def side(p: Point, q: Point, r: Point) -> float:
-        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-
-    d1, d2 = side(c, d, a), side(c, d, b)
-    d3, d4 = side(a, b, c), side(a, b, d)
-    return d1 * d2 < 0 and d3 * d4 < 0
-
-
 def wall_crossings(map_: Map, points: Sequence[Point]) -> list[tuple[int, int]]:
-    """(segment index, wall index) of every place the polyline crosses a wall."""
-    found = []
-    for i, (a, b) in enumerate(pairwise(points)):
-        for j, wall in enumerate(map_.walls):
-            for c, d in pairwise(wall.points):
-                if _segments_cross(a, b, c, d):
-                    found.append((i, j))
-                    break
-    return found
+    """(segment index, wall index) of every place the polyline properly crosses a wall."""
+    xy = np.asarray(points, dtype=float).reshape(-1, 2)
+    moves = (xy[:-1, 0], xy[:-1, 1], xy[1:, 0], xy[1:, 1])
+    found = [(int(i), j) for j, wall in enumerate(map_.walls)
+             for i in np.flatnonzero(crosses(*moves, _segments((wall,))))]
+    return sorted(found)
 
 
 def _describe(error: ValidationError) -> str:
@@ -316,22 +304,29 @@ def image_path(json_path: str | Path, map_: Map) -> Path:
     return Path(json_path).parent / map_.image
 
 
-_PAIR = re.compile(r"\[\s*(-?[0-9.eE+-]+),\s*(-?[0-9.eE+-]+)\s*\]")
-_POINTS = re.compile(r"\[\s*((?:\[[^\[\]]*\],\s*)*\[[^\[\]]*\])\s*\]")
+_NUMBERS = re.compile(r"\[\s*(-?[0-9.eE+-]+(?:,\s*-?[0-9.eE+-]+)*)\s*\]")
+_ROWS = re.compile(r"\[\s*((?:\[[^\[\]]*\],\s*)*\[[^\[\]]*\])\s*\]")
+
+
+def compact_json(data: Any) -> str:
+    """Indented JSON with every vector and matrix on one line."""
+    text = json.dumps(data, indent=1, ensure_ascii=False)
+    text = _NUMBERS.sub(lambda m: "[" + re.sub(r",\s+", ", ", m.group(1)) + "]", text)
+    return _ROWS.sub(lambda m: "[" + re.sub(r"\],\s+", "], ", m.group(1)) + "]", text)
 
 
 def to_json(map_: Map) -> str:
     """The map as indented JSON text (what :func:`load_map` reads), a polyline per line."""
-    text = json.dumps(map_.model_dump(mode="json"), indent=1, ensure_ascii=False)
-    text = _PAIR.sub(r"[\1, \2]", text)
-    text = _POINTS.sub(lambda m: "[" + re.sub(r",\s+", ", ", m.group(1)) + "]", text)
-    return text + "\n"
+    return compact_json(map_.model_dump(mode="json")) + "\n"
 
 
 def wall_segments(map_: Map) -> FloatArray:
     """Every wall as straight segments, rows ``x0, y0, x1, y1`` in metres (for map matching)."""
-    rows = [(a[0], a[1], b[0], b[1]) for wall in map_.walls
-            for a, b in pairwise(wall.points)]
+    return _segments(map_.walls)
+
+
+def _segments(walls: Sequence[Wall]) -> FloatArray:
+    rows = [(a[0], a[1], b[0], b[1]) for wall in walls for a, b in pairwise(wall.points)]
     segments: FloatArray = np.array(rows, dtype=float).reshape(-1, 4)
     return segments
 

@@ -13,7 +13,6 @@ export class Context {
   profiles: ProfileRow[] = [];
   recordingId: string | null = null;
   mapId: string | null = null;
-  schema: unknown = null;
   /** Start position (m) and initial heading (deg) the operator gave, or null: the
    * recording's own (its first waypoint, else the origin; the compass). */
   start: [number, number] | null = null;

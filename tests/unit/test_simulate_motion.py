@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from pdr.maps import polyline_length as route_length
 from pdr.maps import wall_crossings
 from pdr.simulate.campus import campus_map
 from pdr.simulate.gait import gait_signals
@@ -19,7 +20,7 @@ from pdr.simulate.kinematics import (
 from pdr.simulate.noise import ou_process, smooth_process, stream
 from pdr.simulate.person import PERSONS, PersonError, load_person, weinberg_k
 from pdr.simulate.placement import PLACEMENTS, device_rotation, mounting_name
-from pdr.simulate.route import RouteError, route_length, trace_path
+from pdr.simulate.route import RouteError, trace_path
 from pdr.simulate.schedule import START_PACES, plan_steps
 
 MAN, WOMAN = PERSONS["man"], PERSONS["woman"]

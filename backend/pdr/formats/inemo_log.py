@@ -103,10 +103,9 @@ def read(path: Path) -> Recording:
     layout = _layout(lines, source)
     rows, row_lines, notes = _rows(lines, layout, cut=not text.endswith("\n"), source=source)
     mapping = _map(layout, len(rows[0]), source)
-    values = parse_rows(rows, np.array(row_lines, dtype=np.int64), ncols=len(rows[0]),
-                        path=source)
-    return _recording(values, np.array(row_lines, dtype=np.int64), mapping, layout,
-                      notes, path)
+    line_numbers = np.array(row_lines, dtype=np.int64)
+    values = parse_rows(rows, line_numbers, ncols=len(rows[0]), path=source)
+    return _recording(values, line_numbers, mapping, layout, notes, path)
 
 
 def sniff(probe: Probe) -> bool:
@@ -196,8 +195,7 @@ def _layout(lines: list[tuple[int, str]], source: str) -> _Layout:
         if found is None:
             continue
         sep, comma = found
-        ncols = len(_split(line, _Layout(sep, comma, None, 0)))
-        return _header(lines[:index], sep, comma, ncols, index)
+        return _header(lines[:index], sep, comma, len(_fields(line, sep)), index)
     raise FormatError("no numeric rows found (expected rows like '0,12,-3,1002,...': "
                       "time in ms, acceleration in mg, ...)", path=source)
 
@@ -205,10 +203,9 @@ def _layout(lines: list[tuple[int, str]], source: str) -> _Layout:
 def _header(before: list[tuple[int, str]], sep: str | None, comma: bool, ncols: int,
             start: int) -> _Layout:
     """The last line before the data with ``ncols`` fields is the header."""
-    probe = _Layout(sep, False, None, start)
     header = None
     for no, line in reversed(before):
-        if not _is_comment(line) and len(_split(line, probe)) == ncols:
+        if not _is_comment(line) and len(_fields(line, sep)) == ncols:
             header = (no, line)
             break
     skipped = tuple(no for no, _ in before if header is None or no != header[0])
@@ -226,8 +223,10 @@ def _rows(lines: list[tuple[int, str]], layout: _Layout, *, cut: bool,
     header = layout.header[1].strip() if layout.header else None
     data = lines[layout.data_start:]
     for position, (no, line) in enumerate(data):
-        if _is_comment(line) or (header is not None and line.strip() == header):
-            repeated += not _is_comment(line)
+        if _is_comment(line):
+            continue
+        if header is not None and line.strip() == header:
+            repeated += 1
             continue
         fields = _split(line, layout)
         ncols = ncols or len(fields)

@@ -15,10 +15,9 @@ frames. Reset board ACKs and returns to the disconnected state.
 Data: frame ``k`` (from 0) is the recording at ``t0 + k / rate`` (the last sample at or
 before that time), quantised to board units (calibrated: mg, dps, mGauss, 0.1 mbar,
 0.1 °C; raw: the sensitivities of :mod:`.units`); the magnetometer is held between its
-30 Hz updates and pressure between its 12.5 Hz updates (formats §1: sensor defaults).
-Pressure and temperature, which a Recording does not hold, are constant (1013.25 hPa,
-25 °C). At the end of the recording the board stops sending, or with ``loop`` starts over
-(the counter goes on).
+30 Hz updates (formats §1: sensor defaults). Pressure and temperature, which a Recording
+does not hold, are constant (1013.25 hPa, 25 °C). At the end of the recording the board
+stops sending, or with ``loop`` starts over (the counter goes on).
 """
 
 from __future__ import annotations
@@ -38,9 +37,11 @@ from .units import PRESSURE_DECI_MBAR, TEMPERATURE_DECI_C, scales
 
 IntArray = NDArray[np.int64]
 MAG_RATE_HZ = 30.0
-PRESSURE_RATE_HZ = 12.5
 PRESSURE_PA = 101325.0
 TEMPERATURE_C = 25.0
+#: The constant pressure and temperature in board units.
+_PRESSURE_COUNTS = round(float(PRESSURE_DECI_MBAR.from_si(PRESSURE_PA)))
+_TEMPERATURE_COUNTS = round(float(TEMPERATURE_DECI_C.from_si(TEMPERATURE_C)))
 #: At most this many seconds of frames are sent at once after a stall.
 MAX_BURST_S = 10.0
 
@@ -242,9 +243,9 @@ class EmulatedBoard:
                                          self._data.index_at(math.floor(seconds * hold_hz)
                                                              / hold_hz))
         if Sensor.PRESSURE in mode.sensors:
-            out["pressure"] = round(float(PRESSURE_DECI_MBAR.from_si(PRESSURE_PA)))
+            out["pressure"] = _PRESSURE_COUNTS
         if Sensor.TEMPERATURE in mode.sensors:
-            out["temperature"] = round(float(TEMPERATURE_DECI_C.from_si(TEMPERATURE_C)))
+            out["temperature"] = _TEMPERATURE_COUNTS
         if mode.ahrs:
             out["ahrs"] = self._ahrs(i)
         return SensorSample(**out)  # type: ignore[arg-type]

@@ -31,12 +31,10 @@ from ..samples import Recording
 from . import protocol as p
 from .board import EmulatedBoard
 from .errors import EmulatorError
-from .parser import FrameParser
+from .parser import IDLE_S, FrameParser
 
 MAX_BACKLOG = 16 * 1024
 TICK_S = 0.005
-#: A line quiet for this long has nothing in transit (see FrameParser.drain).
-IDLE_S = 0.05
 
 
 class Emulator:
@@ -168,9 +166,7 @@ class Emulator:
     def _read_commands(self) -> None:
         try:
             data = os.read(self._master, 4096)
-        except (BlockingIOError, InterruptedError):
-            return
-        except OSError:  # EIO: nobody on the other end
+        except OSError:  # nothing to read, interrupted, or EIO: nobody on the other end
             return
         self._last_read = self._clock()
         self._answer(self._parser.feed(data))
@@ -195,9 +191,7 @@ class Emulator:
             return
         try:
             written = os.write(self._master, self._out)
-        except (BlockingIOError, InterruptedError):
-            return
-        except OSError:
+        except OSError:  # the pty is full, interrupted, or gone
             return
         del self._out[:written]
 

@@ -52,6 +52,8 @@ _CONTROLS: dict[Role, frozenset[int]] = {
     "host": frozenset((_DATA, _TRACE, _ACK, _NACK)),
     "device": frozenset((_COMMAND,)),
 }
+#: A line quiet for this long has nothing in transit (see :meth:`FrameParser.drain`).
+IDLE_S = 0.05
 
 
 @dataclass
@@ -146,11 +148,12 @@ class FrameParser:
                 end = pos + length + 2
                 if end > n:
                     break
-                if end == n or buf[end] in controls or not self._truncated(buf, pos, end):
+                if end == n or buf[end] in controls or \
+                        (inner := self._inner_start(buf, pos, end)) is None:
                     frames.append(self._data(bytes(buf[pos + 3:end])))
                     pos = end
                     continue
-                pos = self._skip_to_inner(buf, pos, end)
+                pos = self._skip_truncated(pos, inner)
                 continue
             if not self._plausible(control, length, buf[pos + 2]):
                 pos += 1
@@ -159,8 +162,9 @@ class FrameParser:
             end = pos + length + 2
             if end > n:
                 break
-            if end < n and buf[end] not in controls and self._truncated(buf, pos, end):
-                pos = self._skip_to_inner(buf, pos, end)
+            if end < n and buf[end] not in controls and \
+                    (inner := self._inner_start(buf, pos, end)) is not None:
+                pos = self._skip_truncated(pos, inner)
                 continue
             frames.append(self._frame(control, buf[pos + 2], bytes(buf[pos + 3:end])))
             pos = end
@@ -206,13 +210,8 @@ class FrameParser:
                 return inner
         return None
 
-    def _truncated(self, buf: bytearray, pos: int, end: int) -> bool:
-        """Whether the candidate ``pos:end`` is better read as a truncated frame."""
-        return self._inner_start(buf, pos, end) is not None
-
-    def _skip_to_inner(self, buf: bytearray, pos: int, end: int) -> int:
-        inner = self._inner_start(buf, pos, end)
-        assert inner is not None
+    def _skip_truncated(self, pos: int, inner: int) -> int:
+        """The candidate at ``pos`` is a truncated frame: discard it up to ``inner``."""
         self.stats.discarded_bytes += inner - pos
         self.stats.truncated_frames += 1
         return inner

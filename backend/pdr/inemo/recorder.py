@@ -36,11 +36,8 @@ from .output_mode import OutputMode, Sensor
 
 #: Roles in the order columns are written (formats §2).
 ROLE_ORDER = ("time", "acc", "gyro", "mag", "pressure", "temperature")
-#: SI -> written unit, per role.
-WRITE_SCALES: dict[str, units.Scale] = {
-    "acc": units.ACC_MG, "gyro": units.GYRO_DPS, "mag": units.MAG_MGAUSS,
-    "pressure": units.PRESSURE_DECI_MBAR, "temperature": units.TEMPERATURE_DECI_C,
-}
+#: SI -> written unit, per role: the calibrated board units.
+WRITE_SCALES: dict[str, units.Scale] = units.CALIBRATED_SCALES
 #: Batch channel names of pressure and temperature (SI), see :class:`SampleBatch`.
 CHANNELS = {"pressure": "pressure_pa", "temperature": "temperature_c"}
 TIME_FORMAT, VALUE_FORMAT = "%.15g", "%.12g"

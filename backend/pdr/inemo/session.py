@@ -38,15 +38,13 @@ from . import protocol as p
 from .data import DataLayout, layout_of
 from .errors import DeviceError, DeviceTimeout, NackError, PortLost, ProtocolError
 from .output_mode import OutputMode, Sensor
-from .parser import FrameParser, ParserStats
+from .parser import IDLE_S, FrameParser, ParserStats
 from .recorder import InemoLogWriter
 from .timestamps import FrameClock
 from .units import scales
 
 State = Literal["closed", "idle", "acquiring", "reconnecting"]
 READ_SIZE = 4096
-#: A line quiet for this long has nothing in transit (see FrameParser.drain).
-IDLE_S = 0.05
 T = TypeVar("T")
 
 
@@ -147,10 +145,7 @@ class DeviceSession:
         with self._lock:
             self._require("idle")
             _require_acc(mode)
-            self._request(p.set_output_mode(mode))
-            answer = self._request(p.get_output_mode())
-            self.mode = _checked_mode(answer.payload, mode)
-            self._parser.set_layout(layout_of(self.mode))
+            self._apply_mode(mode)
             return self.mode
 
     def start(self) -> None:
@@ -232,8 +227,12 @@ class DeviceSession:
             hardware=self._optional(p.get_hardware_version(), p.decode_string),
             mcu_id=self._optional(p.get_mcu_id(), p.decode_mcu_id),
             libraries=self._optional(p.get_libraries(), p.decode_libraries))
-        self._request(p.set_output_mode(self.mode))
-        self.mode = _checked_mode(self._request(p.get_output_mode()).payload, self.mode)
+        self._apply_mode(self.mode)
+
+    def _apply_mode(self, mode: OutputMode) -> None:
+        """Set ``mode``, read back what the board uses, and expect its data layout."""
+        self._request(p.set_output_mode(mode))
+        self.mode = _checked_mode(self._request(p.get_output_mode()).payload, mode)
         self._parser.set_layout(layout_of(self.mode))
 
     def _optional(self, frame: p.Frame, decode: Callable[[bytes], T]) -> T | None:

@@ -80,7 +80,6 @@ GYRO_DPS = Scale("angular rate", "dps", "rad/s", (DEGREE, DEGREE, DEGREE))
 MAG_MGAUSS = Scale("magnetic field", "mGauss", "µT", (MGAUSS, MGAUSS, MGAUSS))
 PRESSURE_DECI_MBAR = Scale("pressure", "0.1 mbar", "Pa", (DECI_MBAR,))
 TEMPERATURE_DECI_C = Scale("temperature", "0.1 °C", "°C", (DECI_CELSIUS,))
-AHRS_ANGLE_DEG = Scale("angle", "degree", "rad", (DEGREE, DEGREE, DEGREE))
 
 #: Calibrated mode (formats §1), by sensor name.
 CALIBRATED_SCALES: dict[str, Scale] = {
@@ -125,8 +124,3 @@ def unit_key(text: str) -> str:
     key = text.strip().lower().replace("²", "2").replace("°", "")
     key = key.replace(" ", "").replace("/", "")
     return _UNIT_ALIASES.get(key, key)
-
-
-def si_units() -> dict[str, str]:
-    """The SI unit of each sensor, for metadata."""
-    return {name: scale.si_unit for name, scale in CALIBRATED_SCALES.items()}

@@ -89,6 +89,12 @@ def unit_up(gravity: FloatArray) -> FloatArray:
 MAX_GAP_S = 0.25
 
 
+def gap_limit_s(rate_hz: float) -> float:
+    """The longest interval (s) a per-sample recurrence integrates a rate over: longer is a
+    gap, after which it starts again (``MAX_GAP_S``, or five sample intervals)."""
+    return max(MAX_GAP_S, 5.0 / rate_hz)
+
+
 class GyroAidedGravity:
     """Gravity carried by the 3-axis gyro, corrected by the accelerometer (mode ``gyro``),
     with, when ``bias_tau_s > 0``, the gyro's bias about the horizontal axes estimated on
@@ -98,7 +104,7 @@ class GyroAidedGravity:
 
     def __init__(self, tau_s: float, bias_tau_s: float, rate_hz: float) -> None:
         self._alpha = smoothing_factor(tau_s, rate_hz)
-        self._max_dt = max(MAX_GAP_S, 5.0 / rate_hz)
+        self._max_dt = gap_limit_s(rate_hz)
         self._bias_gain = 0.0 if bias_tau_s <= 0 else 1.0 / (bias_tau_s * bias_tau_s)
         self._state = np.zeros(6)  # gravity (m/s²), then the bias (rad/s)
         self._started = False

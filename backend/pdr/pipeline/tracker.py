@@ -20,7 +20,7 @@ from . import compass, continuity, disturbance, step_length, tracking
 from .buffer import SampleBuffer
 from .filters import Integrator
 from .forward_heading import ForwardHeading
-from .gravity import MAX_GAP_S, GravityEstimate, GyroAidedGravity, unit_up
+from .gravity import GravityEstimate, GyroAidedGravity, gap_limit_s, unit_up
 from .kalman import HeadingFilter
 from .map_matching import MapMatcher
 from .mounting import rates_to_body, to_body
@@ -157,7 +157,7 @@ class _SampleStage:
             if settings.tilt.mode == "gyro" else None
         self._vertical = VerticalSignal(settings.smoothing, rate_hz)
         self._yaw_integral = Integrator()
-        self._forward = ForwardHeading(max(MAX_GAP_S, 5.0 / rate_hz)) \
+        self._forward = ForwardHeading(gap_limit_s(rate_hz)) \
             if settings.gyro.yaw == "forward" else None
         self._last_t: float | None = None
 

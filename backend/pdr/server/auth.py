@@ -37,6 +37,5 @@ def require_operator(request: Request, credentials: Annotated[
                        headers={"WWW-Authenticate": "Bearer"})
 
 
-#: Add ``_: Operator`` to a route's parameters (or ``dependencies=[OPERATOR]``).
+#: Add ``_: Operator`` to a route's parameters.
 Operator = Annotated[None, Depends(require_operator)]
-OPERATOR = Depends(require_operator)

@@ -145,9 +145,10 @@ class Handset:
         except PdrError as exc:
             return [self._problem("pipeline_error", str(exc), t=batch.t_end)]
         self._account(events, received_at)
+        # the heading goes out in the position messages, not as heading messages
         out = [Envelope.of(m) for m in track_messages(
-            events, run=facts.run, handset=self.name, received_at=received_at)
-            if m.type != "heading"]  # the heading goes out in the position messages
+            [e for e in events if not isinstance(e, HeadingSeries)], run=facts.run,
+            handset=self.name, received_at=received_at)]
         position = self._position(received_at)
         if position is not None:
             out.append(position)

@@ -252,17 +252,17 @@ class LiveManager:
     def names(self) -> list[str]:
         return sorted(self._watched)
 
-    def facts(self, name: str) -> HandsetFacts:
+    def _watch_of(self, name: str) -> _Watch:
         watch = self._watched.get(name)
         if watch is None:
             raise ApiError(404, f"no handset named {name!r}")
-        return watch.facts
+        return watch
+
+    def facts(self, name: str) -> HandsetFacts:
+        return self._watch_of(name).facts
 
     def state(self, name: str) -> HandsetState:
-        watch = self._watched.get(name)
-        if watch is None:
-            raise ApiError(404, f"no handset named {name!r}")
-        return _state(watch)
+        return _state(self._watch_of(name))
 
     # --- commands ---------------------------------------------------------------------------
 
@@ -298,9 +298,7 @@ class LiveManager:
 
     async def disconnect(self, name: str) -> tuple[HandsetState, HandsetFacts]:
         """Stop the handset and close its session; it leaves the live stream."""
-        watch = self._watched.get(name)
-        if watch is None:
-            raise ApiError(404, f"no handset named {name!r}")
+        watch = self._watch_of(name)
         with contextlib.suppress(WorkerError):  # gone meanwhile: close what is left
             watch.facts = HandsetFacts(**await self._link(name).request("disconnect", name))
         self._forget(name)

@@ -37,7 +37,7 @@ from ..inemo.output_mode import OutputMode
 from ..pipeline.compiled import warm_up
 from ..settings import Settings
 from ..sources.live import LiveSource
-from .handset import Handset, HandsetSetup
+from .handset import Handset, HandsetFacts, HandsetSetup
 from .hub import Envelope
 
 #: How often the worker reports every handset's facts (s).
@@ -134,7 +134,7 @@ class Worker:
             return
         with self._lock:
             self.handsets[name] = handset
-        self._reply(req, None, dataclasses.asdict(handset.facts))
+        self._reply(req, None, _wire(handset.facts))
 
     def _disconnect(self, req: int, name: str) -> None:
         with self._lock:
@@ -148,7 +148,7 @@ class Worker:
             if pending is not None:
                 pending.result()
             handset.close()
-            self._reply(req, None, dataclasses.asdict(handset.facts))
+            self._reply(req, None, _wire(handset.facts))
 
         self._pool.submit(close)
 
@@ -186,7 +186,7 @@ class Worker:
         now = time.monotonic()
         if now - self._last_facts >= FACTS_S:
             self._last_facts = now
-            self.send(("facts", [dataclasses.asdict(h.facts) for _, h in handsets]))
+            self.send(("facts", [_wire(h.facts) for _, h in handsets]))
 
     def _publish(self, envelopes: list[Envelope]) -> None:
         self.send(("publish", [(e.text, e.key, e.droppable) for e in envelopes]))
@@ -213,9 +213,16 @@ class Worker:
 
         def close() -> None:
             handset.close()
-            self.send(("gone", name, dataclasses.asdict(handset.facts)))
+            self.send(("gone", name, _wire(handset.facts)))
 
         self._pool.submit(close)
+
+
+def _wire(facts: HandsetFacts) -> dict[str, Any]:
+    """The facts as the pipe carries them: a shallow copy, which ``send`` pickles at once
+    (``dataclasses.asdict`` deep-copies the settings tree: 0.2 ms a handset, five times a
+    second)."""
+    return dict(vars(facts))
 
 
 def _setup(name: str, data: dict[str, Any], options: WorkerOptions) -> HandsetSetup:

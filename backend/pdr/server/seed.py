@@ -23,7 +23,8 @@ from pathlib import Path
 from .. import maps
 from ..errors import FormatError
 from ..formats import detect_format
-from ..simulate.truth import TruthError, load_truth, truth_path
+from ..simulate.truth import truth_path
+from .analysis import truth_of
 from .catalog import Catalog
 from .problems import ApiError
 from .settings_input import parse_settings
@@ -83,14 +84,7 @@ def _seed_recording(catalog: Catalog, path: Path) -> bool:
 def _walk_truth(recording: Path) -> Path | None:
     """The walk's ground truth beside ``recording``; None when there is none, or when it is
     another kind of truth (the compass-calibration turn's), which the recording goes without."""
-    truth = truth_path(recording)
-    if not truth.is_file():
-        return None
-    try:
-        load_truth(truth)
-    except TruthError:
-        return None
-    return truth
+    return truth_path(recording) if truth_of(recording) is not None else None
 
 
 def _seed_profile(catalog: Catalog, path: Path) -> bool:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends
 from starlette.requests import HTTPConnection
 
 from .catalog import Catalog
@@ -34,9 +34,5 @@ def get_services(connection: HTTPConnection) -> AppServices:
     return services
 
 
-def _from_request(request: Request) -> AppServices:
-    return get_services(request)
-
-
 #: A route parameter ``services: Services`` receives the app's services.
-Services = Annotated[AppServices, Depends(_from_request)]
+Services = Annotated[AppServices, Depends(get_services)]

@@ -63,7 +63,7 @@ def new_id() -> str:
 
 
 def is_id(text: str) -> bool:
-    return bool(_ID.match(text))
+    return bool(_ID.fullmatch(text))
 
 
 def safe_name(name: str, default: str = "file") -> str:
@@ -155,9 +155,9 @@ class Store:
 
     # --- files ------------------------------------------------------------------------------
 
-    def temp_path(self, suffix: str = "") -> Path:
+    def temp_path(self) -> Path:
         """A fresh path under ``tmp/`` for an upload being validated."""
-        return self.root / "tmp" / f"{new_id()}{suffix}"
+        return self.root / "tmp" / new_id()
 
     def recording_dir(self, rec_id: str) -> Path:
         return self.root / "recordings" / _checked(rec_id)
@@ -199,11 +199,6 @@ class Store:
 
     def recording(self, rec_id: str) -> RecordingRow | None:
         rows = self._rows("SELECT * FROM recordings WHERE id = ?", rec_id)
-        return _recording(rows[0]) if rows else None
-
-    def recording_by_sha(self, sha256: str) -> RecordingRow | None:
-        rows = self._rows("SELECT * FROM recordings WHERE sha256 = ? ORDER BY created_at",
-                          sha256)
         return _recording(rows[0]) if rows else None
 
     def delete_recording(self, rec_id: str) -> bool:

@@ -269,7 +269,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--repo", type=Path, default=REPO, help="repository to write into")
     parser.add_argument("--format", default=None, help="recording format (default: the "
-                        "iNEMO log when its writer is installed, else pdr-csv)")
+                        "iNEMO log)")
     parser.add_argument("--table", action="store_true", help="only score the recordings")
     args = parser.parse_args(argv)
     if not args.table:

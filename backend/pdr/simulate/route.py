@@ -120,11 +120,6 @@ class _Polyline:
         return best_s
 
 
-def route_length(waypoints: Sequence[tuple[float, float]]) -> float:
-    """Length of the route's polyline (m), the thesis's 'perfectly straight path'."""
-    return _Polyline(waypoints).total
-
-
 def trace_path(waypoints: Sequence[tuple[float, float]], person: Person,
                rng: np.random.Generator) -> WalkPath:
     """The path ``person`` walks along the waypoints (see the module docstring)."""

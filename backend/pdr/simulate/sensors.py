@@ -34,7 +34,7 @@ import numpy as np
 from scipy.signal import butter, sosfiltfilt
 from scipy.spatial.transform import Slerp
 
-from ..samples import STANDARD_GRAVITY, FloatArray
+from ..samples import STANDARD_GRAVITY, FloatArray, resample_onto
 from .kinematics import Motion
 from .noise import ou_process
 
@@ -106,16 +106,12 @@ def _low_pass(values: FloatArray, cutoff_hz: float, rate_hz: float) -> FloatArra
     return result
 
 
-def _at(t_grid: FloatArray, values: FloatArray, t: FloatArray) -> FloatArray:
-    return np.column_stack([np.interp(t, t_grid, values[:, i]) for i in range(3)])
-
-
 def sample_accelerometer(motion: Motion, t: FloatArray, board: Board,
                          rng: np.random.Generator) -> FloatArray:
     """Accelerometer readings at ``t`` (m/s², whole mg, clipped at ±2 g)."""
     rate = 1.0 / float(motion.t[1] - motion.t[0])
-    force_mg = _at(motion.t, _low_pass(motion.specific_force, ACC_CUTOFF_HZ, rate), t) \
-        * (1000.0 / STANDARD_GRAVITY)
+    force = _low_pass(motion.specific_force, ACC_CUTOFF_HZ, rate)
+    force_mg = resample_onto(t, motion.t, force) * (1000.0 / STANDARD_GRAVITY)
     measured = force_mg @ board.acc_gain.T + board.acc_offset_mg
     measured += rng.normal(0.0, ACC_NOISE_MG, measured.shape)
     counts = np.clip(np.round(measured), *ACC_RANGE_MG)
@@ -127,7 +123,7 @@ def sample_gyroscope(motion: Motion, t: FloatArray, board: Board,
                      rng: np.random.Generator) -> FloatArray:
     """Gyroscope readings at ``t`` (rad/s, whole dps after the ADC's own rounding)."""
     rate = 1.0 / float(motion.t[1] - motion.t[0])
-    dps = np.degrees(_at(motion.t, _low_pass(motion.rate, GYRO_CUTOFF_HZ, rate), t))
+    dps = np.degrees(resample_onto(t, motion.t, _low_pass(motion.rate, GYRO_CUTOFF_HZ, rate)))
     tau = GYRO_DRIFT_TAU_S * OUTPUT_HZ
     bias = rng.normal(0.0, GYRO_BIAS_DPS, 3) + np.column_stack(
         [ou_process(rng, len(t), tau, GYRO_DRIFT_DPS) for _ in range(3)])
@@ -176,9 +172,7 @@ def measure(motion: Motion, field_at: Callable[[FloatArray], FloatArray], board:
     duration = float(motion.t[-1])
     t = board_ticks(duration, board, OUTPUT_HZ)
     t_mag = board_ticks(duration, board, MAG_HZ)
-    positions = np.column_stack([np.interp(t_mag, motion.t, motion.position[:, i])
-                                 for i in range(3)])
-    field = field_at(positions)
+    field = field_at(resample_onto(t_mag, motion.t, motion.position))
     counter = (np.arange(len(t)) + 1) % 65536
     return Samples(t=host_stamps(t, rng), acc=sample_accelerometer(motion, t, board, rng),
                    gyro=sample_gyroscope(motion, t, board, rng),

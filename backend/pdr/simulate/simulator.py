@@ -16,14 +16,14 @@ from typing import NamedTuple
 import numpy as np
 
 from ..maps import Map, Route, zone_contains
-from ..samples import FloatArray, Recording
+from ..samples import FloatArray, Recording, resample_onto
 from .gait import gait_signals
 from .kinematics import Motion, device_motion
 from .magnetic import SiteField, deflection_deg, site_field
 from .noise import stream
 from .person import Person
 from .placement import PLACEMENTS, Placement, device_rotation
-from .route import route_length, trace_path
+from .route import trace_path
 from .schedule import StepPlan, plan_steps
 from .sensors import Board, Samples, make_board, measure
 from .truth import (
@@ -101,9 +101,7 @@ class _Field(NamedTuple):
 
 def _field_met(motion: Motion, field: SiteField) -> _Field:
     grid = np.arange(0.0, float(motion.t[-1]), 1.0 / TRUTH_HZ)
-    position = np.column_stack([np.interp(grid, motion.t, motion.position[:, i])
-                                for i in range(3)])
-    total = field.total(position)
+    total = field.total(resample_onto(grid, motion.t, motion.position))
     return _Field(grid=grid, anomaly=np.linalg.norm(total - field.earth, axis=1),
                   magnitude=np.abs(np.linalg.norm(total, axis=1) - np.linalg.norm(field.earth)),
                   deflection=deflection_deg(total, field.earth))
@@ -112,7 +110,7 @@ def _field_met(motion: Motion, field: SiteField) -> _Field:
 def _track(motion: Motion, met: _Field) -> Track:
     """The walk at half the truth's rate, as columns."""
     grid = met.grid
-    xy = np.column_stack([np.interp(grid, motion.t, motion.walker_xy[:, i]) for i in (0, 1)])
+    xy = resample_onto(grid, motion.t, motion.walker_xy)
     heading = np.degrees(np.interp(grid, motion.t, motion.heading)) % 360.0
     return Track(rate_hz=TRUTH_HZ / 2, t=_r(grid[::2], 2), x=_r(xy[::2, 0], 3),
                  y=_r(xy[::2, 1], 3), heading_deg=_r(heading[::2], 2),
@@ -135,7 +133,7 @@ def _truth(map_: Map, route: Route, person: Person, place: Placement, seed: int,
     steps = _steps(map_, plan, motion, met)
     return GroundTruth(
         name=name, recording="", recording_format="", made_by=made_by, seed=seed,
-        route=route.name, route_length_m=round(route_length(route.waypoints), 3),
+        route=route.name, route_length_m=round(route.length_m, 3),
         walked_distance_m=round(float(sum(s.length_m for s in steps)), 3),
         duration_s=round(float(motion.t[-1]), 3), person=person,
         device=_device(place, board, tilt_rad),
@@ -155,8 +153,7 @@ def _steps(map_: Map, plan: StepPlan, motion: Motion, met: _Field) -> list[Truth
     """Each true step: times, length, where it ended, and the worst field it met."""
     grid, anomaly, magnitude, deflection = met
     steps = []
-    ends_xy = np.column_stack([np.interp(plan.t, motion.t, motion.walker_xy[:, i])
-                               for i in (0, 1)])
+    ends_xy = resample_onto(plan.t, motion.t, motion.walker_xy)
     ends_heading = np.degrees(np.interp(plan.t, motion.t, motion.heading)) % 360.0
     for k in range(plan.count):
         inside = (grid >= plan.t[k]) & (grid <= plan.t[k + 1])

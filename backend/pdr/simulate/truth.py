@@ -15,13 +15,13 @@ field by at least ``DISTURBED_DEFLECTION_DEG`` or changed its magnitude by at le
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import PdrError
+from ..maps import compact_json
 from .person import Person
 
 FORMAT = "pdr-sim-truth"
@@ -134,17 +134,6 @@ def truth_path(recording: str | Path) -> Path:
     """Where the ground truth of ``recording`` lies: ``<stem>.truth.json`` beside it."""
     path = Path(recording)
     return path.with_name(path.name.split(".")[0] + ".truth.json")
-
-
-_NUMBERS = re.compile(r"\[\s*(-?[0-9.eE+-]+(?:,\s*-?[0-9.eE+-]+)*)\s*\]")
-_ROWS = re.compile(r"\[\s*((?:\[[^\[\]]*\],\s*)*\[[^\[\]]*\])\s*\]")
-
-
-def compact_json(data: Any) -> str:
-    """Indented JSON with every vector and matrix on one line."""
-    text = json.dumps(data, indent=1, ensure_ascii=False)
-    text = _NUMBERS.sub(lambda m: "[" + re.sub(r",\s+", ", ", m.group(1)) + "]", text)
-    return _ROWS.sub(lambda m: "[" + re.sub(r"\],\s+", "], ", m.group(1)) + "]", text)
 
 
 def save_truth(truth: GroundTruth, path: str | Path) -> None:

@@ -1,24 +1,22 @@
 """Writing a simulated walk: the recording in a format the project reads, and its truth.
 
 The preferred format is the iNEMO GUI log (what the board's own software saves), written
-by ``pdr.formats.inemo_log.write_inemo_log`` when that writer is installed; otherwise the
-project's ``pdr-csv``. For ``pdr-csv`` the values are rounded to 1e-6 (m/s², rad/s) and
-1e-3 µT, far below the iNEMO's own steps (1 mg, 1 °/s, 0.1 µT), which keeps the files
-small. The ground truth goes beside the recording as ``<stem>.truth.json``.
+by ``pdr.formats.inemo_log.write_inemo_log``; the other is the project's ``pdr-csv``. For
+``pdr-csv`` the values are rounded to 1e-6 (m/s², rad/s) and 1e-3 µT, far below the
+iNEMO's own steps (1 mg, 1 °/s, 0.1 µT), which keeps the files small. The ground truth
+goes beside the recording as ``<stem>.truth.json``.
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ..errors import PdrError
 from ..formats import write_pdr_csv
+from ..formats.inemo_log import write_inemo_log
 from ..samples import Recording
 from .truth import GroundTruth, save_truth, truth_path
 
@@ -32,23 +30,13 @@ class WriteError(PdrError):
     """A recording could not be written in the asked format."""
 
 
-def _inemo_writer() -> Callable[[Recording, Path], Any] | None:
-    """``write_inemo_log`` when the iNEMO log format is installed, else None."""
-    try:
-        module = importlib.import_module("pdr.formats.inemo_log")
-    except ImportError:
-        return None
-    writer = getattr(module, "write_inemo_log", None)
-    return writer if callable(writer) else None
-
-
 def available_formats() -> tuple[str, ...]:
-    """Formats the simulator can write here, preferred first."""
-    return (INEMO_LOG, PDR_CSV) if _inemo_writer() else (PDR_CSV,)
+    """Formats the simulator can write, preferred first."""
+    return (INEMO_LOG, PDR_CSV)
 
 
 def default_format() -> str:
-    return available_formats()[0]
+    return INEMO_LOG
 
 
 def _compact(recording: Recording) -> Recording:
@@ -64,11 +52,7 @@ def write_recording(recording: Recording, path: str | Path, fmt: str) -> None:
     """Write ``recording`` to ``path`` in ``fmt`` (one of :func:`available_formats`)."""
     target = Path(path)
     if fmt == INEMO_LOG:
-        writer = _inemo_writer()
-        if writer is None:
-            raise WriteError("the iNEMO log writer (pdr.formats.inemo_log) is not installed; "
-                             f"use --format {PDR_CSV}")
-        writer(recording, target)
+        write_inemo_log(recording, target)
     elif fmt == PDR_CSV:
         write_pdr_csv(_compact(recording), target)
     else:

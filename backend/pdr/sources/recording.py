@@ -30,12 +30,13 @@ class RecordingSource:
             raise SourceError(f"chunk length must be a positive number of seconds, not "
                               f"{chunk_s}")
         self.recording = recording
-        self.chunk_samples = max(1, round(chunk_s * recording.sample_rate_hz))
+        rate = recording.sample_rate_hz
+        self.chunk_samples = max(1, round(chunk_s * rate))
         self.chunks = math.ceil(len(recording) / self.chunk_samples)
         mounting = recording.meta.get("mounting")
         self._info = SourceInfo(
             name=name or str(recording.meta.get("name") or recording.source or "recording"),
-            rate_hz=recording.sample_rate_hz, has_gyro=recording.gyro is not None,
+            rate_hz=rate, has_gyro=recording.gyro is not None,
             has_mag=recording.mag is not None,
             mounting=mounting if isinstance(mounting, str) else "unknown", kind="recording")
         #: Time of the last sample of each chunk, from the start of the recording (s).
@@ -54,7 +55,7 @@ class RecordingSource:
 
     @property
     def duration_s(self) -> float:
-        return float(self.recording.t[-1] - self.recording.t[0])
+        return self.recording.duration_s
 
     def chunk(self, j: int, *, catch_up: bool = False) -> SampleBatch:
         """Chunk ``j`` of the grid."""

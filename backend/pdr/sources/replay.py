@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import math
 import time
 from collections.abc import AsyncIterator, Callable
@@ -52,9 +53,7 @@ class Replay:
         self._base_position = 0.0  # playback position (s from start) at _base_wall
         self._base_wall = clock()
         self._changed = asyncio.Event()
-        info = self._source.info
-        self._info = SourceInfo(info.name, info.rate_hz, info.has_gyro, info.has_mag,
-                                info.mounting, kind="replay")
+        self._info = dataclasses.replace(self._source.info, kind="replay")
 
     # --- state ------------------------------------------------------------------------
 

@@ -252,7 +252,8 @@ export class FloorPlanLayer implements Layer {
     const d = this.doc;
     if (!d) return;
     const [a, dd, e, f] = deviceTransform(vp);
-    if (this.image?.complete && this.image.naturalWidth > 0) {
+    const imageReady = Boolean(this.image?.complete && this.image.naturalWidth > 0);
+    if (this.image && imageReady) {
       const [w, h] = d.image_size_px;
       const k = this.pixelFrame ? 1 : d.metres_per_pixel;
       const x0 = this.pixelFrame ? 0 : -d.origin_px[0] * k;
@@ -284,7 +285,7 @@ export class FloorPlanLayer implements Layer {
       ctx.stroke();
       ctx.setLineDash([]);
     }
-    if (!this.image?.complete || !this.image.naturalWidth) {
+    if (!imageReady) {
       for (const w of d.walls ?? []) {
         ctx.strokeStyle = w.kind === "glass" ? "#7fb3d5" : "#374151";
         ctx.lineWidth = (w.kind === "outer" ? 2.5 : 1.5) * vp.dpr;
@@ -303,7 +304,7 @@ export class FloorPlanLayer implements Layer {
       }
     }
     ctx.font = `${11 * vp.dpr}px system-ui, sans-serif`;
-    const hasImage = Boolean(this.image?.complete && this.image.naturalWidth) && !this.pixelFrame;
+    const hasImage = imageReady && !this.pixelFrame;
     for (const c of d.checkpoints ?? []) {
       const [x, y] = this.pt([c.x, c.y]);
       const px = a * x + e;
@@ -408,6 +409,16 @@ export class HandsetLayer implements Layer {
   }
 }
 
+/** A "+" of half-size ``half`` at device pixel (x, y), in the current stroke style. */
+export function drawCross(ctx: CanvasRenderingContext2D, x: number, y: number, half: number): void {
+  ctx.beginPath();
+  ctx.moveTo(x - half, y);
+  ctx.lineTo(x + half, y);
+  ctx.moveTo(x, y - half);
+  ctx.lineTo(x, y + half);
+  ctx.stroke();
+}
+
 /** Points clicked while georeferencing or drawing (image-pixel frame). */
 export class PickLayer implements Layer {
   points: { p: Point; label: string; colour: string }[] = [];
@@ -431,12 +442,7 @@ export class PickLayer implements Layer {
       const [x, y] = toDevice(vp, p[0], p[1]);
       ctx.strokeStyle = colour;
       ctx.lineWidth = 2 * vp.dpr;
-      ctx.beginPath();
-      ctx.moveTo(x - 8 * vp.dpr, y);
-      ctx.lineTo(x + 8 * vp.dpr, y);
-      ctx.moveTo(x, y - 8 * vp.dpr);
-      ctx.lineTo(x, y + 8 * vp.dpr);
-      ctx.stroke();
+      drawCross(ctx, x, y, 8 * vp.dpr);
       ctx.fillStyle = colour;
       ctx.fillText(label, x + 6 * vp.dpr, y - 6 * vp.dpr);
     }

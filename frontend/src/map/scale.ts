@@ -109,12 +109,6 @@ export function boundsOf(xs: ArrayLike<number>, ys: ArrayLike<number>, into: Bou
   return xmin <= xmax ? { xmin, ymin, xmax, ymax } : into;
 }
 
-export function unionBounds(a: Bounds | null, b: Bounds | null): Bounds | null {
-  if (!a) return b;
-  if (!b) return a;
-  return { xmin: Math.min(a.xmin, b.xmin), ymin: Math.min(a.ymin, b.ymin), xmax: Math.max(a.xmax, b.xmax), ymax: Math.max(a.ymax, b.ymax) };
-}
-
 /** A 1-D linear scale from ``[d0, d1]`` to ``[r0, r1]``, with its inverse. */
 export function linear(d0: number, d1: number, r0: number, r1: number): { (v: number): number; invert(p: number): number } {
   const k = d1 === d0 ? 0 : (r1 - r0) / (d1 - d0);

@@ -2,6 +2,7 @@
 // and zoom by wheel, drag, pinch and keys, and layers drawn in order. Nothing is drawn
 // until something changes: invalidate() sets a dirty flag and asks for one animation
 // frame, whose commit redraws every layer once.
+import { button } from "../ui/dom";
 import { type Bounds, type Viewport, fitBounds, fromCss, panBy, pinch, viewport, zoomAt } from "./scale";
 
 export interface Layer {
@@ -229,15 +230,7 @@ export class CanvasView {
 export function zoomControls(view: CanvasView, onFit: () => void): HTMLElement {
   const box = document.createElement("div");
   box.className = "zoom-controls";
-  const button = (label: string, text: string, act: () => void): HTMLButtonElement => {
-    const b = document.createElement("button");
-    b.type = "button";
-    b.textContent = text;
-    b.setAttribute("aria-label", label);
-    b.title = label;
-    b.addEventListener("click", act);
-    return b;
-  };
-  box.append(button("Zoom in", "+", () => view.zoomBy(1.25)), button("Zoom out", "−", () => view.zoomBy(0.8)), button("Fit to view", "⤢", onFit));
+  const zoomButton = (label: string, text: string, act: () => void): HTMLButtonElement => button(text, act, { "aria-label": label, title: label });
+  box.append(zoomButton("Zoom in", "+", () => view.zoomBy(1.25)), zoomButton("Zoom out", "−", () => view.zoomBy(0.8)), zoomButton("Fit to view", "⤢", onFit));
   return box;
 }

@@ -160,11 +160,6 @@ export class TimePlot {
     this.plot?.redraw(false, false);
   }
 
-  /** The current x range shown (for tests and exports). */
-  get cursor(): number | null {
-    return this.cursorT;
-  }
-
   redraw(): void {
     this.plot?.redraw(false, false);
   }

@@ -145,7 +145,3 @@ export function reduceMonitor(state: MonitorState, actions: readonly MonitorActi
 export function unacknowledged(s: MonitorState): Alarm[] {
   return s.alarms.filter((a) => a.active && !a.acknowledged);
 }
-
-export function statusOf(h: Handset): HandsetState["status"] {
-  return h.state.status;
-}

@@ -6,6 +6,7 @@
 // turn, the 2-D ellipse or Caruso's method; the plot shows one plane at a time.
 import { applyFit, applyFit3, asSettings, type Fit2D, type Fit3D, fitCaruso, fitEllipse, fitEllipsoid, type MagSamples, parseMagCsv } from "../calib/fit";
 import type { Context } from "../context";
+import { drawCross } from "../map/layers";
 import { boundsOf, type Viewport, toDevice } from "../map/scale";
 import { CanvasView, type Layer, zoomControls } from "../map/view";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
@@ -50,12 +51,7 @@ class ScatterLayer implements Layer {
       ctx.setLineDash([]);
       const [hx, hy] = toDevice(vp, this.fit.hard[0] ?? 0, this.fit.hard[1] ?? 0);
       ctx.strokeStyle = "#e69a00";
-      ctx.beginPath();
-      ctx.moveTo(hx - 6 * vp.dpr, hy);
-      ctx.lineTo(hx + 6 * vp.dpr, hy);
-      ctx.moveTo(hx, hy - 6 * vp.dpr);
-      ctx.lineTo(hx, hy + 6 * vp.dpr);
-      ctx.stroke();
+      drawCross(ctx, hx, hy, 6 * vp.dpr);
     }
   }
 }

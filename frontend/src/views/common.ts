@@ -2,16 +2,11 @@
 // progress and readable errors), the map picker, and the map pane (floor plan, tracks,
 // cursor, scale bar, legend, zoom buttons).
 import type { Context } from "../context";
-import type { MapDoc, RecordingRow } from "../api/types";
+import type { MapDoc, MapEntry } from "../api/types";
 import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer } from "../map/layers";
 import { type Bounds, boundsOf } from "../map/scale";
 import { CanvasView, zoomControls } from "../map/view";
 import { bytes, button, describe, h, labelled, notify, options } from "../ui/dom";
-
-export function recordingLabel(r: RecordingRow): string {
-  const d = r.duration_s != null ? ` · ${r.duration_s.toFixed(0)} s` : "";
-  return `${r.name}${d}`;
-}
 
 /** The list of recordings with an upload zone; ``onSelect`` when one is picked. */
 export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): HTMLElement {
@@ -96,11 +91,16 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
   return h("section", { className: "panel", "aria-label": "Recordings panel" }, h("h2", {}, "Recordings"), list, drop, input, progress, progressText, error);
 }
 
+/** A map as the map selects name it. */
+export function mapLabel(m: MapEntry): string {
+  return `${m.title || m.name}${m.georeferenced ? "" : " (not georeferenced)"}`;
+}
+
 /** A select of the maps (with "no map"); changes call ``onChange``. */
 export function mapPicker(ctx: Context, onChange: (id: string | null) => void): HTMLElement {
   const select = h("select", {});
   const render = (): void =>
-    options(select, [{ value: "", label: "(no floor plan)" }, ...ctx.maps.map((m) => ({ value: m.id, label: `${m.title || m.name}${m.georeferenced ? "" : " (not georeferenced)"}` }))], ctx.mapId ?? "");
+    options(select, [{ value: "", label: "(no floor plan)" }, ...ctx.maps.map((m) => ({ value: m.id, label: mapLabel(m) }))], ctx.mapId ?? "");
   select.addEventListener("change", () => onChange(select.value || null));
   ctx.on("maps", render);
   ctx.on("selection", render);
@@ -185,5 +185,3 @@ export class MapPane {
     this.view.fit(b ?? { xmin: -10, ymin: -10, xmax: 10, ymax: 10 }, force);
   }
 }
-
-export { button };

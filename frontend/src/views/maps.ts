@@ -9,6 +9,7 @@ import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
 import { bearingDeg, fromPixel, georeference, safeName, scaleFromTwoPoints, uniqueName } from "../state/geo";
 import { button, describe, fmt, h, labelled, loadImage, notify, options } from "../ui/dom";
+import { mapLabel } from "./common";
 
 type Tool = "pan" | "scale" | "origin" | "north" | "checkpoint" | "circle" | "polygon";
 
@@ -53,7 +54,7 @@ export class MapsView {
     this.view = new CanvasView(host, { label: "Floor plan editor", onClick: (x, y) => this.click([x, -y]) });
     this.plan.pixelFrame = true;
     this.view.layers = [this.plan, this.picks, this.scaleBar];
-    const fill = (): void => options(this.select, [{ value: "", label: "(choose a map)" }, ...ctx.maps.map((m) => ({ value: m.id, label: `${m.title || m.name}${m.georeferenced ? "" : " (not georeferenced)"}` }))], this.entry?.id);
+    const fill = (): void => options(this.select, [{ value: "", label: "(choose a map)" }, ...ctx.maps.map((m) => ({ value: m.id, label: mapLabel(m) }))], this.entry?.id);
     ctx.on("maps", fill);
     fill();
     this.select.addEventListener("change", () => void this.open(this.select.value || null));

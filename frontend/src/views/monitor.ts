@@ -7,7 +7,7 @@ import { SocketStream, type StreamState } from "../api/stream";
 import type { Context } from "../context";
 import { HandsetLayer, STATUS_COLOURS } from "../map/layers";
 import { boundsOf } from "../map/scale";
-import { alarmKey, initialMonitor, type MonitorAction, type MonitorState, reduceMonitor, unacknowledged } from "../state/monitor";
+import { alarmKey, type Handset, initialMonitor, type MonitorAction, type MonitorState, reduceMonitor, unacknowledged } from "../state/monitor";
 import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { MapPane, mapPicker } from "./common";
@@ -25,6 +25,9 @@ export class MonitorView {
   private pruneTimer = 0;
   private active = false;
   private fitted = false;
+  /** Each trail's coordinate arrays, built once per trail (a handset that did not move
+   * keeps its trail array, so a message about one handset rebuilds only its own). */
+  private trailArrays = new WeakMap<Handset["trail"], { xs: Float64Array; ys: Float64Array }>();
 
   constructor(private readonly ctx: Context) {
     this.pane = new MapPane(ctx, "Live map", { onClick: (x, y) => this.pick(x, y) });
@@ -134,7 +137,7 @@ export class MonitorView {
         status: hs.state.status,
         alarm: alarmed.has(name) || hs.state.alarms.length > 0,
         followed: s.followed === name,
-        trail: { xs: Float64Array.from(hs.trail, (p) => p.x), ys: Float64Array.from(hs.trail, (p) => p.y) },
+        trail: this.trailOf(hs.trail),
       };
     });
     const followed = s.followed ? s.handsets[s.followed] : undefined;
@@ -180,6 +183,15 @@ export class MonitorView {
     if (!open.length) this.alarms.append(h("li", { className: "muted" }, "No alarm."));
     const count = unacknowledged(s).length;
     document.querySelector('nav a[data-route="monitor"]')?.setAttribute("data-alarms", count ? String(count) : "");
+  }
+
+  private trailOf(trail: Handset["trail"]): { xs: Float64Array; ys: Float64Array } {
+    let arrays = this.trailArrays.get(trail);
+    if (!arrays) {
+      arrays = { xs: Float64Array.from(trail, (p) => p.x), ys: Float64Array.from(trail, (p) => p.y) };
+      this.trailArrays.set(trail, arrays);
+    }
+    return arrays;
   }
 
   private async disconnect(name: string): Promise<void> {

@@ -9,7 +9,7 @@ import { SocketStream, type Stream } from "../api/stream";
 import type { Analysis, Table42Row } from "../api/types";
 import type { Context } from "../context";
 import { baseName, composePng, download, trackCsv, trackGeoJson } from "../export/export";
-import { levelIndex, type Track, trackFromSteps } from "../map/layers";
+import { type Track, trackFromSteps } from "../map/layers";
 import { joinSeries, TimePlot } from "../plots/timeplot";
 import { initialReplay, positionAt, reduceReplay, type ReplayState, SPEEDS, speedLabel, stepSpeed } from "../state/replay";
 import { Store } from "../state/store";
@@ -205,7 +205,7 @@ export class ReplayView {
       this.attach(new LocalReplay(analysis, summaryOf(id, name, analysis)), "replayed in the browser (with the start given here)");
       return;
     }
-    const query = this.ctx.request().map ? `?map=${encodeURIComponent(this.ctx.mapId!)}` : "";
+    const query = request.map ? `?map=${encodeURIComponent(this.ctx.mapId!)}` : "";
     const socket = new SocketStream(wsUrl(`/ws/replay/${encodeURIComponent(id)}${query}`), {
       reconnect: false,
       onOpen: (send) => send({ type: "speed", version: 1, value: Number(this.speed.value) }),
@@ -399,8 +399,9 @@ export class ReplayView {
     this.timeOut.textContent = `${fmt(t - st.t0, 1)} / ${fmt(st.t_end - st.t0, 1)} s`;
     this.element.dataset.t = t.toFixed(3);
     const a = this.analysis;
-    const steps = this.store.state.steps.length ? this.store.state.steps : [];
-    const pos = positionAt(steps, t, a ? this.startPoint(a) : [0, 0]) ?? (a ? this.startPoint(a) : null);
+    const steps = this.store.state.steps;
+    const start = a ? this.startPoint(a) : null;
+    const pos = positionAt(steps, t, start ?? [0, 0]) ?? start;
     const last = steps.length ? steps[steps.length - 1]! : null;
     this.pane.cursor.position = pos;
     this.pane.cursor.heading = last ? last.heading_deg : null;
@@ -489,7 +490,6 @@ export class ReplayView {
       { scale: "uT", value: Number(set.disturbance?.m2_high_uT ?? 10), colour: "#d1293d", label: "m2 high" },
     ];
     for (const p of this.plots) p.redraw();
-    void levelIndex;
   }
 
   private exportName(ext: string): string {

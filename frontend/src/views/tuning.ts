@@ -343,14 +343,6 @@ export class TuningView {
       notify(`The profile was not deleted: ${describe(e)}`, "error");
     }
   }
-
-  /** Apply a compass calibration (from the calibration view) to the edited settings. */
-  applyCompass(compass: { hard_iron_uT: number[]; soft_iron: number[][] }): void {
-    if (!this.edited) return;
-    this.edited = withValue(withValue(this.edited, "compass.hard_iron_uT", compass.hard_iron_uT), "compass.soft_iron", compass.soft_iron);
-    this.fillForm();
-    void this.rerun();
-  }
 }
 
 function describeChanges(changes: SettingsTree): string {

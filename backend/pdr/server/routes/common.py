@@ -9,7 +9,7 @@ from fastapi import Path as PathParam
 from fastapi import UploadFile
 
 from ..problems import ApiError
-from ..store import ID_PATTERN
+from ..store import is_id
 
 #: A path parameter that must look like a store id (anything else cannot exist: 404).
 StoreIdPath = Annotated[str, PathParam(description="Id (16 hex digits).", max_length=40)]
@@ -20,9 +20,7 @@ _CHUNK = 1 << 20
 
 def check_id(ident: str, what: str) -> str:
     """``ident`` if it can be a store id; else the thing cannot exist (404)."""
-    import re
-
-    if not re.fullmatch(ID_PATTERN.strip("^$"), ident):
+    if not is_id(ident):
         raise ApiError.not_found(what, ident)
     return ident
 

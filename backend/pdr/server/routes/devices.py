@@ -27,7 +27,7 @@ from ...analysis_inputs import Inputs, analysis_json
 from ...inemo.emulator import Emulator
 from ...pipeline.mounting import MOUNTINGS
 from ...settings import Settings, with_changes
-from ..analysis import AnalysisBody, live_inputs, resolve
+from ..analysis import AnalysisBody, StoreId, live_inputs, resolve
 from ..auth import Operator
 from ..catalog import check_readable, dumps
 from ..handset import HandsetFacts, HandsetSetup
@@ -42,7 +42,6 @@ router = APIRouter(prefix="/devices", tags=["devices"])
 
 HandsetName = Annotated[str, Field(min_length=1, max_length=40,
                                    pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")]
-StoreId = Annotated[str, Field(pattern=r"^[0-9a-f]{16}$")]
 
 
 class SerialPortOut(BaseModel):
