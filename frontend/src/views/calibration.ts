@@ -192,9 +192,10 @@ export class CalibrationView {
   }
 
   private fitView(): void {
-    const s = this.samples;
-    if (!s) return;
-    const b = boundsOf([...s.x, ...this.layer.calibrated.x, 0], [...s.y, ...this.layer.calibrated.y, 0]);
+    if (!this.samples) return;
+    // the plane shown: its raw and calibrated points, and the origin
+    const { raw, calibrated } = this.layer;
+    const b = boundsOf([...raw.x, ...calibrated.x, 0], [...raw.y, ...calibrated.y, 0]);
     if (b) {
       const half = Math.max(b.xmax - b.xmin, b.ymax - b.ymin) / 2;
       const cx = (b.xmin + b.xmax) / 2;

@@ -1,0 +1,66 @@
+"""The compass calibration: fit the bundled 360° turn, look at each plane, keep the fit."""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+from e2e_support import ROOT, Server, canvas_stats, open_dashboard
+from playwright.sync_api import expect
+
+from pdr.formats import read_recording
+from pdr.pipeline import compass
+
+PLOT = "Magnetometer samples: raw ellipse and calibrated circle"
+TURN = ROOT / "recordings" / "compass-calibration.txt"
+
+
+def visible_bounds(view: dict[str, Any]) -> tuple[float, float, float, float]:
+    """The data rectangle a canvas shows, from its ``data-view`` (CSS pixels per unit)."""
+    half_w, half_h = view["width"] / 2 / view["ppm"], view["height"] / 2 / view["ppm"]
+    return (view["cx"] - half_w, view["cx"] + half_w, view["cy"] - half_h, view["cy"] + half_h)
+
+
+def numbers(text: str) -> list[float]:
+    return [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?", text)]
+
+
+def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_saved(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    field = read_recording(TURN).mag
+    assert field is not None
+    backend = compass.fit_ellipsoid(field)
+    open_dashboard(page, server, "calibration")
+    view = page.get_by_role("region", name="Calibration")
+    view.get_by_label("Calibration recording", exact=True).select_option(
+        server.recording_id(TURN.name))
+    view.get_by_label("Method", exact=True).select_option("ellipsoid")
+    hard = view.get_by_label("Hard iron", exact=True)
+    expect(hard).to_have_text(re.compile(r"^-?\d"))
+    assert np.allclose(numbers(hard.inner_text()), backend.hard_iron_uT, atol=0.05), \
+        (hard.inner_text(), backend.hard_iron_uT)
+    radius = numbers(view.get_by_label("Field radius", exact=True).inner_text())[0]
+    assert abs(radius - backend.field_uT) < 0.05 * backend.field_uT
+    shot("fitted")
+    for plane, (i, j) in {"xz": (0, 2), "yz": (1, 2), "xy": (0, 1)}.items():
+        drawn = canvas_stats(page, PLOT)["view"]["draws"]
+        view.get_by_label("Plane shown", exact=True).select_option(plane)
+        page.wait_for_function(
+            "([label, drawn]) => JSON.parse(document.querySelector("
+            "`canvas[aria-label=\"${label}\"]`).dataset.view || '{}').draws > drawn",
+            arg=[PLOT, drawn])
+        xmin, xmax, ymin, ymax = visible_bounds(canvas_stats(page, PLOT)["view"])
+        x, y = field[:, i], field[:, j]
+        inside = (x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax)
+        assert inside.all(), f"plane {plane}: {int((~inside).sum())} raw samples off the plot"
+        shot(f"plane-{plane}")
+    view.get_by_label("Profile name", exact=True).fill("e2e compass")
+    view.get_by_role("button", name="Save as profile").click()
+    expect(page.get_by_role("status").filter(has_text="e2e compass")).to_be_visible()
+    saved = [p for p in server.api("GET", "/api/profiles") if p["name"] == "e2e compass"]
+    assert len(saved) == 1
+    stored = server.api("GET", f"/api/profiles/{saved[0]['id']}")
+    assert np.allclose(stored["settings"]["compass"]["hard_iron_uT"], backend.hard_iron_uT,
+                       atol=0.05)
+    assert page_errors == []
