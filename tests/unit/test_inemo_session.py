@@ -41,6 +41,7 @@ class Line:
         self.mute = False
         self.sent = 0
         self.opened = 0
+        self.pull_after_read = False  # the cable is pulled right after the next read
 
     def produce(self) -> None:
         for frame in self.board.due(self.now):
@@ -83,6 +84,8 @@ class FakePort:
             self.line.produce()
         data = bytes(self.line.out[:size])
         del self.line.out[:size]
+        if self.line.pull_after_read:
+            self.line.plugged = False
         return data
 
     def write(self, data: bytes, /) -> int:
@@ -298,3 +301,32 @@ def test_a_silent_board_after_replug_is_retried_without_new_disconnections() -> 
 
 def kinds(events: list[SourceEvent]) -> list[str]:
     return [e.kind for e in events if isinstance(e, Problem) and e.kind != "discarded_bytes"]
+
+
+def test_frames_read_just_before_the_port_vanishes_are_kept() -> None:
+    line = Line()
+    session = session_on(line, reconnect_interval_s=0.2)
+    session.open()
+    session.start()
+    events = collect(session, 0.5, line)
+    line.now += 0.2  # frames pile up on the line
+    line.pull_after_read = True
+    events += session.poll(0.05)
+    assert "disconnected" in [e.kind for e in events if isinstance(e, Problem)]
+    assert len(batches(events).t) == session.samples_received == line.sent
+
+
+def test_junk_before_a_truncated_frame_is_reported_when_the_port_vanishes() -> None:
+    line = Line()
+    session = session_on(line, answer_timeout_s=0.3)
+    session.open()
+    # while the host waits for an answer, junk and the start of a frame arrive, and the
+    # cable is pulled before the frame ends: both are reported, none of it is hidden
+    line.mute = True
+    line.out += b"\x01\x02\x03" + b"\x40\x19\x52\x00"
+    line.pull_after_read = True
+    with pytest.raises(DeviceError, match="vanished"):
+        session.request(p.get_firmware_version())
+    discarded = problems(session.poll(0.0), "discarded_bytes")
+    assert sum(pr.count for pr in discarded) == session.parser_stats.discarded_bytes == 7
+    assert [pr.count for pr in discarded if "truncated frame" in pr.message] == [4]

@@ -294,6 +294,7 @@ class DeviceSession:
         port = self._port
         if port is None:
             return False
+        data = b""
         try:
             port.timeout = max(timeout_s, 0.0)
             data = port.read(max(1, min(port.in_waiting, READ_SIZE)))
@@ -301,16 +302,21 @@ class DeviceSession:
                 port.timeout = 0
                 data += port.read(port.in_waiting)
         except (serial.SerialException, OSError, TypeError, AttributeError) as exc:
+            if data:  # read before the port failed: parsed, not lost
+                self._ingest(data)
             self._port_failed(exc)
             return False
-        arrived = self._clock()
         if not data:
+            arrived = self._clock()
             if self._parser.pending and arrived - self._last_data >= IDLE_S:
                 self._take(self._parser.drain(), arrived)
             return False
-        self._last_data = arrived
-        self._take(self._parser.feed(data), arrived)
+        self._ingest(data)
         return True
+
+    def _ingest(self, data: bytes) -> None:
+        self._last_data = arrived = self._clock()
+        self._take(self._parser.feed(data), arrived)
 
     def _take(self, frames: list[p.Frame], arrived: float) -> None:
         for frame in frames:
@@ -405,6 +411,7 @@ class DeviceSession:
         if port is not None:
             with contextlib.suppress(serial.SerialException, OSError):
                 port.close()
+        self._report_discarded()  # junk read before the truncated frame, if any
         truncated = self._parser.close()
         if truncated:
             self._events.append(Problem("discarded_bytes", f"{self.path}: dropped a truncated "
