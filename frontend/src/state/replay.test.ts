@@ -35,14 +35,16 @@ describe("reduceReplay", () => {
     expect(s.previousSteps.map((x) => x.x)).toEqual([0]);
     expect(s.steps.map((x) => x.x)).toEqual([5]);
   });
-  it("status moves the cursor; headings append column-wise", () => {
+  it("status moves the cursor; heading messages leave the state alone", () => {
     const s = reduceReplay(initialReplay, [
       session,
       { type: "heading", version: 1, run: 1, handset: null, catch_up: false, t: [10, 10.1], heading_deg: [1, 2], compass_deg: null, gyro_deg: [3, 4] },
       { type: "status", version: 1, state: "playing", t: 12.5, t0: 10, t_end: 30, speed: 2, run: 1, dropped: 0 },
     ]);
     expect(s.status).toEqual({ state: "playing", t: 12.5, t0: 10, t_end: 30, speed: 2 });
-    expect(s.headings).toEqual({ t: [10, 10.1], heading_deg: [1, 2], compass_deg: [null, null], gyro_deg: [3, 4] });
+    expect(s.steps).toEqual([]);
+    const again = reduceReplay(s, [{ type: "heading", version: 1, run: 1, handset: null, catch_up: false, t: [12.6], heading_deg: [3], compass_deg: null, gyro_deg: null }]);
+    expect(again).toBe(s);
   });
   it("returns the same state for an empty batch", () => {
     expect(reduceReplay(initialReplay, [])).toBe(initialReplay);

@@ -1,14 +1,9 @@
 // Replay state: what the replay stream (server WebSocket or the in-browser replay) has
 // said so far. Pure: reduce(state, messages) → state; a batch of messages (one animation
 // frame's worth) is folded at once so catch-up bursts cost one copy, not one per step.
-import type { DisturbanceMessage, HeadingMessage, ProblemMessage, RecordingSummary, ServerMessage, StatusMessage, StepMessage } from "../api/messages";
-
-export interface Headings {
-  readonly t: readonly number[];
-  readonly heading_deg: readonly number[];
-  readonly compass_deg: readonly (number | null)[];
-  readonly gyro_deg: readonly (number | null)[];
-}
+// Heading and signal messages are not kept: the views plot the analysis's own series, and
+// the played track is drawn from the steps.
+import type { DisturbanceMessage, ProblemMessage, RecordingSummary, ServerMessage, StatusMessage, StepMessage } from "../api/messages";
 
 export interface ReplayStatus {
   readonly state: StatusMessage["state"] | "connecting";
@@ -25,7 +20,6 @@ export interface ReplayState {
   readonly previousRun: number | null;
   readonly previousSteps: readonly StepMessage[];
   readonly steps: readonly StepMessage[];
-  readonly headings: Headings;
   readonly disturbances: readonly DisturbanceMessage[];
   readonly status: ReplayStatus;
   readonly problems: readonly ProblemMessage[];
@@ -34,15 +28,12 @@ export interface ReplayState {
   readonly trackVersion: number;
 }
 
-const NO_HEADINGS: Headings = { t: [], heading_deg: [], compass_deg: [], gyro_deg: [] };
-
 export const initialReplay: ReplayState = {
   recording: null,
   run: 0,
   previousRun: null,
   previousSteps: [],
   steps: [],
-  headings: NO_HEADINGS,
   disturbances: [],
   status: { state: "connecting", t: 0, t0: 0, t_end: 0, speed: 1 },
   problems: [],
@@ -52,40 +43,20 @@ export const initialReplay: ReplayState = {
 
 const MAX_PROBLEMS = 50;
 
-function appendHeadings(h: Headings, parts: HeadingMessage[]): Headings {
-  if (!parts.length) return h;
-  const t = [...h.t];
-  const heading = [...h.heading_deg];
-  const compass = [...h.compass_deg];
-  const gyro = [...h.gyro_deg];
-  for (const p of parts) {
-    for (let i = 0; i < p.t.length; i++) {
-      t.push(p.t[i]!);
-      heading.push(p.heading_deg[i]!);
-      compass.push(p.compass_deg?.[i] ?? null);
-      gyro.push(p.gyro_deg?.[i] ?? null);
-    }
-  }
-  return { t, heading_deg: heading, compass_deg: compass, gyro_deg: gyro };
-}
-
 /** Fold a batch of messages into the state. Messages of another run are ignored. */
 export function reduceReplay(state: ReplayState, messages: readonly ServerMessage[]): ReplayState {
   let s = state;
   let steps: StepMessage[] = [];
-  let headings: HeadingMessage[] = [];
   let disturbances: DisturbanceMessage[] = [];
   const flush = (): void => {
-    if (!steps.length && !headings.length && !disturbances.length) return;
+    if (!steps.length && !disturbances.length) return;
     s = {
       ...s,
       steps: steps.length ? [...s.steps, ...steps] : s.steps,
-      headings: appendHeadings(s.headings, headings),
       disturbances: disturbances.length ? [...s.disturbances, ...disturbances] : s.disturbances,
       trackVersion: steps.length ? s.trackVersion + 1 : s.trackVersion,
     };
     steps = [];
-    headings = [];
     disturbances = [];
   };
   for (const m of messages) {
@@ -94,7 +65,7 @@ export function reduceReplay(state: ReplayState, messages: readonly ServerMessag
         if (m.run === s.run && m.handset == null) steps.push(m);
         break;
       case "heading":
-        if (m.run === s.run && m.handset == null) headings.push(m);
+      case "signal":
         break;
       case "disturbance":
         if (m.run === s.run && m.handset == null) disturbances.push(m);
@@ -125,13 +96,12 @@ function reduceOne(s: ReplayState, m: ServerMessage): ReplayState {
         previousSteps: m.previous === s.run ? s.steps : s.previousSteps,
         run: m.run,
         steps: [],
-        headings: NO_HEADINGS,
-        disturbances: [],
+              disturbances: [],
         trackVersion: s.trackVersion + 1,
       };
     case "rewind":
       if (m.run !== s.run) return s;
-      return { ...s, steps: [], headings: NO_HEADINGS, disturbances: [], trackVersion: s.trackVersion + 1 };
+      return { ...s, steps: [], disturbances: [], trackVersion: s.trackVersion + 1 };
     case "status":
       return { ...s, status: { state: m.state, t: m.t, t0: m.t0, t_end: m.t_end, speed: m.speed }, dropped: m.dropped };
     case "problem":
