@@ -73,6 +73,12 @@ def test_emulated_handsets_move_and_a_stopped_one_raises_an_alarm(
     expect(alarm).to_contain_text("stopper: no movement")
     expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "1")
     shot("alarm")
+    # a page opened after the alarm was raised (a reload, another operator) lists it too
+    page.reload()
+    view = page.get_by_role("region", name="Monitor")
+    alarm = view.get_by_role("list", name="Alarms").locator('[data-alarm="stopper/no_movement"]')
+    expect(alarm).to_contain_text("stopper: no movement", timeout=10_000)
+    expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "1")
     alarm.get_by_role("button", name="Acknowledge no movement alarm of stopper").click()
     expect(alarm).to_contain_text("acknowledged")
     expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "")

@@ -14,6 +14,16 @@ describe("reduceMonitor", () => {
     expect(Object.keys(s.handsets)).toEqual(["a", "b"]);
     expect(s.handsets.b!.state.status).toBe("stale");
   });
+  it("a snapshot brings the alarms raised before the client connected", () => {
+    const stopped = { ...hs("b", 1, "online", ["no_movement"]), last_step_at: 40 };
+    const s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0), stopped] })]);
+    expect(unacknowledged(s).map((a) => [a.key, a.since, a.message])).toEqual([["b/no_movement", 40, "b has not moved"]]);
+    // the alarm message that follows (or a second snapshot) does not list it twice
+    const again = reduceMonitor(s, [msg(1, { type: "snapshot", version: 1, handsets: [hs("a", 0), stopped] })]);
+    expect(again.alarms.length).toBe(1);
+    const cleared = reduceMonitor(again, [msg(2, { type: "alarm", version: 1, handset: "b", kind: "no_movement", active: false, since: 40, message: "b: no_movement cleared" })]);
+    expect(unacknowledged(cleared)).toEqual([]);
+  });
   it("positions grow the trail, repeated positions do not", () => {
     let s = reduceMonitor(initialMonitor, [msg(0, { type: "handset", version: 1, state: hs("a", 0) })]);
     s = reduceMonitor(s, [msg(1000, pos("a", 1)), msg(2000, pos("a", 1)), msg(3000, pos("a", 2))]);

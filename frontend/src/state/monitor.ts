@@ -63,6 +63,15 @@ function fromState(state: HandsetState, previous?: Handset): Handset {
   return { state, trail: previous?.trail ?? [], x: state.x, y: state.y, heading_deg: state.heading_deg };
 }
 
+/** An active alarm as a handset's state reports it: the server's wording, and the time the
+ * condition began by the server's rule (the last step, else the connection, for
+ * ``no_movement``; the last sample, else the connection, for ``silent``). */
+function alarmOfState(st: HandsetState, kind: Alarm["kind"]): Alarm {
+  const since = kind === "no_movement" ? (st.last_step_at ?? st.connected_at) : (st.last_sample_at ?? st.connected_at);
+  const what = kind === "no_movement" ? "has not moved" : "sends nothing";
+  return { key: alarmKey(st.name, kind), handset: st.name, kind, message: `${st.name} ${what}`, since, active: true, acknowledged: false };
+}
+
 function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState {
   switch (m.type) {
     case "snapshot": {
@@ -72,7 +81,10 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
         handsets[st.name] = withPoint(h, at, st.x, st.y, s.trailMinutes);
       }
       const alarms = s.alarms.filter((a) => !a.active || handsets[a.handset]?.state.alarms.includes(a.kind));
-      return { ...s, handsets, alarms, version: s.version + 1 };
+      // alarms raised before this client connected are known only from the handsets' states
+      const known = new Set(alarms.filter((a) => a.active).map((a) => a.key));
+      const raised = m.handsets.flatMap((st) => st.alarms.filter((kind) => !known.has(alarmKey(st.name, kind))).map((kind) => alarmOfState(st, kind)));
+      return { ...s, handsets, alarms: [...raised, ...alarms].slice(0, MAX_ALARMS), version: s.version + 1 };
     }
     case "handset": {
       const st = m.state;
