@@ -170,3 +170,44 @@ def test_a_walk_on_a_map_with_walls_shows_its_hindsight_track(
     view.get_by_label("Map", exact=True).select_option("")
     expect(legend).to_be_hidden(timeout=15_000)
     assert page_errors == []
+
+
+def test_a_replay_goes_on_in_the_browser_when_the_server_closes_its_socket(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    sockets: list[Any] = []
+
+    def through(ws: Any) -> None:  # pass the replay socket on, keeping hold of it
+        ws.connect_to_server()
+        sockets.append(ws)
+
+    page.route_web_socket(re.compile(r".*/ws/replay/.*"), through)
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt")).click()
+    source = view.get_by_label("Replay source", exact=True)
+    expect(source).to_have_text("replayed by the server")
+    view.get_by_label("Speed", exact=True).select_option("5")
+    view.get_by_role("button", name="Play").click()
+    page.wait_for_function("() => Number(document.querySelector("
+                           "'[aria-label=\"Replay and analysis\"]').dataset.t) > 10")
+    # Home while playing: back to the start at once, confirmed (not after a 10 s wait)
+    page.locator("body").click(position={"x": 2, "y": 2})
+    page.keyboard.press("Home")
+    expect(view).to_have_attribute("data-seeking", "false", timeout=3000)
+    assert replay_time(page) < 5.0
+    page.wait_for_function("() => Number(document.querySelector("
+                           "'[aria-label=\"Replay and analysis\"]').dataset.t) > 8")
+    before = replay_time(page)
+    sockets[-1].close(code=1001, reason="server went away")
+    expect(source).to_contain_text("replayed in the browser")
+    expect(page.get_by_role("alert").filter(has_text="goes on in the browser")).to_be_visible()
+    # it goes on from where it was, still playing, and the controls work
+    expect(view.get_by_role("button", name="Pause")).to_be_visible()
+    page.wait_for_timeout(600)
+    after = replay_time(page)
+    assert before - 0.5 < after and after > before, (before, after)
+    view.get_by_role("button", name="Pause").click()
+    expect(view).to_have_attribute("data-state", "paused")
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+    shot("browser-after-drop")
+    assert page_errors == []

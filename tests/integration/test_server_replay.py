@@ -112,6 +112,25 @@ def test_replay_at_50x_with_seek_and_speed_change_matches_analysis(
     run(scenario())
 
 
+def test_a_seek_back_to_the_start_is_confirmed_at_once(
+        live_server: Any, auth: dict[str, str], demo_path: Path) -> None:
+    async def scenario() -> None:
+        rec_id = await upload(live_server, auth, demo_path)
+        async with connect(f"{live_server.ws}/ws/replay/{rec_id}?speed=5&autoplay=true") as ws:
+            session = await receive(ws)
+            t0 = session["recording"]["t0"]
+            await until(ws, lambda m: m["type"] == "step" and m["t"] > t0 + 5.0)
+            await ws.send(json.dumps({"type": "seek", "t": t0}))
+            seen: list[Message] = []
+            await until(ws, lambda m: m["type"] == "rewind", seen)
+            # the status after the rewind says where the replay now is: the start, not one
+            # status interval later (at 5×, 1.4 s of recording)
+            status = await until(ws, lambda m: m["type"] == "status")
+            assert status["state"] == "playing" and status["t"] == pytest.approx(t0, abs=1e-9)
+
+    run(scenario())
+
+
 def test_new_settings_start_a_new_run_and_keep_the_old_one(
         live_server: Any, auth: dict[str, str], demo_path: Path) -> None:
     changes = {"step_length": {"k": 0.5}, "steps": {"min_amplitude": 1.2}}

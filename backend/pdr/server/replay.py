@@ -318,6 +318,9 @@ class ReplaySession:
                 self._new_run(settings)
             else:
                 self._rewind_run()
+                if self._catch_up_to <= self._source.t0:
+                    # back to the start: no catch-up status will confirm the seek
+                    self._status(force=True)
         elif isinstance(event, EndOfStream):
             if event.reason == "closed":
                 return

@@ -172,8 +172,9 @@ export class ReplayView {
     if (key === this.loaded) return;
     this.loaded = key;
     const token = ++this.loadToken;
-    this.stream?.close();
+    const previous = this.stream;
     this.stream = null;
+    previous?.close();
     this.store.reset(initialReplay);
     this.smoothedLegend.style.display = "none";
     void this.pane.setMap(this.ctx.mapId);
@@ -224,9 +225,26 @@ export class ReplayView {
       } else if (state === "failed") {
         clearTimeout(timer);
         fallback(detail || "no replay socket");
+      } else if (state === "closed" && opened && token === this.loadToken && this.stream === socket) {
+        this.resumeInBrowser(analysis, id, name, detail || "closed");
       }
     });
     this.attach(socket, "replayed by the server");
+  }
+
+  /** The server's replay went away after it had started: go on in the browser, from the
+   * same time and in the same state, and say so. */
+  private resumeInBrowser(analysis: Analysis, id: string, name: string, why: string): void {
+    const t = this.estimatedTime();
+    const playing = this.store.state.status.state === "playing";
+    const local = new LocalReplay(analysis, summaryOf(id, name, analysis));
+    this.attach(local, `replayed in the browser (the server's replay closed: ${why})`);
+    queueMicrotask(() => {
+      // after the replay's own start (its session message, queued first)
+      local.send({ type: "seek", version: 1, t });
+      if (playing) local.send({ type: "play", version: 1 });
+    });
+    notify(`The server's replay stopped (${why}); it goes on in the browser.`, "error");
   }
 
   private attach(stream: Stream, label: string): void {
