@@ -13,15 +13,28 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .errors import SettingsError
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+    # NaN and infinities are refused everywhere: no threshold or matrix can be one
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True,
+                              allow_inf_nan=False)
+
+
+#: One element of a mounting matrix: a rotation or reflection has them within ±1.
+AxisElement = Annotated[float, Field(ge=-1.0, le=1.0)]
+#: One component of a hard-iron offset (µT): within any magnetometer's range.
+FieldComponent = Annotated[float, Field(ge=-5000.0, le=5000.0)]
+#: One element of a soft-iron matrix (dimensionless; a fitted one is near the identity).
+SoftIronElement = Annotated[float, Field(ge=-100.0, le=100.0)]
+Row = tuple[AxisElement, AxisElement, AxisElement]
+SoftIronRow = tuple[SoftIronElement, SoftIronElement, SoftIronElement]
 
 
 class Mounting(_Frozen):
@@ -32,14 +45,20 @@ class Mounting(_Frozen):
         description="Named device-to-body mounting, or 'auto' to use "
         "what the recording declares, or 'matrix' to use `matrix`.",
     )
-    matrix: (
-        tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
-        | None
-    ) = Field(
+    matrix: tuple[Row, Row, Row] | None = Field(
         default=None,
-        description="Device-to-body rotation (rows: body x, y, z in device axes); "
-        "used when preset is 'matrix'.",
+        description="Device-to-body rotation or reflection (rows: body x, y, z in device "
+        "axes, |det| = 1); used when preset is 'matrix'.",
     )
+
+    @model_validator(mode="after")
+    def _usable_matrix(self) -> Mounting:
+        if self.preset == "matrix" and self.matrix is None:
+            raise ValueError("preset is 'matrix' but matrix is not set")
+        if self.matrix is not None and not np.isclose(abs(np.linalg.det(self.matrix)), 1.0,
+                                                      rtol=0.0, atol=1e-6):
+            raise ValueError("matrix must be a rotation or reflection (|det| = 1)")
+        return self
 
 
 class Smoothing(_Frozen):
@@ -150,12 +169,10 @@ class Compass(_Frozen):
         le=180.0,
         description="Magnetic declination (deg, east positive): true = magnetic + this.",
     )
-    hard_iron_uT: tuple[float, float, float] = Field(
+    hard_iron_uT: tuple[FieldComponent, FieldComponent, FieldComponent] = Field(
         default=(0.0, 0.0, 0.0), description="Offset subtracted from the device-frame field (µT)."
     )
-    soft_iron: tuple[
-        tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
-    ] = Field(
+    soft_iron: tuple[SoftIronRow, SoftIronRow, SoftIronRow] = Field(
         default=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
         description="Matrix applied after the offset (dimensionless).",
     )

@@ -67,6 +67,18 @@ def test_an_emulated_handset_streams_live_steps(live_server: Any, auth: dict[str
             assert second["index"] == 0
             before = steps_of(seen, 1)
 
+            # settings no stage can use are refused, and the handset goes on with run 2
+            for refused in ({"compass": {"hard_iron_uT": [1e9, 0, 0]}},
+                            {"mounting": {"preset": "matrix",
+                                          "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 0]]}},
+                            {"mounting": {"preset": "sideways"}}):
+                answer = await http.put("/api/devices/walker/settings", headers=auth,
+                                        json={"settings": refused})
+                assert answer.status_code == 422, (refused, answer.text)
+            later = await until(ws, lambda m: m["type"] == "step" and m["run"] == 2
+                                and m["index"] > second["index"] + 1, seen)
+            assert later["handset"] == "walker"
+
             # the history, re-run from the recording with the first settings
             rerun = await http.post("/api/devices/walker/rerun", json={"settings": {}})
             assert rerun.status_code == 200

@@ -24,6 +24,26 @@ def test_out_of_range_value_names_field_and_bound():
         settings.from_dict({"steps": {"min_interval_s": 5}})
 
 
+@pytest.mark.parametrize(("changes", "says"), [
+    ({"steps": {"min_amplitude": float("nan")}}, r"steps\.min_amplitude: Input should be a finite"),
+    ({"compass": {"hard_iron_uT": [0.0, float("inf"), 0.0]}},
+     r"compass\.hard_iron_uT\.1: .*finite"),
+    ({"compass": {"soft_iron": [[1e308, 0, 0], [0, 1, 0], [0, 0, 1]]}},
+     r"compass\.soft_iron\.0\.0: .*less than or equal to 100"),
+    ({"mounting": {"preset": "matrix", "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 0]]}},
+     r"mounting: .*rotation or reflection \(\|det\| = 1\)"),
+    ({"mounting": {"preset": "matrix"}}, r"mounting: .*matrix is not set"),
+])
+def test_values_no_stage_can_use_are_refused_naming_the_field(changes, says):
+    with pytest.raises(SettingsError, match=says):
+        settings.from_dict(changes)
+
+
+def test_a_mounting_matrix_may_be_a_reflection():
+    flu = [[1, 0, 0], [0, -1, 0], [0, 0, 1]]
+    assert settings.from_dict({"mounting": {"preset": "matrix", "matrix": flu}}).mounting.matrix
+
+
 def test_unknown_preset():
     with pytest.raises(SettingsError, match="unknown preset"):
         settings.preset("fastest")

@@ -34,20 +34,14 @@ MOUNTINGS: dict[str, tuple[tuple[float, ...], ...]] = {
 
 def mounting_matrix(mounting: Mounting, declared: str | None = None) -> FloatArray:
     """The device-to-body matrix chosen by the settings (or declared by the recording)."""
-    if mounting.preset == "matrix":
-        if mounting.matrix is None:
-            raise SettingsError("mounting.preset is 'matrix' but mounting.matrix is not set")
-        matrix = np.array(mounting.matrix, dtype=float)
-    else:
-        name = declared if mounting.preset == "auto" else mounting.preset
-        name = name or "unknown"
-        if name not in MOUNTINGS:
-            raise SettingsError(f"unknown mounting {name!r}; choose one of {sorted(MOUNTINGS)}"
-                                " or 'matrix'")
-        matrix = np.array(MOUNTINGS[name], dtype=float)
-    if not np.allclose(np.abs(np.linalg.det(matrix)), 1.0, atol=1e-6):
-        raise SettingsError("mounting.matrix must be a rotation or reflection (|det| = 1)")
-    return matrix
+    if mounting.preset == "matrix":  # the settings checked it is set, with |det| = 1
+        assert mounting.matrix is not None
+        return np.array(mounting.matrix, dtype=float)
+    name = (declared if mounting.preset == "auto" else mounting.preset) or "unknown"
+    if name not in MOUNTINGS:
+        raise SettingsError(f"unknown mounting {name!r}; choose one of {sorted(MOUNTINGS)}"
+                            " or 'matrix'")
+    return np.array(MOUNTINGS[name], dtype=float)
 
 
 def to_body(vectors: FloatArray, matrix: FloatArray) -> FloatArray:

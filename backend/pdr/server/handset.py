@@ -12,6 +12,7 @@ New settings apply from the moment they are set: the next batch goes to a new tr
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
@@ -29,6 +30,8 @@ from ..sources.live import LiveSource
 from .events import track_messages
 from .hub import Envelope
 from .messages import PositionMessage, ProblemMessage
+
+log = logging.getLogger("pdr.server.live")
 
 
 @dataclass(frozen=True)
@@ -137,22 +140,38 @@ class Handset:
         facts.port_lost = False
         with self._lock:
             settings, self._pending = self._pending, None
-        if settings is not None:
-            facts.run += 1
-            self._tracker = self._new_tracker(settings, (facts.x, facts.y), facts.heading_deg)
+        refused = self._apply(settings, batch.t_end) if settings is not None else []
         try:
             events = self._tracker.feed(batch.t, batch.acc, batch.gyro, batch.mag)
         except PdrError as exc:
-            return [self._problem("pipeline_error", str(exc), t=batch.t_end)]
+            return [*refused, self._problem("pipeline_error", str(exc), t=batch.t_end)]
+        except Exception as exc:  # a fault of the pipeline must not end the acquisition
+            log.exception("handset %s: the pipeline failed on a batch", self.name)
+            return [*refused, self._problem("pipeline_error", f"the pipeline failed "
+                                            f"({type(exc).__name__}: {exc})", t=batch.t_end)]
         self._account(events, received_at)
         # the heading goes out in the position messages, not as heading messages
-        out = [Envelope.of(m) for m in track_messages(
+        out = [*refused, *(Envelope.of(m) for m in track_messages(
             [e for e in events if not isinstance(e, HeadingSeries)], run=facts.run,
-            handset=self.name, received_at=received_at)]
+            handset=self.name, received_at=received_at))]
         position = self._position(received_at)
         if position is not None:
             out.append(position)
         return out
+
+    def _apply(self, settings: Settings, t: float) -> list[Envelope]:
+        """A new run with ``settings``; settings it cannot use leave the current run going,
+        with a problem saying why."""
+        facts = self.facts
+        try:
+            tracker = self._new_tracker(settings, (facts.x, facts.y), facts.heading_deg)
+        except PdrError as exc:
+            facts.settings = self._tracker.settings.model_dump(mode="json")  # still in use
+            return [self._problem("settings_refused", f"the new settings were not applied: "
+                                  f"{exc}", t=t)]
+        self._tracker = tracker
+        facts.run += 1
+        return []
 
     def _account(self, events: list[Event], received_at: float) -> None:
         facts = self.facts

@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ...analysis_inputs import Inputs, analysis_json
 from ...inemo.emulator import Emulator
-from ...pipeline.mounting import MOUNTINGS
+from ...pipeline.mounting import MOUNTINGS, mounting_matrix
 from ...settings import Settings, with_changes
 from ..analysis import AnalysisBody, StoreId, live_inputs, resolve
 from ..auth import Operator
@@ -168,6 +168,7 @@ async def change_settings(services: Services, _: Operator, name: str,
                           body: SettingsBody) -> HandsetState:
     facts = services.live.facts(name)
     settings = parse_settings(body.settings, Settings.model_validate(facts.settings))
+    mounting_matrix(settings.mounting, facts.mounting)  # refused here (422), not at a step
     await services.live.apply_settings(name, settings.model_dump(mode="json"))
     return services.live.state(name)
 

@@ -1,0 +1,66 @@
+"""A live handset's pipeline over the in-memory line of test_inemo_session: settings it
+cannot use, and a fault of the pipeline, leave the acquisition and the recording going."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import pytest
+from test_inemo_session import Line, session_on
+
+from pdr import settings as settings_mod
+from pdr.server.handset import Handset, HandsetSetup
+from pdr.sources.live import LiveSource
+
+
+def acquiring(line: Line) -> Handset:
+    session = session_on(line)
+    session.open()
+    session.start()
+    return Handset(LiveSource(session, name="h1"),
+                   HandsetSetup(name="h1", settings=settings_mod.preset("default")))
+
+
+def pump_for(handset: Handset, line: Line, seconds: float) -> list[dict[str, Any]]:
+    messages: list[dict[str, Any]] = []
+    end = line.now + seconds
+    while line.now < end:
+        line.now += 0.05
+        messages += [json.loads(e.text) for e in handset.pump()]
+    return messages
+
+
+def problems(messages: list[dict[str, Any]], kind: str) -> list[dict[str, Any]]:
+    return [m for m in messages if m["type"] == "problem" and m["kind"] == kind]
+
+
+def test_settings_the_tracker_refuses_keep_the_current_run() -> None:
+    line = Line()
+    handset = acquiring(line)
+    pump_for(handset, line, 0.5)
+    before = handset.facts.samples
+    # valid settings that this handset cannot use (a mounting name nobody knows)
+    handset.apply_settings(settings_mod.from_dict({"mounting": {"preset": "sideways"}}))
+    messages = pump_for(handset, line, 0.5)
+    refused = problems(messages, "settings_refused")
+    assert len(refused) == 1 and "unknown mounting 'sideways'" in refused[0]["message"]
+    assert handset.facts.run == 1 and handset.facts.samples > before
+    assert handset.facts.settings["mounting"]["preset"] == "auto"  # what is in use
+    assert not handset.facts.closed
+
+
+def test_a_fault_of_the_pipeline_is_a_problem_not_the_end(monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    line = Line()
+    handset = acquiring(line)
+
+    def broken(*_: Any) -> list[Any]:
+        raise ValueError("cannot convert float NaN to integer")
+
+    monkeypatch.setattr(handset._tracker, "feed", broken)
+    messages = pump_for(handset, line, 0.5)
+    failed = problems(messages, "pipeline_error")
+    assert failed and "ValueError: cannot convert float NaN to integer" in failed[0]["message"]
+    assert handset.facts.samples > 0 and not handset.facts.closed
+    assert handset.session.state == "acquiring"
