@@ -37,6 +37,7 @@ class Line:
         self.parser = FrameParser("device")
         self.out = bytearray()
         self.drop: set[int] = set()  # data frame numbers (from 1) lost on the way
+        self.flip: set[int] = set()  # data frames whose counter's top bit flips on the way
         self.garbage = b""
         self.mute = False
         self.sent = 0
@@ -46,6 +47,8 @@ class Line:
     def produce(self) -> None:
         for frame in self.board.due(self.now):
             self.sent += 1
+            if self.sent in self.flip:
+                frame = frame[:3] + bytes((frame[3] ^ 0x80,)) + frame[4:]
             if self.sent not in self.drop:
                 self.out += frame
         if self.garbage:
@@ -178,6 +181,22 @@ def test_lost_frames_are_reported_and_time_keeps_the_gap() -> None:
     batch = batches(events)
     assert 10 not in batch.channels["counter"] and 13 in batch.channels["counter"]
     np.testing.assert_allclose(batch.t, (batch.channels["counter"] - 1) / 50, atol=1e-12)
+
+
+def test_a_corrupted_counter_is_not_taken_for_lost_frames() -> None:
+    line = Line()
+    line.flip = {12}
+    session = session_on(line)
+    session.open()
+    session.start()
+    events = collect(session, 1.5, line)
+    batch = batches(events)
+    # the flipped counter claims 32 767 frames lost, and the next one 32 767 more: the host
+    # clock says a fiftieth of a second passed, so neither is believed
+    assert not problems(events, "lost_frames")
+    assert sum(pr.count for pr in problems(events, "counter_jump")) == 2
+    np.testing.assert_allclose(np.diff(batch.t), 1 / 50, atol=1e-9)
+    assert batch.t[-1] < 2.0
 
 
 def test_garbage_is_discarded_and_reported() -> None:

@@ -334,7 +334,12 @@ class DeviceSession:
         self._report_discarded()
         if not data:
             return
-        batch = self._batch(data)
+        batch, jumps = self._batch(data)
+        if jumps:
+            self._events.append(Problem(
+                "counter_jump", f"{self.path}: {jumps} data frames carried a sample counter "
+                "the host clock does not bear out (corrupted on the line); taken as "
+                "consecutive", t=float(batch.t[0]), count=jumps))
         lost = int(batch.channels["lost_before"].sum())
         if lost:
             first = int(np.flatnonzero(batch.channels["lost_before"])[0])
@@ -346,13 +351,15 @@ class DeviceSession:
         if self.recorder is not None:
             self.recorder.append(batch)
 
-    def _batch(self, data: list[tuple[p.Frame, float]]) -> SampleBatch:
+    def _batch(self, data: list[tuple[p.Frame, float]]) -> tuple[SampleBatch, int]:
+        """The data frames as samples, and how many counter jumps were not believed."""
         codec: DataLayout = layout_of(self.mode)
         usable = [(f, t) for f, t in data if len(f.payload) == codec.size]
         values = codec.decode_many(b"".join(f.payload for f, _ in usable))
         counters = values["counter"].astype(np.float64)
-        lost = np.array([f.lost_before for f, _ in usable], dtype=np.float64)
+        claimed = np.array([f.lost_before for f, _ in usable], dtype=np.float64)
         host = np.array([t for _, t in usable], dtype=np.float64)
+        lost = self._timestamps.plausible(claimed, host)
         t = self._timestamps.stamp(counters, lost, host)
         sc = scales(self.mode.raw)
         fields = codec.fields
@@ -366,7 +373,7 @@ class DeviceSession:
             t=t, acc=sc["acc"].to_si(values["acc"]),
             gyro=sc["gyro"].to_si(values["gyro"]) if "gyro" in fields else None,
             mag=sc["mag"].to_si(values["mag"]) if "mag" in fields else None,
-            channels=channels, index=self.samples_received)
+            channels=channels, index=self.samples_received), int(np.sum(lost != claimed))
 
     def _report_discarded(self) -> None:
         discarded = self._parser.stats.discarded_bytes

@@ -8,6 +8,10 @@ counter values are skipped), and ``anchor`` is the session time of the acquisiti
 frame. The first acquisition of a session starts at ``t = 0``; a later one (after a restart
 or a reconnection) is anchored at the host time of its first arrival, and never before the
 previous sample. Arrival times (``host_t``, same origin) are kept beside.
+
+A counter gap is believed only as far as the host clock allows (:meth:`FrameClock.plausible`):
+one corrupted counter byte on the line would otherwise claim 65 536 lost frames and move
+every later sample 22 minutes (at 50 Hz) into the future.
 """
 
 from __future__ import annotations
@@ -17,6 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..samples import FloatArray
+
+#: How far a loss may run ahead of the host clock (s): arrivals on a USB serial line come
+#: in bursts, so the frames around a real loss can arrive together.
+LOSS_SLACK_S = 1.0
 
 
 @dataclass
@@ -32,12 +40,26 @@ class FrameClock:
         self._origin: float | None = None  # host clock value at session time 0
         self._acq: _Acquisition | None = None
         self._rate = 0.0
+        self._last_host: float | None = None  # arrival of the last data frame
         self.last_t: float | None = None
 
     def new_acquisition(self, rate_hz: float) -> None:
         """Start/stop or a reconnection: the next frame's counter restarts at 1."""
         self._acq = None
         self._rate = float(rate_hz)
+
+    def plausible(self, lost_before: FloatArray, host_times: FloatArray) -> FloatArray:
+        """``lost_before`` where the host clock bears it out: a frame whose counter jumped
+        further than the time since the frame before it arrived (plus
+        :data:`LOSS_SLACK_S`) was corrupted on the line, and counts as following that
+        frame (no loss)."""
+        if len(lost_before) == 0:
+            return lost_before
+        first = host_times[0] if self._last_host is None else self._last_host
+        previous = np.concatenate(([first], host_times[:-1]))
+        self._last_host = float(host_times[-1])
+        allowed = np.floor((host_times - previous + LOSS_SLACK_S) * self._rate)
+        return np.where(lost_before > allowed, 0.0, lost_before)
 
     def gap_before_next(self, host_now: float) -> float | None:
         """How long since the last sample (for a reconnection message), if known."""

@@ -27,8 +27,8 @@ import numpy as np
 from ..errors import PdrError
 from ..samples import FloatArray, Recording
 
-ProblemKind = Literal["lost_frames", "discarded_bytes", "disconnected", "reconnected",
-                      "device_error", "source_error"]
+ProblemKind = Literal["lost_frames", "counter_jump", "discarded_bytes", "disconnected",
+                      "reconnected", "device_error", "source_error"]
 
 
 class SourceError(PdrError):
