@@ -68,6 +68,15 @@ def test_upload_list_get_download_delete(client: TestClient, auth: dict[str, str
     assert client.delete(f"/api/recordings/{rec_id}", headers=auth).status_code == 404
 
 
+def test_a_file_missing_from_the_data_folder_is_a_clear_404(
+        client: TestClient, config: Any, auth: dict[str, str], demo_path: Path) -> None:
+    rec_id = upload(client, auth, demo_path.name, demo_path.read_bytes()).json()["id"]
+    for stored in (config.data_dir / "recordings" / rec_id).iterdir():
+        stored.unlink()  # damaged by hand, or a disk that lost it
+    answer = client.get(f"/api/recordings/{rec_id}/file")
+    assert answer.status_code == 404 and "missing from the data folder" in answer.json()["detail"]
+
+
 def test_a_bad_file_says_what_and_where(client: TestClient, auth: dict[str, str]) -> None:
     content = b"t_s,acc_x,acc_y,acc_z\n0.00,0.1,0.2,9.8\n0.02,0.1,oops,9.8\n0.04,0.1,0.2,9.8\n"
     answer = upload(client, auth, "walk.csv", content)

@@ -93,8 +93,12 @@ def test_an_emulated_handset_streams_live_steps(live_server: Any, auth: dict[str
                 snapshot = await receive(late)
                 assert [h["name"] for h in snapshot["handsets"]] == ["walker"]
 
-            gone = await http.delete("/api/devices/walker", headers=auth)
-            assert gone.status_code == 200
+            # two operators disconnect it at once: one gets the recording, the other a 404
+            answers = await asyncio.gather(*(http.delete("/api/devices/walker", headers=auth)
+                                             for _ in range(2)))
+            gone, late_delete = sorted(answers, key=lambda a: a.status_code)
+            assert (gone.status_code, late_delete.status_code) == (200, 404), \
+                [a.text for a in answers]
             stored = gone.json()["recording"]
             assert stored["origin"] == "live" and stored["format"] == "inemo-log"
             await until(ws, lambda m: m["type"] == "handset"
@@ -164,3 +168,31 @@ def test_device_requests_are_validated(live_server: Any, auth: dict[str, str],
             assert ports.status_code == 200 and isinstance(ports.json(), list)
 
     asyncio.run(scenario())
+
+
+def test_a_server_restart_keeps_the_live_sessions(configure: Any, auth: dict[str, str],
+                                                  walking: Emulator) -> None:
+    from fastapi.testclient import TestClient
+
+    from pdr.server.app import create_app
+
+    config = configure()
+    with TestClient(create_app(config)) as first:
+        made = first.post("/api/devices", headers=auth, json={
+            "name": "walker", "port": walking.path, "mounting": "flu"})
+        assert made.status_code == 201, made.text
+        deadline = time.monotonic() + 10
+        while first.get("/api/devices").json()[0]["samples"] < 100:
+            assert time.monotonic() < deadline, "no samples from the emulated board"
+            time.sleep(0.1)
+    # the server stopped with the handset connected; a log a crashed server left behind
+    leftover = config.data_dir / "live" / "lost" / "iNemo_crashed.txt"
+    leftover.parent.mkdir(parents=True)
+    leftover.write_bytes((Path(__file__).parents[2] / "recordings" / "exp1-building-b.txt")
+                         .read_bytes())
+    with TestClient(create_app(config)) as second:
+        live = sorted(r["name"] for r in second.get("/api/recordings").json()
+                      if r["origin"] == "live")
+    assert len(live) == 2 and live[0] == "lost-iNemo_crashed.txt", live
+    assert live[1].startswith("walker-"), live
+    assert not leftover.exists()

@@ -211,6 +211,22 @@ def test_a_missing_recording_is_refused(live_server: Any) -> None:
     run(scenario())
 
 
+def test_a_bad_query_is_told_as_a_problem(live_server: Any, auth: dict[str, str],
+                                         demo_path: Path) -> None:
+    async def scenario() -> None:
+        rec_id = await upload(live_server, auth, demo_path)
+        for query, field in (("speed=nan", "speed"), ("speed=inf", "speed"),
+                             ("speed=abc", "speed"), ("speed=0.05", "speed"),
+                             ("autoplay=maybe", "autoplay"), ("truth=2", "truth")):
+            async with connect(f"{live_server.ws}/ws/replay/{rec_id}?{query}") as ws:
+                problem = await receive(ws)
+                assert (problem["kind"], problem["field"]) == ("invalid", field), query
+                await ws.wait_closed()
+                assert ws.close_code == 4422, query
+
+    run(scenario())
+
+
 # --- speed and slow clients ---------------------------------------------------------------
 
 

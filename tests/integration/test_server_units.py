@@ -179,3 +179,19 @@ def test_serve_prints_a_generated_token(monkeypatch: pytest.MonkeyPatch, tmp_pat
     out = capsys.readouterr().out
     token = out.split("operator token (set PDR_OPERATOR_TOKEN to choose one): ")[1].split()[0]
     assert ran["app"].state.operator_token == token and len(token) >= 24
+
+
+def test_a_data_folder_that_cannot_be_used_is_a_clear_error(tmp_path: Path) -> None:
+    from pdr.errors import PdrError
+    from pdr.server.store import Store
+
+    junk = tmp_path / "junk"
+    junk.mkdir()
+    (junk / "pdr.sqlite3").write_bytes(b"not a database at all, just some bytes" * 40)
+    with pytest.raises(PdrError, match=r"database .*pdr\.sqlite3 cannot be read"):
+        Store(junk)
+    blocked = tmp_path / "blocked"
+    blocked.mkdir()
+    (blocked / "recordings").write_text("a file where a folder belongs")
+    with pytest.raises(PdrError, match=r"data folder .*blocked cannot be used"):
+        Store(blocked)

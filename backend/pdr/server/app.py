@@ -19,7 +19,7 @@ from fastapi.middleware.cors import CORSMiddleware
 
 from .. import __version__
 from ..pipeline.compiled import warm_up
-from . import openapi, problems, ws
+from . import live_logs, openapi, problems, ws
 from .abort import AbortHandle
 from .catalog import Catalog
 from .config import ServerConfig
@@ -58,11 +58,16 @@ def create_app(config: ServerConfig | None = None, *, broker: Broker | None = No
                                              config.bundled_maps)
             if loaded:
                 log.info("loaded bundled data: %s", ", ".join(loaded))
+        recovered = await asyncio.to_thread(live_logs.recover, services.catalog,
+                                            services.live.recordings_dir)
+        if recovered:
+            log.info("kept the live logs of the last run: %s", ", ".join(recovered))
         await services.live.start()
         try:
             yield
         finally:
-            await services.live.close()
+            for facts in await services.live.close():
+                await asyncio.to_thread(live_logs.keep, services.catalog, facts)
             services.store.close()
 
     app = FastAPI(title="PDR console", version=__version__, description=DESCRIPTION,

@@ -206,6 +206,7 @@ class LiveManager:
         self.view = LiveView()
         self._unsubscribe = hub.broker.subscribe(TOPIC, self.view.deliver)
         self._watched: dict[str, _Watch] = {}
+        self._leaving: set[str] = set()  # being disconnected (a second request finds none)
         self._connecting: set[str] = set()
         self._published: dict[str, tuple[HandsetState, float]] = {}
         self._monitor: asyncio.Task[None] | None = None
@@ -236,17 +237,21 @@ class LiveManager:
     async def start(self) -> None:
         self._monitor = asyncio.get_running_loop().create_task(self._watch())
 
-    async def close(self) -> None:
+    async def close(self) -> list[HandsetFacts]:
+        """Disconnect every handset and stop the workers; returns the handsets' last facts
+        (their logs are to be kept: :mod:`.live_logs`)."""
         if self._monitor is not None:
             self._monitor.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await self._monitor
+        closed = []
         for name in list(self._watched):
             with contextlib.suppress(ApiError, WorkerError, TimeoutError):
-                await self.disconnect(name)
+                closed.append((await self.disconnect(name))[1])
         for link in self._links:
             await asyncio.to_thread(link.close)
         self._unsubscribe()
+        return closed
 
     @property
     def names(self) -> list[str]:
@@ -297,11 +302,19 @@ class LiveManager:
         return _state(watch)
 
     async def disconnect(self, name: str) -> tuple[HandsetState, HandsetFacts]:
-        """Stop the handset and close its session; it leaves the live stream."""
+        """Stop the handset and close its session; it leaves the live stream. While that
+        runs, the handset is already gone for other requests (404)."""
+        if name in self._leaving:
+            raise ApiError(404, f"no handset named {name!r} (it is being disconnected)")
         watch = self._watch_of(name)
-        with contextlib.suppress(WorkerError):  # gone meanwhile: close what is left
-            watch.facts = HandsetFacts(**await self._link(name).request("disconnect", name))
-        self._forget(name)
+        self._leaving.add(name)
+        try:
+            with contextlib.suppress(WorkerError):  # gone meanwhile: close what is left
+                watch.facts = HandsetFacts(**await self._link(name).request("disconnect",
+                                                                            name))
+            self._forget(name)
+        finally:
+            self._leaving.discard(name)
         return _state(watch), watch.facts
 
     async def apply_settings(self, name: str, settings: dict[str, Any]) -> int:

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..errors import PdrError
+
 #: The pattern of every id the store hands out.
 ID_PATTERN = r"^[0-9a-f]{16}$"
 _ID = re.compile(ID_PATTERN)
@@ -112,17 +114,26 @@ class Store:
     """The database and the file folders under one data directory."""
 
     def __init__(self, data_dir: Path, *, cache_entries: int = 500) -> None:
+        """Open (or create) the data folder; PdrError, saying what is wrong, when it
+        cannot be used (a file where a folder belongs, a database that is not one)."""
         self.root = data_dir.resolve()
-        for sub in ("recordings", "maps", "tmp"):
-            (self.root / sub).mkdir(parents=True, exist_ok=True)
         self.cache_entries = cache_entries
         self._lock = threading.RLock()
-        self._db = sqlite3.connect(self.root / "pdr.sqlite3", check_same_thread=False,
-                                   isolation_level=None)
-        self._db.row_factory = sqlite3.Row
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA foreign_keys=ON")
-        self._db.executescript(_SCHEMA)
+        database = self.root / "pdr.sqlite3"
+        try:
+            for sub in ("recordings", "maps", "tmp"):
+                (self.root / sub).mkdir(parents=True, exist_ok=True)
+            self._db = sqlite3.connect(database, check_same_thread=False,
+                                       isolation_level=None)
+            self._db.row_factory = sqlite3.Row
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA foreign_keys=ON")
+            self._db.executescript(_SCHEMA)
+        except OSError as error:
+            raise PdrError(f"the data folder {self.root} cannot be used: {error}") from None
+        except sqlite3.DatabaseError as error:
+            raise PdrError(f"the data folder's database {database} cannot be read ({error}); "
+                           "move it away to start afresh") from None
 
     def close(self) -> None:
         with self._lock:
@@ -236,19 +247,21 @@ class Store:
         now = time.time()
         row = MapRow(map_id, name, doc, safe_name(image_name, "image"), media_type,
                      georeferenced, 1, now, now)
-        try:
-            with self._tx() as db:
-                db.execute("INSERT INTO maps VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                           (row.id, row.name, json.dumps(row.doc), row.image_name,
-                            row.media_type, int(row.georeferenced), row.revision, now, now))
-        except sqlite3.IntegrityError:
-            raise StoreConflict(f"a map named {name!r} exists already") from None
+        # the image first, then the row: a row never points at a missing image
         folder = self.map_dir(map_id)
         folder.mkdir(parents=True)
         if move:
             shutil.move(str(image), folder / row.image_name)
         else:
             shutil.copyfile(image, folder / row.image_name)
+        try:
+            with self._tx() as db:
+                db.execute("INSERT INTO maps VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                           (row.id, row.name, json.dumps(row.doc), row.image_name,
+                            row.media_type, int(row.georeferenced), row.revision, now, now))
+        except sqlite3.IntegrityError:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise StoreConflict(f"a map named {name!r} exists already") from None
         return row
 
     def maps(self) -> list[MapRow]:

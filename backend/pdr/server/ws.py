@@ -23,7 +23,7 @@ from typing import Annotated
 from urllib.parse import urlsplit
 
 from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
-from pydantic import ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 from .abort import SCOPE_KEY
 from .analysis import AnalysisBody, load_inputs
@@ -57,15 +57,18 @@ async def replay_endpoint(
         websocket: WebSocket, rec_id: str,
         profile: Annotated[str | None, Query(max_length=40)] = None,
         map: Annotated[str | None, Query(max_length=40)] = None,
-        speed: Annotated[float, Query(ge=0.0, le=1000.0)] = 1.0,
-        autoplay: bool = False, truth: bool = True) -> None:
-    """A replay of one recording (see :mod:`.replay` for the protocol)."""
+        speed: Annotated[str | None, Query(max_length=40)] = None,
+        autoplay: Annotated[str | None, Query(max_length=10)] = None,
+        truth: Annotated[str | None, Query(max_length=10)] = None) -> None:
+    """A replay of one recording (see :mod:`.replay` for the protocol). The query is
+    checked after the handshake, so a bad value is told as a ``problem`` (close 4422)."""
     services = get_services(websocket)
     if not await _accept(websocket, services):
         return
     try:
-        session = await _replay_session(services, rec_id, profile, map, speed, autoplay,
-                                        truth)
+        query = _replay_query({"speed": speed, "autoplay": autoplay, "truth": truth})
+        session = await _replay_session(services, rec_id, profile, map, query.speed,
+                                        query.autoplay, query.truth)
     except ApiError as error:
         code = CLOSE_NOT_FOUND if error.status == 404 else CLOSE_INVALID
         await _refuse(websocket, ProblemMessage(kind="not_found" if code == CLOSE_NOT_FOUND
@@ -74,6 +77,24 @@ async def replay_endpoint(
         return
     await _serve(websocket, session.queue, session.serve(), _replay_controls(session),
                  services.hub.disconnected)
+
+
+class ReplayQuery(BaseModel):
+    """The replay socket's query values."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    speed: float = 1.0
+    autoplay: bool = False
+    truth: bool = True
+
+
+def _replay_query(raw: dict[str, str | None]) -> ReplayQuery:
+    try:
+        return ReplayQuery.model_validate({k: v for k, v in raw.items() if v is not None})
+    except ValidationError as error:
+        problem = error.errors()[0]
+        where = ".".join(str(p) for p in problem["loc"])
+        raise ApiError(422, f"invalid query: {where}: {problem['msg']}", field=where) from None
 
 
 async def _replay_session(services: AppServices, rec_id: str, profile: str | None,

@@ -27,11 +27,11 @@ from ...analysis_inputs import Inputs, analysis_json
 from ...inemo.emulator import Emulator
 from ...pipeline.mounting import MOUNTINGS, mounting_matrix
 from ...settings import Settings, with_changes
+from .. import live_logs
 from ..analysis import AnalysisBody, StoreId, live_inputs, resolve
 from ..auth import Operator
 from ..catalog import check_readable, dumps
 from ..handset import HandsetFacts, HandsetSetup
-from ..live import recording_name
 from ..messages import HandsetState
 from ..problems import ApiError, responses
 from ..services import Services
@@ -150,16 +150,8 @@ def _start_emulator(services: Services, rec_id: str) -> Emulator:
                responses=responses(401, 404))
 async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOut:
     state, facts = await services.live.disconnect(name)
-    stored = None
-    path = facts.log_path
-    if path is not None and Path(path).is_file():
-        try:
-            row = await asyncio.to_thread(services.catalog.import_file, Path(path),
-                                          name=recording_name(facts), origin="live")
-            stored = RecordingOut.of(row)
-        except ApiError:
-            stored = None  # too short to be a recording: nothing worth keeping
-    return DisconnectOut(handset=state, recording=stored)
+    row = await asyncio.to_thread(live_logs.keep, services.catalog, facts)
+    return DisconnectOut(handset=state, recording=None if row is None else RecordingOut.of(row))
 
 
 @router.put("/{name}/settings", summary="New settings for a handset, from now on",

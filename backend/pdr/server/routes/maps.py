@@ -146,8 +146,10 @@ def get_map_image(services: Services, map_id: StoreIdPath) -> FileResponse:
     # an SVG may hold scripts: never let it run in our origin
     headers = {"Content-Security-Policy": "default-src 'none'; style-src 'unsafe-inline'; "
                "img-src data:", "X-Content-Type-Options": "nosniff"}
-    return FileResponse(services.store.map_image_path(row), media_type=row.media_type,
-                        headers=headers)
+    path = services.store.map_image_path(row)
+    if not path.is_file():
+        raise ApiError(404, f"the image of map {row.name!r} is missing from the data folder")
+    return FileResponse(path, media_type=row.media_type, headers=headers)
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, summary="Upload a map image",

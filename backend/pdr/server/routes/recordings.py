@@ -12,7 +12,7 @@ from pydantic import BaseModel, Field
 from ...formats import FORMAT_NAMES
 from ..auth import Operator
 from ..catalog import discard, staging_dir
-from ..problems import responses
+from ..problems import ApiError, responses
 from ..services import Services
 from ..store import RecordingRow, safe_name
 from .common import StoreIdPath, check_id, save_upload
@@ -96,8 +96,11 @@ def get_recording(services: Services, rec_id: StoreIdPath) -> RecordingOut:
             response_class=FileResponse, responses=responses(404))
 def download_recording(services: Services, rec_id: StoreIdPath) -> FileResponse:
     row = services.catalog.row(check_id(rec_id, "recording"))
-    return FileResponse(services.store.recording_path(row), filename=row.name,
-                        media_type="application/octet-stream")
+    path = services.store.recording_path(row)
+    if not path.is_file():
+        raise ApiError(404, f"the file of recording {row.name!r} is missing from the data "
+                       "folder")
+    return FileResponse(path, filename=row.name, media_type="application/octet-stream")
 
 
 @router.delete("/{rec_id}", status_code=status.HTTP_204_NO_CONTENT,

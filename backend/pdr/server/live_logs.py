@@ -1,0 +1,49 @@
+"""What becomes of a live handset's log: a stored recording once the handset is done.
+
+A handset records into ``<data>/live/<name>/`` while it is connected. When it is
+disconnected, by an operator or because the server stops, its log is imported as a
+recording (origin ``live``) and leaves that folder; a log that cannot be read as one (too
+short to hold a sample) is left where it is. Whatever a server that died could not import
+is imported at the next start (:func:`recover`), so no session is lost to a restart.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from .catalog import Catalog
+from .handset import HandsetFacts
+from .live import recording_name
+from .problems import ApiError
+from .store import RecordingRow
+
+log = logging.getLogger("pdr.server.live")
+
+
+def keep(catalog: Catalog, facts: HandsetFacts) -> RecordingRow | None:
+    """The handset's log as a stored recording, or None when it has none worth keeping."""
+    path = facts.log_path
+    if path is None or not Path(path).is_file():
+        return None
+    return _import(catalog, Path(path), recording_name(facts))
+
+
+def recover(catalog: Catalog, live_dir: Path) -> list[str]:
+    """Import the logs a previous server left in ``live_dir``; returns their names."""
+    if not live_dir.is_dir():
+        return []
+    kept = []
+    for path in sorted(p for p in live_dir.glob("*/*") if p.is_file()):
+        row = _import(catalog, path, f"{path.parent.name}-{path.name}")
+        if row is not None:
+            kept.append(row.name)
+    return kept
+
+
+def _import(catalog: Catalog, path: Path, name: str) -> RecordingRow | None:
+    try:
+        return catalog.import_file(path, name=name, origin="live")
+    except ApiError as error:  # too short to be a recording: nothing worth keeping
+        log.info("the live log %s is not kept: %s", path, error.problem.detail)
+        return None
