@@ -75,3 +75,16 @@ def test_the_canvas_is_drawn_at_the_device_pixel_ratio(browser: Any, server: Ser
         assert view_of(canvas)["dpr"] == 2
     finally:
         context.close()
+
+
+def test_every_view_fits_a_narrow_window(page: Any, server: Server, shot: Any,
+                                         page_errors: list[str]) -> None:
+    page.set_viewport_size({"width": 500, "height": 900})
+    open_dashboard(page, server)
+    for view in ("replay", "tuning", "monitor", "maps", "calibration"):
+        page.goto(f"{server.url}/#/{view}")
+        page.wait_for_timeout(800)
+        width = page.evaluate("() => [document.documentElement.scrollWidth, innerWidth]")
+        assert width[0] <= width[1], f"#/{view} is {width[0]} px wide in a {width[1]} px window"
+        shot(f"narrow-{view}")
+    assert page_errors == []

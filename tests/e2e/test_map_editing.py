@@ -71,4 +71,24 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     assert abs(corner["x"] - 20) < 0.2 and abs(corner["y"] - 10) < 0.2, corner
     expect(view.get_by_label("Map scale", exact=True)).to_contain_text("1 checkpoints")
     shot("georeferenced")
+    # draw a circle zone and a second checkpoint, then undo with another tool chosen:
+    # the last two drawn go, in reverse order, and nothing saved before them
+    scale = view.get_by_label("Map scale", exact=True)
+    view.get_by_role("radio", name="Circle zone").check()
+    click_image_pixel(page, 300, 200)
+    click_image_pixel(page, 340, 200)
+    expect(scale).to_contain_text("1 zones")
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill("middle")
+    click_image_pixel(page, 300, 300)
+    expect(scale).to_contain_text("2 checkpoints · 1 zones")
+    view.get_by_role("radio", name="Pan and zoom").check()
+    undo = view.get_by_role("button", name="Undo last")
+    undo.click()
+    expect(scale).to_contain_text("1 checkpoints · 1 zones")
+    undo.click()
+    expect(scale).to_contain_text("1 checkpoints · 0 zones")
+    expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
+    undo.click()  # nothing more drawn: the saved checkpoint stays
+    expect(scale).to_contain_text("1 checkpoints · 0 zones")
     assert page_errors == []

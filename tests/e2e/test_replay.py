@@ -211,3 +211,25 @@ def test_a_replay_goes_on_in_the_browser_when_the_server_closes_its_socket(
     expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
     shot("browser-after-drop")
     assert page_errors == []
+
+
+def test_the_speed_chosen_stays_when_another_recording_is_picked(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt")).click()
+    speed = view.get_by_label("Speed", exact=True)
+    expect(view.get_by_label("Replay source", exact=True)).to_have_text("replayed by the server")
+    speed.select_option("10")
+    page.wait_for_timeout(2500)  # long after the choice: statuses of the old stream came
+    view.get_by_role("button", name=re.compile(r"^exp2-building-a\.txt")).click()
+    expect(view.get_by_role("heading", name=re.compile("exp2-building-a.txt"))).to_be_visible()
+    expect(view.get_by_label("Replay source", exact=True)).to_have_text("replayed by the server")
+    page.wait_for_timeout(2500)
+    expect(speed).to_have_value("10")
+    view.get_by_role("button", name="Play").click()
+    expect(view).to_have_attribute("data-state", "playing")
+    first = replay_time(page)
+    page.wait_for_timeout(1000)
+    assert replay_time(page) - first > 5.0  # 10 s of recording a second, not 1
+    assert page_errors == []

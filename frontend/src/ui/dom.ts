@@ -45,15 +45,16 @@ export function options(select: HTMLSelectElement, items: { value: string; label
 }
 
 /** Announce a message in the page's status line (polite) or as an alert. */
+/** How long a notice stays (ms): errors longer, to be read. */
+const NOTICE_MS = { info: 6000, error: 12000 } as const;
+
 export function notify(text: string, kind: "info" | "error" = "info"): void {
-  const region = document.getElementById(kind === "error" ? "alert-region" : "status-region");
+  const region = document.getElementById(kind === "error" ? "alert-region" : "status-region") as (HTMLElement & { _t?: number }) | null;
   if (!region) return;
   region.textContent = text;
   region.classList.toggle("visible", Boolean(text));
-  if (kind === "error") {
-    clearTimeout((region as HTMLElement & { _t?: number })._t);
-    (region as HTMLElement & { _t?: number })._t = window.setTimeout(() => region.classList.remove("visible"), 12000);
-  }
+  clearTimeout(region._t);
+  region._t = window.setTimeout(() => region.classList.remove("visible"), NOTICE_MS[kind]);
 }
 
 /** An error as one readable line. */

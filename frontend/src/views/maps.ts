@@ -46,6 +46,8 @@ export class MapsView {
   private picked = h("output", { "aria-label": "Picked points" }, "–");
   private info = h("p", { className: "muted", "aria-label": "Map scale" });
   private dirty = false;
+  /** The drawing before each edit since the map was opened: what "Undo last" goes back to. */
+  private drawn: MapDoc[] = [];
   private saveButton = button("Save drawing", () => void this.saveContents(), { disabled: true });
   private active = false;
 
@@ -139,6 +141,7 @@ export class MapsView {
   private async open(id: string | null): Promise<void> {
     this.a = this.b = this.origin = this.northA = this.circleCentre = null;
     this.polygon = [];
+    this.drawn = [];
     this.dirty = false;
     this.saveButton.disabled = true;
     this.select.value = id ?? "";
@@ -249,12 +252,19 @@ export class MapsView {
     const doc = this.doc;
     if (!doc) return;
     if (this.polygon.length) this.polygon.pop();
-    else if (this.tool === "checkpoint" && doc.checkpoints?.length) this.edit({ checkpoints: doc.checkpoints.slice(0, -1) });
-    else if (doc.disturbance_zones?.length) this.edit({ disturbance_zones: doc.disturbance_zones.slice(0, -1) });
+    else if (this.circleCentre) this.circleCentre = null;
+    else {
+      const before = this.drawn.pop();
+      if (!before) return notify("Nothing drawn since the map was opened.");
+      this.doc = this.plan.doc = before;
+      this.dirty = this.drawn.length > 0;
+      this.saveButton.disabled = !this.dirty;
+    }
     this.updatePicks();
   }
 
   private edit(change: Partial<MapDoc>): void {
+    this.drawn.push(this.doc!);
     this.doc = { ...this.doc!, ...change };
     this.plan.doc = this.doc;
     this.dirty = true;

@@ -296,12 +296,9 @@ export class ReplayView {
     else this.pendingSeek = setTimeout(go, 120);
   }
 
-  /** When the operator last changed the speed: until the replay confirms it, statuses
-   * carrying the old speed do not move the select back. */
-  private speedChangedAt = -Infinity;
-
+  /** The Speed select is the operator's choice, kept across recordings and replay
+   * sources: every new stream is sent it when it opens, so statuses never set it. */
   private setSpeed(v: number): void {
-    this.speedChangedAt = performance.now();
     this.speed.value = String(v);
     this.send({ type: "speed", version: 1, value: v });
   }
@@ -340,7 +337,7 @@ export class ReplayView {
     const target = e.target as HTMLElement;
     const st = this.store.state.status;
     const t = this.estimatedTime();
-    if (e.key === " " && !["BUTTON", "A"].includes(target.tagName)) {
+    if (e.key === " " && !target.closest("button, a, [role=button]")) {
       e.preventDefault();
       this.toggle();
     } else if ((e.key === "ArrowLeft" || e.key === "ArrowRight") && target !== this.slider && !target.classList.contains("map-canvas")) {
@@ -387,8 +384,6 @@ export class ReplayView {
       this.slider.disabled = !(st.t_end > st.t0);
       this.slider.min = String(st.t0);
       this.slider.max = String(st.t_end);
-      const settled = performance.now() - this.speedChangedAt > 2000;
-      if (settled && SPEEDS.includes(st.speed) && this.speed.value !== String(st.speed) && document.activeElement !== this.speed) this.speed.value = String(st.speed);
       this.element.dataset.state = st.state;
       if (playing) this.animate();
     }
