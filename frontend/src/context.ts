@@ -66,7 +66,7 @@ export class Context {
 
   /** The analysis of a recording (cached per request). */
   analysis(id: string, request: AnalysisRequest = {}): Promise<Analysis> {
-    const key = `${id} ${JSON.stringify(request)}`;
+    const key = `${id} ${JSON.stringify(request)} ${this.mapRevision(request.map)}`;
     let p = this.analyses.get(key);
     if (!p) {
       p = this.client.analysis(id, request);
@@ -90,6 +90,11 @@ export class Context {
       this.mapDocs.set(id, p);
     }
     return p;
+  }
+
+  /** The revision of map ``id`` as last listed (null: none, or not listed). */
+  mapRevision(id: string | null | undefined = this.mapId): number | null {
+    return this.maps.find((m) => m.id === id)?.revision ?? null;
   }
 
   forgetMap(id: string): void {

@@ -4,10 +4,11 @@ set the origin and north, and draw a checkpoint."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
-from e2e_support import Server, open_dashboard
+from e2e_support import Server, canvas_stats, open_dashboard
 from playwright.sync_api import expect
 
 PLAN = """<svg xmlns="http://www.w3.org/2000/svg" width="800" height="400" viewBox="0 0 800 400">
@@ -91,4 +92,23 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
     undo.click()  # nothing more drawn: the saved checkpoint stays
     expect(scale).to_contain_text("1 checkpoints · 0 zones")
+    # the replay shows the plan; a zone drawn and saved in Maps shows there without a reload
+    page.goto(f"{server.url}/#/replay")
+    replay = page.get_by_role("region", name="Replay and analysis")
+    replay.get_by_label("Map", exact=True).select_option(entry["id"])
+    # a walk from the origin, where the zone is drawn
+    replay.get_by_role("button", name=re.compile(r"^demo-synthetic-walk\.csv")).click()
+    expect(replay.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+    page.wait_for_timeout(1000)
+    before = canvas_stats(page, "Track map")["sum"]
+    page.goto(f"{server.url}/#/maps")
+    view.get_by_role("radio", name="Circle zone").check()
+    click_image_pixel(page, 100, 300)
+    click_image_pixel(page, 200, 300)
+    view.get_by_role("button", name="Save drawing").click()
+    expect(scale).to_contain_text("1 checkpoints · 1 zones")
+    page.goto(f"{server.url}/#/replay")
+    page.wait_for_timeout(1500)
+    after = canvas_stats(page, "Track map")
+    assert after["sum"] != before, "the replay still shows the old plan"
     assert page_errors == []

@@ -132,6 +132,8 @@ export class MapPane {
   readonly cursor = new CursorLayer();
   readonly scaleBar = new ScaleBarLayer();
   private mapId: string | null = null;
+  /** The revision of the map shown: a newer one (edited in the Maps view) is reloaded. */
+  private revision: number | null = null;
   private trackBounds: Bounds | null = null;
 
   constructor(
@@ -144,12 +146,18 @@ export class MapPane {
     this.view = new CanvasView(host, { label, ...opts });
     this.view.layers = [this.plan, this.tracks, this.cursor, this.scaleBar];
     this.element.append(zoomControls(this.view, () => this.fit(true)));
+    ctx.on("maps", () => {
+      const listed = ctx.maps.find((m) => m.id === this.mapId);
+      if (listed && this.revision != null && listed.revision !== this.revision) void this.setMap(listed.id, true);
+    });
   }
 
-  /** Show the floor plan ``id`` (or none). */
-  async setMap(id: string | null): Promise<void> {
-    if (id === this.mapId) return;
+  /** Show the floor plan ``id`` (or none); ``reload`` brings a newer revision of the same. */
+  async setMap(id: string | null, reload = false): Promise<void> {
+    if (id === this.mapId && !reload) return;
+    const same = id === this.mapId;
     this.mapId = id;
+    this.revision = null;
     if (!id) {
       this.plan.doc = null;
       this.plan.image = null;
@@ -160,10 +168,12 @@ export class MapPane {
     try {
       const { entry, image } = await this.ctx.mapWithImage(id);
       if (this.mapId !== id) return;
+      this.revision = entry.revision;
       this.plan.doc = entry.doc;
       this.plan.image = image;
       this.scaleBar.north_deg = entry.doc?.north_deg ?? 0;
-      this.fit();
+      if (same) this.view.invalidate();  // the same plan, redrawn where the operator looks
+      else this.fit();
     } catch (e) {
       notify(`The map cannot be shown: ${describe(e)}`, "error");
     }
