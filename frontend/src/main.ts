@@ -3,6 +3,7 @@
 import "./styles.css";
 import { Client, sessionToken } from "./api/client";
 import { Context } from "./context";
+import { type Address, formatAddress, parseAddress } from "./state/address";
 import { button, describe, h, notify } from "./ui/dom";
 import { CalibrationView } from "./views/calibration";
 import { MapsView } from "./views/maps";
@@ -71,15 +72,26 @@ function main(): void {
     mainEl.append(v.element);
   }
   let current: Route | null = null;
+  /** The recording and map the address names, where they exist. */
+  const selectFromAddress = ({ recording, map }: Address): void => {
+    const rec = recording && ctx.recordings.some((r) => r.id === recording) ? recording : ctx.recordingId;
+    const mapId = map === undefined || (map && !ctx.maps.some((m) => m.id === map)) ? ctx.mapId : map;
+    ctx.select(rec, mapId);
+  };
+  const keepAddress = (): void => history.replaceState(null, "", formatAddress(current ?? "replay", ctx.recordingId, ctx.mapId));
+  ctx.on("selection", keepAddress);
   const route = (): void => {
-    const name = (/^#\/(\w+)/.exec(window.location.hash)?.[1] ?? "replay") as Route;
+    const address = parseAddress(window.location.hash);
+    const name = (address.view ?? "replay") as Route;
     const next: Route = name in views ? name : "replay";
-    if (next === current) return;
-    if (current) {
-      views[current].hide();
-      views[current].element.hidden = true;
+    const previous = current;
+    current = next;  // before the selection: its address names this view
+    selectFromAddress(address);
+    if (next === previous) return keepAddress();
+    if (previous) {
+      views[previous].hide();
+      views[previous].element.hidden = true;
     }
-    current = next;
     views[next].element.hidden = false;
     views[next].show();
     for (const a of links) {
@@ -87,6 +99,7 @@ function main(): void {
       else a.removeAttribute("aria-current");
     }
     document.title = `PDR console · ${ROUTES.find(([id]) => id === next)![1]}`;
+    keepAddress();
   };
   window.addEventListener("hashchange", route);
   Promise.allSettled([ctx.refreshRecordings(), ctx.refreshMaps(), ctx.refreshProfiles()]).then((results) => {

@@ -233,3 +233,25 @@ def test_the_speed_chosen_stays_when_another_recording_is_picked(
     page.wait_for_timeout(1000)
     assert replay_time(page) - first > 5.0  # 10 s of recording a second, not 1
     assert page_errors == []
+
+
+def test_a_reload_opens_the_same_recording_on_the_same_map(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_role("button", name=re.compile(r"^exp2-building-a\.txt")).click()
+    view.get_by_label("Map", exact=True).select_option("")  # no floor plan
+    heading = view.get_by_role("heading", name=re.compile("exp2-building-a.txt"))
+    expect(heading).to_be_visible()
+    rec_id = server.recording_id("exp2-building-a.txt")
+    expect(page).to_have_url(re.compile(rf"#/replay\?recording={rec_id}&map=$"))
+    page.reload()
+    view = replay_view(page)
+    expect(view.get_by_role("heading", name=re.compile("exp2-building-a.txt"))).to_be_visible()
+    expect(view.get_by_label("Map", exact=True)).to_have_value("")
+    # the address survives going to another view and back
+    page.get_by_role("link", name="Tuning").click()
+    expect(page).to_have_url(re.compile(rf"#/tuning\?recording={rec_id}&map=$"))
+    page.get_by_role("link", name="Replay").click()
+    expect(view.get_by_role("heading", name=re.compile("exp2-building-a.txt"))).to_be_visible()
+    assert page_errors == []
