@@ -63,4 +63,13 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
     stored = server.api("GET", f"/api/profiles/{saved[0]['id']}")
     assert np.allclose(stored["settings"]["compass"]["hard_iron_uT"], backend.hard_iron_uT,
                        atol=0.05)
+    # saved again under the same name (after a fit by another method): the profile is updated
+    view.get_by_label("Method", exact=True).select_option("caruso")
+    view.get_by_role("button", name="Save as profile").click()
+    expect(page.get_by_role("status").filter(
+        has_text="Updated the compass calibration of profile e2e compass")).to_be_visible()
+    again = [p for p in server.api("GET", "/api/profiles") if p["name"] == "e2e compass"]
+    assert [p["id"] for p in again] == [saved[0]["id"]]
+    assert not np.allclose(again[0]["settings"]["compass"]["hard_iron_uT"],
+                           stored["settings"]["compass"]["hard_iron_uT"], atol=1e-6)
     assert page_errors == []

@@ -83,4 +83,10 @@ def test_emulated_handsets_move_and_a_stopped_one_raises_an_alarm(
     expect(alarm).to_contain_text("acknowledged")
     expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "")
     shot("acknowledged")
+    # disconnected from the list: it leaves the list, and its session is kept as a recording
+    walker.get_by_role("button", name="Disconnect walker").click()
+    expect(walker).to_have_count(0)
+    expect(stopper).to_have_count(1)
+    assert any(r["origin"] == "live" and r["name"].startswith("walker-")
+               for r in server.api("GET", "/api/recordings"))
     assert page_errors == []

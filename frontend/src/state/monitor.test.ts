@@ -24,6 +24,12 @@ describe("reduceMonitor", () => {
     const cleared = reduceMonitor(again, [msg(2, { type: "alarm", version: 1, handset: "b", kind: "no_movement", active: false, since: 40, message: "b: no_movement cleared" })]);
     expect(unacknowledged(cleared)).toEqual([]);
   });
+  it("a disconnected handset leaves the list, and is no longer followed", () => {
+    let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0), hs("b", 1)] }), { kind: "follow", handset: "b" }]);
+    s = reduceMonitor(s, [msg(1, { type: "handset", version: 1, state: hs("b", 1, "closed") })]);
+    expect(Object.keys(s.handsets)).toEqual(["a"]);
+    expect(s.followed).toBeNull();
+  });
   it("positions grow the trail, repeated positions do not", () => {
     let s = reduceMonitor(initialMonitor, [msg(0, { type: "handset", version: 1, state: hs("a", 0) })]);
     s = reduceMonitor(s, [msg(1000, pos("a", 1)), msg(2000, pos("a", 1)), msg(3000, pos("a", 2))]);

@@ -208,10 +208,14 @@ export class CalibrationView {
   private async save(): Promise<void> {
     const compass = this.compassSettings();
     if (!compass) return notify("Nothing fitted yet.", "error");
+    const name = this.profileName.value.trim();
+    // a profile of that name keeps its other settings and takes the new calibration
+    const existing = this.ctx.profiles.find((p) => p.name === name);
     try {
-      const row = await this.ctx.client.saveProfile(this.profileName.value.trim(), { preset: "default", compass });
+      const settings = existing ? { ...existing.settings, compass: { ...(existing.settings.compass as object | undefined), ...compass } } : { preset: "default", compass };
+      const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
       await this.ctx.refreshProfiles();
-      notify(`Saved profile ${row.name} with the compass calibration`);
+      notify(existing ? `Updated the compass calibration of profile ${row.name}` : `Saved profile ${row.name} with the compass calibration`);
     } catch (e) {
       notify(`The profile was not saved: ${describe(e)}`, "error");
     }

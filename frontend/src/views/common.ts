@@ -2,7 +2,7 @@
 // progress and readable errors), the map picker, and the map pane (floor plan, tracks,
 // cursor, scale bar, legend, zoom buttons).
 import type { Context } from "../context";
-import type { MapDoc, MapEntry } from "../api/types";
+import type { MapDoc, MapEntry, RecordingRow } from "../api/types";
 import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer } from "../map/layers";
 import { type Bounds, boundsOf } from "../map/scale";
 import { CanvasView, zoomControls } from "../map/view";
@@ -31,7 +31,7 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
             "button",
             { type: "button", className: "pick", "aria-pressed": String(r.id === ctx.recordingId), title: `${r.format}, ${r.samples ?? "?"} samples, ${r.origin ?? ""}`, onclick: () => onSelect(r.id) },
             h("span", { className: "pick-name" }, r.name),
-            h("span", { className: "pick-meta" }, `${r.format}${r.duration_s != null ? ` · ${r.duration_s.toFixed(0)} s` : ""}${r.origin === "bundled" ? " · demo" : ""}`),
+            h("span", { className: "pick-meta" }, `${r.format}${r.duration_s != null ? ` · ${r.duration_s.toFixed(0)} s` : ""} · ${origin(r)}`),
           ),
         ),
       ),
@@ -97,6 +97,13 @@ export function mapLabel(m: MapEntry): string {
 }
 
 /** A select of the maps (with "no map"); changes call ``onChange``. */
+/** Where a recording came from, and when (two uploads of one file differ by this). */
+function origin(r: RecordingRow): string {
+  if (r.origin === "bundled") return "demo";
+  const when = r.created_at != null ? ` ${new Date(r.created_at * 1000).toLocaleString(undefined, { dateStyle: "short", timeStyle: "short" })}` : "";
+  return `${r.origin === "live" ? "live" : "uploaded"}${when}`;
+}
+
 export function mapPicker(ctx: Context, onChange: (id: string | null) => void): HTMLElement {
   const select = h("select", {});
   const render = (): void =>
