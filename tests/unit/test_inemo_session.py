@@ -14,7 +14,7 @@ import serial
 
 from pdr.formats import read_recording
 from pdr.inemo import protocol as p
-from pdr.inemo.board import EmulatedBoard, expected_counts
+from pdr.inemo.board import BoardIdentity, EmulatedBoard, expected_counts
 from pdr.inemo.errors import DeviceError, DeviceTimeout, NackError, PortLost
 from pdr.inemo.output_mode import OutputMode, Sensor
 from pdr.inemo.parser import FrameParser
@@ -58,9 +58,9 @@ class Line:
     def sleep(self, seconds: float) -> None:
         self.now += seconds
 
-    def replug(self) -> None:
+    def replug(self, identity: BoardIdentity | None = None) -> None:
         self.plugged, self.parser, self.out = True, FrameParser("device"), bytearray()
-        self.board = EmulatedBoard(REC, hold_mag=False)
+        self.board = EmulatedBoard(REC, hold_mag=False, identity=identity)
         self.sent = 0
 
 
@@ -197,6 +197,30 @@ def test_a_corrupted_counter_is_not_taken_for_lost_frames() -> None:
     assert sum(pr.count for pr in problems(events, "counter_jump")) == 2
     np.testing.assert_allclose(np.diff(batch.t), 1 / 50, atol=1e-9)
     assert batch.t[-1] < 2.0
+
+
+def test_another_board_at_the_lost_port_is_not_taken_over() -> None:
+    line = Line()
+    session = session_on(line, reconnect_interval_s=0.2)
+    session.open()
+    session.start()
+    collect(session, 0.5, line)
+    line.plugged = False
+    collect(session, 0.5, line)
+    # the path comes back, but with another board behind it (a reused /dev/ttyACM0)
+    line.replug(BoardIdentity(mcu_id=bytes(range(0x40, 0x4C))))
+    during = collect(session, 1.5, line)
+    assert session.state == "reconnecting" and not batches_in(during)
+    other = [pr for pr in problems(during, "device_error") if "another board" in pr.message]
+    assert len(other) == 1 and "404142" in other[0].message
+    line.replug()  # the lost board is back
+    after = collect(session, 1.0, line)
+    assert session.state == "acquiring" and len(problems(after, "reconnected")) == 1
+    assert batches_in(after)
+
+
+def batches_in(events: list[SourceEvent]) -> list[SampleBatch]:
+    return [e for e in events if isinstance(e, SampleBatch)]
 
 
 def test_garbage_is_discarded_and_reported() -> None:

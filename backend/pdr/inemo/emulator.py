@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import select
 import threading
 import time
@@ -29,7 +30,7 @@ from pathlib import Path
 
 from ..samples import Recording
 from . import protocol as p
-from .board import EmulatedBoard
+from .board import BoardIdentity, EmulatedBoard
 from .errors import EmulatorError
 from .parser import IDLE_S, FrameParser
 
@@ -55,7 +56,9 @@ class Emulator:
         self._tty_name = ""
         self._out = bytearray()
         self._parser = FrameParser("device")
-        self.board = EmulatedBoard(recording, loop=loop)
+        #: Its own MCU id, as every real board has: a host can tell it from another board.
+        self.identity = BoardIdentity(mcu_id=secrets.token_bytes(12))
+        self.board = EmulatedBoard(recording, loop=loop, identity=self.identity)
         self.frames_sent = 0
         self.frames_dropped = 0
         self.commands = 0
@@ -99,7 +102,7 @@ class Emulator:
             self._tty_name = os.ttyname(slave)
             self._out.clear()
             self._parser = FrameParser("device")
-            self.board = EmulatedBoard(self.recording, loop=self.loop)
+            self.board = EmulatedBoard(self.recording, loop=self.loop, identity=self.identity)
             self._make_link()
 
     def unplug(self) -> None:

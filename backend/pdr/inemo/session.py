@@ -122,6 +122,7 @@ class DeviceSession:
         self.samples_received = 0
         self.reconnections = 0
         self.stale_answers = 0
+        self._other_board: str | None = None  # the MCU id of another board found at the path
 
     # --- life cycle ---------------------------------------------------------------------
 
@@ -457,6 +458,9 @@ class DeviceSession:
             self._port = self._open_port()
             self._parser.reset()
             self._request(p.connect())
+            if not self._same_board():
+                self._drop_port()
+                return False
             self._request(p.set_output_mode(self.mode))
             if self._acquire_after_reconnect:
                 self._begin_acquisition()
@@ -474,6 +478,25 @@ class DeviceSession:
                                     f"{self.path}: the port is back after {since:.2f} s",
                                     t=self._timestamps.last_t, gap_s=gap))
         return True
+
+    def _same_board(self) -> bool:
+        """Whether the board that answered at the path is the one that was lost (by its
+        MCU id): a serial path is reused, and another board there must not be taken over,
+        mixing its samples into this session's log. Said once per other board."""
+        known = self.info.mcu_id if self.info is not None else None
+        if known is None:
+            return True
+        found = self._optional(p.get_mcu_id(), p.decode_mcu_id)
+        if found is None or found == known:
+            return True
+        if found != self._other_board:
+            self._other_board = found
+            self._events.append(Problem("device_error", f"{self.path}: another board (MCU id "
+                                        f"{found}) answered at this port; waiting for board "
+                                        f"{known}", t=self._timestamps.last_t))
+        with contextlib.suppress(DeviceError, ProtocolError):
+            self._request(p.disconnect(), timeout_s=min(self.answer_timeout_s, 0.5))
+        return False
 
     def _require(self, state: State) -> None:
         if self.state != state:
