@@ -67,14 +67,29 @@ def _simulated_truth(args: argparse.Namespace) -> Any:
     """The ground truth of a simulated walk: ``--truth FILE``, or ``<stem>.truth.json``."""
     if args.no_truth:
         return None
-    from .simulate.truth import load_truth, truth_path
+    from .simulate.truth import TruthError, load_truth, truth_path
 
     path = Path(args.truth) if args.truth else truth_path(args.path)
     if not path.is_file():
         if args.truth:
             raise PdrError(f"{path}: no such ground-truth file")
         return None
-    return load_truth(path)
+    if args.truth:
+        truth = load_truth(path)
+    else:  # found beside the recording: used only if it is a walk's truth, for this file
+        try:
+            truth = load_truth(path)
+        except TruthError:
+            return None
+    recording = Path(args.path).name
+    if truth.recording != recording:
+        if not args.truth:
+            print(f"pdr: note: {path} is the truth of {truth.recording}, not of {recording}; "
+                  "not used (pass it with --truth to use it)", file=sys.stderr)
+            return None
+        print(f"pdr: note: {path} was made for {truth.recording}, not {recording}",
+              file=sys.stderr)
+    return truth
 
 
 def _print_summary(data: dict[str, Any]) -> None:

@@ -307,12 +307,11 @@ def test_a_simulated_walk_with_its_truth_and_a_map(client: TestClient, auth: dic
         "file": (walk_path.name, walk_path.read_bytes(), "text/plain"),
         "truth": ("t.json", b'{"format": "nope"}', "application/json")})
     assert bad.status_code == 422 and bad.json()["field"] == "truth"
-    # a recording named like a ground truth would be overwritten by its own truth: refused
-    listed = len(served.get("/api/recordings").json())
+    # a recording named like a ground truth keeps its own content beside its truth
     for name in ("walk.truth.json", "upload.truth.json"):
-        clash = served.post("/api/recordings", headers=auth, files={
+        odd = served.post("/api/recordings", headers=auth, files={
             "file": (name, walk_path.read_bytes(), "text/plain"),
             "truth": (truth.name, truth.read_bytes(), "application/json")})
-        assert clash.status_code == 422 and clash.json()["field"] == "file", clash.text
-        assert "cannot be named" in clash.json()["detail"]
-    assert len(served.get("/api/recordings").json()) == listed
+        assert odd.status_code == 201 and odd.json()["truth"] is True, odd.text
+        kept = served.get(f"/api/recordings/{odd.json()['id']}/file")
+        assert kept.content == walk_path.read_bytes(), name

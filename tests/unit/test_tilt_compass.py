@@ -91,3 +91,29 @@ def test_ellipsoid_fit_recovers_hard_and_soft_iron():
 def test_a_device_that_did_not_turn_cannot_be_calibrated():
     with pytest.raises(PipelineError, match="did not turn"):
         compass.fit_caruso(np.tile([1.0, 2.0, 3.0], (50, 1)))
+
+
+def level_turn(degrees: float, field_uT: float = 45.0, n: int = 400) -> np.ndarray:
+    angle = np.radians(np.linspace(0.0, degrees, n))
+    return np.column_stack((field_uT * np.cos(angle) + 7.0, field_uT * np.sin(angle) - 3.0,
+                            np.full(n, -30.0)))
+
+
+def test_a_calibration_that_did_not_go_round_is_refused():
+    with pytest.raises(PipelineError, match=r"cover 190° of the circle"):
+        compass.fit_caruso(level_turn(90.0))  # a quarter turn
+    rng = np.random.default_rng(1)  # all elevations, but a third of the azimuths
+    azimuth, elevation = np.radians(rng.uniform(0, 120, 3000)), np.arcsin(rng.uniform(-1, 1, 3000))
+    part = 50 * np.column_stack((np.cos(elevation) * np.cos(azimuth),
+                                 np.cos(elevation) * np.sin(azimuth), np.sin(elevation)))
+    with pytest.raises(PipelineError, match=r"cover 120° of the circle, less than 270°"):
+        compass.fit_ellipsoid(part)
+    # a straight walk: the field wobbles by a few µT, which an ellipse also fits
+    with pytest.raises(PipelineError, match=r"fitted field is [\d.]+ µT, not the Earth's"):
+        compass.fit_caruso(level_turn(360.0, field_uT=2.0))
+    offset = np.array([5.0, 1.0, -2.0])
+    tumble = Rotation.random(2000, random_state=3).apply([2.0, 0.0, 0.0]) + offset
+    with pytest.raises(PipelineError, match=r"fitted field is 2\.0 µT"):
+        compass.fit_ellipsoid(tumble)
+    assert compass.fit_caruso(level_turn(360.0)).field_uT == pytest.approx(45.0, rel=1e-3)
+    assert compass.fit_ellipsoid(tumble * 25.0).field_uT == pytest.approx(50.0, rel=1e-3)

@@ -90,6 +90,10 @@ def _probe(path: Path) -> Probe:
     try:
         if not path.exists():
             raise FormatError("no such file or folder", path=source)
+        if not (path.is_file() or path.is_dir()):
+            # a pipe or device: read once it would be lost to the reader, or never end
+            raise FormatError("not a regular file or folder (a pipe or a device); save the "
+                              "stream to a file first", path=source)
         if path.is_file() and path.stat().st_size == 0:
             raise FormatError("the file is empty", path=source)
         probe = Probe.of(path)

@@ -203,6 +203,10 @@ class Emulator:
     def _make_link(self) -> None:
         if self.link is None:
             return
+        if self.link.exists() and not self.link.is_symlink():
+            # only a link (ours, left by a run that died) is replaced, never a file
+            raise EmulatorError(f"cannot create the link {self.link}: something that is not "
+                                "a symbolic link is there already")
         temporary = self.link.with_name(f".{self.link.name}.{os.getpid()}.tmp")
         try:
             with contextlib.suppress(FileNotFoundError):

@@ -67,7 +67,7 @@ def fit_caruso(mag: FloatArray) -> IronCalibration:
     hard = (-x_off / x_sf, -y_off / y_sf, 0.0)
     soft = ((x_sf, 0.0, 0.0), (0.0, y_sf, 0.0), (0.0, 0.0, 1.0))
     radius = float(np.median(np.hypot(x_sf * mag[:, 0] + x_off, y_sf * mag[:, 1] + y_off)))
-    return IronCalibration(hard, soft, "caruso", radius)
+    return _checked(mag, IronCalibration(hard, soft, "caruso", radius))
 
 
 def fit_ellipsoid(mag: FloatArray) -> IronCalibration:
@@ -92,7 +92,32 @@ def fit_ellipsoid(mag: FloatArray) -> IronCalibration:
     shape = quad / (1.0 + center_scaled @ quad @ center_scaled) / scale**2
     field = float(np.linalg.det(shape) ** (-1.0 / 6.0))
     soft = np.real(sqrtm(shape)) * field
-    return IronCalibration(_vec(mean + scale * center_scaled), _mat(soft), "ellipsoid", field)
+    return _checked(mag, IronCalibration(_vec(mean + scale * center_scaled), _mat(soft),
+                                         "ellipsoid", field))
+
+
+#: A calibration turn must sweep this much of the circle, seen in the calibrated field.
+MIN_TURN_DEG = 270.0
+#: The calibrated field must come out in this range (µT): the Earth's is 22-67 µT.
+FIELD_RANGE_UT = (15.0, 150.0)
+
+
+def _checked(mag: FloatArray, fit: IronCalibration) -> IronCalibration:
+    """``fit``, if the samples went round the circle and the field it gives is the Earth's
+    (a straight walk fits an ellipse of a few µT that would wreck every heading)."""
+    low, high = FIELD_RANGE_UT
+    if not low <= fit.field_uT <= high:
+        raise PipelineError(f"the fitted field is {fit.field_uT:.1f} µT, not the Earth's "
+                            f"({low:g}-{high:g} µT): the device did not turn through a full "
+                            "circle, or sat next to iron")
+    calibrated = (mag - np.array(fit.hard_iron_uT)) @ np.array(fit.soft_iron).T
+    bins = np.floor((np.degrees(np.arctan2(calibrated[:, 1], calibrated[:, 0])) + 180.0)
+                    / 10.0).astype(int) % 36
+    swept = 10.0 * len(np.unique(bins))
+    if swept < MIN_TURN_DEG:
+        raise PipelineError(f"the samples cover {swept:.0f}° of the circle, less than "
+                            f"{MIN_TURN_DEG:.0f}°: turn the device through a full circle")
+    return fit
 
 
 def _require_turn(mag: FloatArray) -> None:

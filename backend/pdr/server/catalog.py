@@ -118,9 +118,6 @@ class Catalog:
         """Validate the file at ``path`` (and its simulator ``truth``, if given) and keep
         them; a bad file is a 422 (and nothing is kept)."""
         shown = safe_name(name, "recording")
-        if truth_path(shown).name == shown:  # it would be taken for its own ground truth
-            raise ApiError(422, f"{shown}: a recording cannot be named '….truth.json', the "
-                           "name of a ground truth; rename the file", field="file")
         recording = check_readable(path, format, shown)
         if truth is not None:
             check_truth(truth)

@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..errors import PdrError
 from ..maps import compact_json
@@ -38,7 +38,7 @@ class TruthError(PdrError):
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class TruthStep(_Frozen):
@@ -69,6 +69,14 @@ class Track(_Frozen):
     heading_deg: tuple[float, ...]
     magnitude_deviation_uT: tuple[float, ...]
     deflection_deg: tuple[float, ...]
+
+    @model_validator(mode="after")
+    def _columns(self) -> Track:
+        lengths = {len(self.t), len(self.x), len(self.y), len(self.heading_deg),
+                   len(self.magnitude_deviation_uT), len(self.deflection_deg)}
+        if len(lengths) != 1 or not self.t:
+            raise ValueError("the track's columns must be equally long, and not empty")
+        return self
 
 
 class Start(_Frozen):
@@ -115,7 +123,7 @@ class GroundTruth(_Frozen):
     seed: int
     route: str
     route_length_m: float
-    walked_distance_m: float
+    walked_distance_m: float = Field(gt=0.0)
     duration_s: float
     person: Person
     device: Device
@@ -131,9 +139,11 @@ class GroundTruth(_Frozen):
 
 
 def truth_path(recording: str | Path) -> Path:
-    """Where the ground truth of ``recording`` lies: ``<stem>.truth.json`` beside it."""
+    """Where the ground truth of ``recording`` lies: ``<stem>.truth.json`` beside it (the
+    stem without the last suffix only: ``walk.a.txt`` and ``walk.b.txt`` have truths of
+    their own, and ``x.truth.json``'s is not itself)."""
     path = Path(recording)
-    return path.with_name(path.name.split(".")[0] + ".truth.json")
+    return path.with_name(path.stem + ".truth.json")
 
 
 def save_truth(truth: GroundTruth, path: str | Path) -> None:
@@ -154,6 +164,8 @@ def load_truth(path: str | Path) -> GroundTruth:
         data: Any = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise TruthError(f"{path}: cannot read the ground truth: {error}") from None
+    except RecursionError:
+        raise TruthError(f"{path}: cannot read the ground truth: nested too deeply") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise TruthError(f"{path}: not a simulator ground truth (\"format\": \"{FORMAT}\")")
     try:
