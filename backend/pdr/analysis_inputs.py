@@ -71,9 +71,14 @@ def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
     data = to_json(result)
     waypoints = declared_waypoints(recording)
     if waypoints is not None and len(waypoints) >= 2:
+        from .evaluate.metrics import path_length
         from .evaluate.runner import waypoint_score
 
-        data["table_4_2"], _ = waypoint_score(result, waypoints)
+        if path_length(waypoints[:, 1:3]) > 0:
+            data["table_4_2"], _ = waypoint_score(result, waypoints)
+        else:
+            data["summary"]["notes"].append("The recording's waypoints cover no distance: "
+                                            "no Table 4.2 row.")
     if inputs.truth is not None:
         from .simulate.score import score, score_json, score_lines
 

@@ -62,10 +62,11 @@ class Recording:
 
     @property
     def sample_rate_hz(self) -> float:
-        """Median sample rate; robust to the jitter of phone time stamps."""
+        """Median sample rate; robust to the jitter of phone time stamps, and to 9
+        significant digits (the same rate whatever the clock's origin)."""
         if len(self.t) < 2:
             return 0.0
-        return float(1.0 / np.median(np.diff(self.t)))
+        return float(f"{1.0 / np.median(np.diff(self.t)):.9g}")
 
     def __len__(self) -> int:
         return len(self.t)

@@ -432,16 +432,22 @@ def load(path: str | Path) -> Settings:
         raise SettingsError(
             f"{path}: not JSON: {error.msg} at line {error.lineno}, column {error.colno}"
         ) from None
+    except RecursionError:
+        raise SettingsError(f"{path}: the JSON is nested too deeply") from None
     if not isinstance(data, dict):
         raise SettingsError(f"{path}: settings must be a JSON object")
     return from_dict(data)
 
 
 def save(settings: Settings, path: str | Path) -> None:
-    """Write the full settings tree as JSON."""
-    Path(path).write_text(
-        json.dumps(settings.model_dump(mode="json"), indent=2) + "\n", encoding="utf-8"
-    )
+    """Write the full settings tree as JSON (SettingsError when it cannot be written)."""
+    try:
+        Path(path).write_text(
+            json.dumps(settings.model_dump(mode="json"), indent=2) + "\n", encoding="utf-8"
+        )
+    except OSError as error:
+        raise SettingsError(f"{path}: cannot write the settings "
+                            f"({error.strerror or error})") from None
 
 
 def markdown_table() -> str:

@@ -1,6 +1,7 @@
 """The ``pdr`` command as a user runs it."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -154,3 +155,87 @@ def test_a_demo_walk_is_scored_against_its_truth_and_the_map_helps(capsys):
     assert row["distance_error_rate"] < 0.03
     assert matched_row["max_position_error_m"] < row["max_position_error_m"]
     assert matched["settings"]["map_matching"]["enabled"]
+
+
+def test_a_pipe_or_device_is_refused_not_half_read(tmp_path):
+    fifo = tmp_path / "walk.fifo"
+    os.mkfifo(fifo)  # nobody writes: reading it would hang
+    for path in (str(fifo), "/dev/zero"):
+        result = run("analyze", path, "--format", "pdr-csv")
+        assert result.returncode == 2 and "not a regular file or folder" in result.stderr
+    piped = subprocess.run([sys.executable, "-m", "pdr.cli", "analyze", "/dev/stdin"],
+                           input=DEMO.read_bytes(), capture_output=True, cwd=ROOT, check=False)
+    assert piped.returncode == 2 and b"save the stream to a file first" in piped.stderr
+
+
+def test_numbers_given_on_the_command_line_must_be_finite():
+    for args in (("analyze", str(DEMO), "--start", "nan,0"), ("analyze", str(DEMO), "--heading",
+                                                                "inf"),
+                 ("bench", "--hours", "nan"), ("bench", "--devices", "0"),
+                 ("calibrate", str(DEMO), "--distance", "nan")):
+        result = run(*args)
+        assert result.returncode == 2 and "Traceback" not in result.stderr, args
+        assert "expected" in result.stderr, args
+
+
+def test_two_walks_of_one_stem_have_truths_of_their_own(tmp_path, capsys):
+    from pdr.simulate.truth import truth_path
+
+    assert truth_path("walk.a.txt").name == "walk.a.truth.json"
+    assert truth_path("x.truth.json").name == "x.truth.truth.json"  # never itself
+    for route, out in (("exp1-building-b", "walk.a.txt"), ("straight-40m", "walk.b.txt")):
+        assert main(["simulate", "--map", str(ROOT / "maps" / "ascom-campus.json"), "--route",
+                     route, "--out", str(tmp_path / out), "--seed", "1"]) == 0
+    capsys.readouterr()
+    assert main(["analyze", str(tmp_path / "walk.a.txt"), "--json"]) == 0
+    scored = json.loads(capsys.readouterr().out)["truth"]["table_4_2"]
+    assert scored["distance_m"] > 60  # exp1's route, not the 40 m one
+
+
+def test_a_truth_beside_a_recording_is_used_only_for_that_recording(tmp_path, capsys):
+    copy = tmp_path / "renamed.txt"
+    copy.write_bytes((ROOT / "recordings" / "exp1-building-b.txt").read_bytes())
+    (tmp_path / "renamed.truth.json").write_bytes(
+        (ROOT / "recordings" / "exp1-building-b.truth.json").read_bytes())
+    assert main(["analyze", str(copy), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "truth" not in json.loads(captured.out)
+    assert "is the truth of exp1-building-b.txt, not of renamed.txt" in captured.err
+    # the bundled compass-calibration turn has a calibration truth: analysed without it
+    assert main(["analyze", str(ROOT / "recordings" / "compass-calibration.txt")]) == 0
+
+
+def test_outputs_that_cannot_be_written_are_one_line_errors(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    walk_ = ROOT / "recordings" / "calibration" / "k-man-waist.txt"
+    for args in (("calibrate", str(walk_), "--distance", "40", "--profile",
+                  str(blocker / "p.json")),
+                 ("simulate", "--map", str(ROOT / "maps" / "ascom-campus.json"), "--route",
+                  "straight-40m", "--out", str(blocker / "x.txt"))):
+        result = run(*args)
+        assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+        assert result.stderr.startswith("pdr: error:") and "cannot write" in result.stderr
+
+
+def test_a_compass_calibration_on_a_walk_that_did_not_turn_is_refused(tmp_path):
+    result = run("calibrate", str(ROOT / "recordings" / "calibration" / "k-man-waist.txt"),
+                 "--compass", "--profile", str(tmp_path / "p.json"))
+    assert result.returncode == 2 and "not the Earth's" in result.stderr
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_the_clock_origin_does_not_change_the_result(tmp_path, capsys):
+    lines = DEMO.read_text().splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("t_s"))
+    shifted = lines[:header + 1] + [
+        ",".join([f"{float(row.split(',')[0]) + 1000.0:.3f}", *row.split(",")[1:]])
+        for row in lines[header + 1:]]
+    later = tmp_path / "later.csv"
+    later.write_text("\n".join(shifted) + "\n")
+    results = []
+    for path in (DEMO, later):
+        assert main(["analyze", str(path), "--json"]) == 0
+        results.append(json.loads(capsys.readouterr().out)["summary"])
+    assert results[0]["steps"] == results[1]["steps"]
+    assert results[0]["distance_m"] == pytest.approx(results[1]["distance_m"], abs=1e-6)

@@ -7,6 +7,7 @@ import pytest
 
 from pdr.evaluate import runner
 from pdr.evaluate.report import write_report
+from pdr.settings import preset
 
 
 def msft_rows(pairs):
@@ -93,3 +94,10 @@ def test_report_draws_the_hindsight_track_when_there_is_one(tmp_path):
     text = write_report(report, tmp_path / "data", tmp_path / "out").read_text()
     assert text.count("stroke-dasharray") == 1 and "with hindsight, mean 0.60 m" in text
     assert "smoothed with hindsight: mean 0.60 m" in text  # the printed summary too
+
+
+def test_a_set_folder_with_nothing_to_score_is_skipped_or_refused(tmp_path):
+    (tmp_path / "oxford-step-counter" / "data").mkdir(parents=True)
+    (tmp_path / "tyrex-pocket").mkdir()
+    with pytest.raises(runner.PdrError, match=r"no data set could be scored: .*nothing to score"):
+        runner.evaluate(tmp_path, preset("default"))

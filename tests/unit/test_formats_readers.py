@@ -312,3 +312,15 @@ def test_pdr_csv_write_error(tmp_path: Path) -> None:
     rec = read_recording(PDR)
     with pytest.raises(FormatError, match="cannot write"):
         write_pdr_csv(rec, tmp_path / "missing" / "out.csv")
+
+
+def test_one_bad_counter_drops_its_row_not_the_rest_of_the_log(tmp_path):
+    from pdr.formats import read_recording
+
+    rows = ["Counter,AccX[mg],AccY[mg],AccZ[mg]"]
+    rows += [f"{'nan' if i == 300 else i},{i % 7},0,1000" for i in range(1, 601)]
+    log = tmp_path / "counted.txt"
+    log.write_text("\n".join(rows) + "\n")
+    recording = read_recording(log, "inemo-log")
+    assert len(recording) == 599
+    assert any("Dropped 1 of 600" in note for note in recording.notes)

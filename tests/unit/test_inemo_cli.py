@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import pytest
 
@@ -28,3 +29,13 @@ def test_add_parser_registers_emulate() -> None:
 def test_a_missing_recording_is_a_pdr_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["/nonexistent/walk.tsv"]) == 2
     assert "no such file or folder" in capsys.readouterr().err
+
+
+def test_a_link_over_a_file_is_refused_and_the_file_kept(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    precious = tmp_path / "notes.txt"
+    precious.write_text("keep me")
+    walk = Path(__file__).resolve().parents[2] / "recordings" / "exp1-building-b.txt"
+    assert cli.main([str(walk), "--link", str(precious)]) == 2
+    assert "not a symbolic link" in capsys.readouterr().err
+    assert precious.read_text() == "keep me"

@@ -47,7 +47,8 @@ def _timed(recording_path: Path, settings: Settings, **kwargs: Any) -> tuple[Ana
 def evaluate_oxford(folder: Path, settings: Settings) -> dict[str, Any]:
     """Step counts and step-time matching on the Oxford walks."""
     rows = []
-    for walk in sorted(p for p in (folder / "data").iterdir() if p.is_dir()):
+    data = folder / "data"
+    for walk in sorted(p for p in data.iterdir() if p.is_dir()) if data.is_dir() else []:
         result, seconds = _timed(walk, settings)
         truth = groundtruth.oxford_steps(walk)
         detected = np.array([s.t for s in result.steps])  # a step ends at its footfall
@@ -56,6 +57,7 @@ def evaluate_oxford(folder: Path, settings: Settings) -> dict[str, Any]:
                      "count_error": metrics.step_count_error(len(result.steps), truth.count),
                      "precision": match.precision, "recall": match.recall,
                      "seconds": seconds})
+    _require_rows(rows, folder, "data/<walk>/ folders")
     errors = np.abs(np.array([r["count_error"] for r in rows], dtype=float))
     return {"rows": rows, "mean_abs_count_error": float(errors.mean()),
             "max_abs_count_error": float(errors.max()),
@@ -84,6 +86,7 @@ def evaluate_mobgap(folder: Path, settings: Settings) -> dict[str, Any]:
                          "distance_m": distance, "true_distance_m": bout.length_m,
                          "distance_error": (distance - bout.length_m) / bout.length_m
                          if bout.length_m > 0 else math.nan, "seconds": seconds})
+    _require_rows(rows, folder, "*_reference.json files with walking bouts")
     count = np.abs(np.array([r["count_error"] for r in rows], dtype=float))
     dist = np.array([r["distance_error"] for r in rows], dtype=float)
     dist = dist[np.isfinite(dist)]
@@ -148,6 +151,7 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
             rows[-1]["smoothed_mean"] = smoothed_row["mean"]
             detail["smoothed"] = [[s.t, s.x, s.y] for s in smoothed.steps]
             all_smoothed.extend(smoothed_errors)
+    _require_rows(rows, folder, "site1-F1/path_data_files/*.txt walks")
     overall = {f"overall_{k}": v for k, v in metrics.error_stats(np.array(all_errors)).items()}
     if all_smoothed:
         overall |= {f"overall_smoothed_{k}": v
@@ -181,6 +185,8 @@ def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
         row["detail"] = detail
         rows.append(row)
 
+    _require_rows(rows, folder, "<walk>_Dist_… / _NoDist_… recording folders")
+
     def mean_of(key: str, disturbed: bool) -> float:
         values = [r[key] for r in rows if r["disturbed"] == disturbed]
         return float(np.mean(values)) if values else math.nan
@@ -188,6 +194,15 @@ def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
     summary = {f"{kind}_{key}_rmse_deg": mean_of(f"{key}_rmse_deg", kind == "dist")
                for kind in ("dist", "nodist") for key in ("filter", "compass", "gyro")}
     return {"rows": rows, **summary}
+
+
+class EmptySet(PdrError):
+    """A data set's folder holds nothing this evaluation can score."""
+
+
+def _require_rows(rows: list[dict[str, Any]], folder: Path, expected: str) -> None:
+    if not rows:
+        raise EmptySet(f"{folder}: nothing to score (expected {expected})")
 
 
 def _offset_deg(estimated: np.ndarray, truth: np.ndarray) -> float:
@@ -207,13 +222,20 @@ def evaluate(datasets: Path, settings: Settings) -> dict[str, Any]:
     """Every known set found under ``datasets``; sets that are absent are listed as such."""
     if not datasets.is_dir():
         raise PdrError(f"{datasets}: no such folder of data sets")
-    report: dict[str, Any] = {"preset": settings.preset, "sets": {}, "missing": []}
+    report: dict[str, Any] = {"preset": settings.preset, "sets": {}, "missing": [],
+                              "empty": {}}
     for name, scorer in SETS.items():
-        if (datasets / name).is_dir():
-            report["sets"][name] = scorer(datasets / name, settings)
-        else:
+        if not (datasets / name).is_dir():
             report["missing"].append(name)
+            continue
+        try:
+            report["sets"][name] = scorer(datasets / name, settings)
+        except EmptySet as empty:
+            report["empty"][name] = str(empty)
     if not report["sets"]:
+        if report["empty"]:
+            raise PdrError(f"{datasets}: no data set could be scored: "
+                           + "; ".join(report["empty"].values()))
         raise PdrError(f"{datasets}: none of the data sets {sorted(SETS)} is there")
     report["leave_one_out_k"] = leave_one_out_k(report["sets"], settings.step_length.k)
     return report
@@ -270,6 +292,8 @@ def without_detail(report: dict[str, Any]) -> dict[str, Any]:
 def print_report(report: dict[str, Any]) -> None:
     """Tables like the thesis's Table 4.2, set by set."""
     print(f"preset: {report['preset']}")
+    for why in report.get("empty", {}).values():
+        print(f"skipped: {why}")
     sets = report["sets"]
     if "oxford-step-counter" in sets:
         ox = sets["oxford-step-counter"]

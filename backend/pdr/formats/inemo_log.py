@@ -439,10 +439,17 @@ def _gaps_from_counter(values: FloatArray, by_key: dict[str, tuple[int, Column]]
 
 
 def _unwrap(counter: FloatArray) -> FloatArray:
-    """A 16-bit sample counter made monotonic across its wrap-around (formats §1)."""
-    with np.errstate(all="ignore"):
-        steps = np.mod(np.diff(counter), 65536)
-    return np.concatenate(([counter[0]], counter[0] + np.cumsum(steps)))
+    """A 16-bit sample counter made monotonic across its wrap-around (formats §1). A row
+    whose counter is not a number stays NaN (and is dropped as a bad row): the rows after
+    it keep their times."""
+    out = np.full(len(counter), np.nan)
+    good = np.flatnonzero(np.isfinite(counter))
+    if len(good) == 0:
+        return out
+    values = counter[good]
+    steps = np.mod(np.diff(values), 65536)
+    out[good] = np.concatenate(([values[0]], values[0] + np.cumsum(steps)))
+    return out
 
 
 def _fixed_assumptions(sensors: dict[str, FloatArray | None]) -> list[str]:

@@ -9,6 +9,8 @@ offset, which is g plus any sensor bias, is a slow running mean that is subtract
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..samples import FloatArray
@@ -17,8 +19,14 @@ from .filters import moving_average_minus_running_mean
 
 
 def window_samples(window_s: float, rate_hz: float) -> int:
-    """Moving-average length in samples (at least one)."""
-    return max(1, round(window_s * rate_hz))
+    """Moving-average length in samples (at least one). Half a sample rounds up, within
+    :data:`TIE_SAMPLES`: 0.25 s at 50 Hz is 13 samples whatever the last digits of the rate
+    estimate (50.000000000001 or 49.99999999997 Hz)."""
+    return max(1, math.floor(window_s * rate_hz + 0.5 + TIE_SAMPLES))
+
+
+#: Rounding tolerance of a length in samples: the jitter of a measured sample rate.
+TIE_SAMPLES = 1e-4
 
 
 def vertical(acc: FloatArray, up: FloatArray, signal: str) -> FloatArray:

@@ -27,6 +27,9 @@ from .buffer import SampleBuffer
 
 #: Channel names the detector reads from the buffer.
 SIGNAL, TIME = "signal", "t"
+#: Time comparisons are this lenient (s): a threshold that falls on the sample grid (0.3 s
+#: at 50 Hz) must not flip with the last digits of the time stamps.
+TIME_TOLERANCE_S = 1e-6
 
 
 @dataclass(frozen=True)
@@ -86,7 +89,7 @@ class StepDetector:
         candidates: list[Candidate] = []
         if self._open is not None and buf.end - self._open >= 2:
             duration = buf.at(TIME, buf.end - 1) - buf.at(TIME, self._open)
-            if duration >= self._s.min_interval_s:
+            if duration >= self._s.min_interval_s - TIME_TOLERANCE_S:
                 self._close(buf, buf.end, "end", steps, candidates)
         self._open = None
         return steps, candidates
@@ -99,7 +102,7 @@ class StepDetector:
             candidates.append(Candidate(t, "start", 0.0))
             return
         interval = t - buf.at(TIME, self._open)
-        if interval < self._s.min_interval_s:
+        if interval < self._s.min_interval_s - TIME_TOLERANCE_S:
             candidates.append(Candidate(t, "too_soon", interval))
             return
         self._close(buf, crossing, "crossing", steps, candidates)
@@ -109,7 +112,7 @@ class StepDetector:
                   candidates: list[Candidate]) -> None:
         if self._open is None:
             return
-        deadline = buf.at(TIME, self._open) + self._s.max_duration_s
+        deadline = buf.at(TIME, self._open) + self._s.max_duration_s - TIME_TOLERANCE_S
         if t_now < deadline:
             return
         stop = buf.first_index_at_or_after(TIME, deadline, self._open)

@@ -127,8 +127,8 @@ def truth_of(path: Path) -> GroundTruth | None:
         return None
 
 
-#: Raise when the analysis's output changes without a settings change (4: the hindsight track).
-ANALYSIS_REVISION = 6
+#: Raise when the analysis's output changes without a settings change (7: tie-proof sample counts).
+ANALYSIS_REVISION = 7
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 
 

@@ -65,9 +65,13 @@ def write_walk(recording: Recording, truth: GroundTruth, path: str | Path,
     """Write the recording and its ground truth; returns both paths and the truth written."""
     chosen = fmt or default_format()
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    write_recording(recording, target, chosen)
     written = truth.model_copy(update={"recording": target.name, "recording_format": chosen})
     truth_file = truth_path(target)
-    save_truth(written, truth_file)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        write_recording(recording, target, chosen)
+        save_truth(written, truth_file)
+    except OSError as error:
+        raise PdrError(f"{target}: cannot write the walk ({error.strerror or error})") \
+            from None
     return target, truth_file, written
