@@ -126,7 +126,8 @@ def _notes(recording: Recording, settings: Settings, heading_deg: float | None,
 def summary(analysis: Analysis) -> dict[str, Any]:
     """Totals over the walk."""
     steps = analysis.steps
-    duration = steps[-1].t - steps[0].t_start if steps else 0.0
+    # the time spent in steps: pauses and gaps in the data between them do not count
+    duration = float(sum(s.t - s.t_start for s in steps))
     rejected: dict[str, int] = {}
     for c in analysis.candidates:
         if c.verdict in ("too_soon", "too_weak"):
