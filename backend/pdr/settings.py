@@ -107,6 +107,13 @@ class StepDetection(_Frozen):
         description="Least Amax-Amin of a step (m/s²); below it the body was not walking.",
     )
 
+    @model_validator(mode="after")
+    def _room_for_a_step(self) -> StepDetection:
+        if self.min_interval_s >= self.max_duration_s:
+            raise ValueError(f"min_interval_s ({self.min_interval_s:g} s) must be shorter "
+                             f"than max_duration_s ({self.max_duration_s:g} s)")
+        return self
+
 
 class StepLength(_Frozen):
     """Weinberg's step length L = k (Amax - Amin)^(1/4) (eq. 2.1)."""
@@ -177,6 +184,12 @@ class Compass(_Frozen):
         description="Matrix applied after the offset (dimensionless).",
     )
 
+    @model_validator(mode="after")
+    def _invertible_soft_iron(self) -> Compass:
+        if abs(np.linalg.det(self.soft_iron)) < 1e-6:
+            raise ValueError("soft_iron must be invertible (it flattens the field otherwise)")
+        return self
+
 
 class Continuity(_Frozen):
     """The three-step heading adjustment of section 3.2.2."""
@@ -236,6 +249,13 @@ class Disturbance(_Frozen):
     m2_high_uT: float = Field(
         default=10.0, gt=0.0, le=200.0, description="Deviation for level 'high' (µT)."
     )
+
+    @model_validator(mode="after")
+    def _ordered_levels(self) -> Disturbance:
+        if self.m2_medium_uT > self.m2_high_uT:
+            raise ValueError(f"m2_medium_uT ({self.m2_medium_uT:g}) must not exceed "
+                             f"m2_high_uT ({self.m2_high_uT:g})")
+        return self
     gate: Literal["rate", "m2", "either", "none"] = Field(
         default="rate",
         description="Which detector keeps the compass out of the filter (thesis: rate).",
@@ -480,4 +500,6 @@ def _range(field: Any) -> str:
         high = getattr(item, "le", None) if getattr(item, "le", None) is not None else high
     if low is None and high is None:
         return ""
-    return f"{'' if low is None else low} … {'' if high is None else high}"
+    exclusive = any(getattr(item, "gt", None) is not None for item in field.metadata)
+    start = "" if low is None else f"{'> ' if exclusive else ''}{low}"
+    return f"{start} … {'' if high is None else high}"

@@ -33,6 +33,11 @@ def test_out_of_range_value_names_field_and_bound():
     ({"mounting": {"preset": "matrix", "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 0]]}},
      r"mounting: .*rotation or reflection \(\|det\| = 1\)"),
     ({"mounting": {"preset": "matrix"}}, r"mounting: .*matrix is not set"),
+    ({"compass": {"soft_iron": [[0, 0, 0], [0, 0, 0], [0, 0, 0]]}},
+     r"soft_iron must be invertible"),
+    ({"disturbance": {"m2_medium_uT": 20.0}}, r"m2_medium_uT \(20\) must not exceed m2_high_uT"),
+    ({"steps": {"min_interval_s": 2.0, "max_duration_s": 0.2}},
+     r"min_interval_s \(2 s\) must be shorter than max_duration_s"),
 ])
 def test_values_no_stage_can_use_are_refused_naming_the_field(changes, says):
     with pytest.raises(SettingsError, match=says):
