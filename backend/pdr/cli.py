@@ -146,16 +146,26 @@ def _print_summary(data: dict[str, Any]) -> None:
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from .calibration import calibrate_compass, calibrate_step_length
 
-    base = settings_mod.load(args.profile) if args.profile and Path(args.profile).exists() \
+    # an existing profile is updated where the calibration changes it, and stays partial
+    tree = settings_mod.load_tree(args.profile) \
+        if args.profile and Path(args.profile).exists() else None
+    if tree is not None and args.preset and tree.get("preset", "default") != args.preset:
+        raise PdrError(f"{args.profile} lies over preset {tree.get('preset', 'default')!r}, "
+                       f"not {args.preset!r}; leave --preset out to update it")
+    base = settings_mod.from_dict(tree) if tree is not None \
         else settings_mod.preset(args.preset or "default")
     if args.distance is not None:
         updated, message = calibrate_step_length(args.recording, args.distance, base,
                                                  args.format)
+        change: dict[str, Any] = {"step_length": {"k": updated.step_length.k}}
     else:
         updated, message = calibrate_compass(args.recording, args.method, base, args.format)
+        change = {"compass": updated.compass.model_dump(
+            mode="json", include={"hard_iron_uT", "soft_iron"})}
     print(message)
     if args.profile:
-        settings_mod.save(updated, args.profile)
+        start = tree if tree is not None else {"preset": base.preset}
+        settings_mod.save(settings_mod.merge(start, change), args.profile)
         print(f"saved to {args.profile}")
     return 0
 

@@ -444,6 +444,11 @@ def with_changes(settings: Settings, changes: dict[str, Any]) -> Settings:
 
 def load(path: str | Path) -> Settings:
     """Settings from a JSON file (a partial tree is laid over its preset)."""
+    return from_dict(load_tree(path))
+
+
+def load_tree(path: str | Path) -> dict[str, Any]:
+    """The (partial) settings tree of a JSON file, as written, not yet validated."""
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as error:
@@ -456,15 +461,17 @@ def load(path: str | Path) -> Settings:
         raise SettingsError(f"{path}: the JSON is nested too deeply") from None
     if not isinstance(data, dict):
         raise SettingsError(f"{path}: settings must be a JSON object")
-    return from_dict(data)
+    return data
 
 
-def save(settings: Settings, path: str | Path) -> None:
-    """Write the full settings tree as JSON (SettingsError when it cannot be written)."""
+def save(settings: Settings | dict[str, Any], path: str | Path) -> None:
+    """Write settings as JSON: the full tree of ``settings``, or a partial tree as given
+    (validated first). SettingsError when it is invalid or cannot be written."""
+    tree = settings.model_dump(mode="json") if isinstance(settings, Settings) else settings
+    if not isinstance(settings, Settings):
+        from_dict(tree)
     try:
-        Path(path).write_text(
-            json.dumps(settings.model_dump(mode="json"), indent=2) + "\n", encoding="utf-8"
-        )
+        Path(path).write_text(json.dumps(tree, indent=2) + "\n", encoding="utf-8")
     except OSError as error:
         raise SettingsError(f"{path}: cannot write the settings "
                             f"({error.strerror or error})") from None

@@ -239,3 +239,14 @@ def test_the_clock_origin_does_not_change_the_result(tmp_path, capsys):
         results.append(json.loads(capsys.readouterr().out)["summary"])
     assert results[0]["steps"] == results[1]["steps"]
     assert results[0]["distance_m"] == pytest.approx(results[1]["distance_m"], abs=1e-6)
+
+
+def test_calibrate_keeps_a_partial_profile_partial(tmp_path, capsys):
+    profile = tmp_path / "walker.json"
+    profile.write_text(json.dumps({"tracking": {"north_deg": 20.0}}))
+    assert main(["calibrate", str(DEMO), "--distance", "100", "--profile", str(profile)]) == 0
+    saved = json.loads(profile.read_text())
+    assert set(saved) == {"tracking", "step_length"} and saved["tracking"]["north_deg"] == 20.0
+    assert main(["calibrate", str(DEMO), "--distance", "100", "--profile", str(profile),
+                 "--preset", "thesis"]) == 2
+    assert "lies over preset 'default', not 'thesis'" in capsys.readouterr().err
