@@ -76,6 +76,12 @@ def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
 
         if path_length(waypoints[:, 1:3]) > 0:
             data["table_4_2"], _ = waypoint_score(result, waypoints)
+            outside = int(np.sum((waypoints[:, 0] < recording.t[0])
+                                 | (waypoints[:, 0] > recording.t[-1])))
+            if outside:
+                data["summary"]["notes"].append(
+                    f"{outside} of the {len(waypoints)} waypoints lie outside the recording's "
+                    "time; they are scored against the track's ends.")
         else:
             data["summary"]["notes"].append("The recording's waypoints cover no distance: "
                                             "no Table 4.2 row.")

@@ -141,6 +141,13 @@ def test_a_recording_with_waypoints_gets_a_table_4_2_row(tmp_path, capsys):
     assert 0.0 < row["max_position_error_m"] < 0.3 * row["distance_m"]
     assert data["steps"][0]["x"] == pytest.approx(10.0, abs=0.5)
     assert np.isfinite(row["mean"])
+    assert not [n for n in data["summary"]["notes"] if "waypoints lie outside" in n]
+    # a waypoint after the recording's end is scored, and said so
+    late = lines[1:] + [f"{int(1000 * 45.0)}\tTYPE_WAYPOINT\t10.0\t60.0"]
+    path.write_text("\n".join(sorted(late, key=lambda s: int(s.split("\t")[0]))) + "\n")
+    assert main(["analyze", str(path), "--json"]) == 0
+    notes = json.loads(capsys.readouterr().out)["summary"]["notes"]
+    assert "1 of the 4 waypoints lie outside the recording's time" in " ".join(notes)
 
 
 def test_a_demo_walk_is_scored_against_its_truth_and_the_map_helps(capsys):
