@@ -143,7 +143,7 @@ def test_a_recording_with_waypoints_gets_a_table_4_2_row(tmp_path, capsys):
     assert np.isfinite(row["mean"])
     assert not [n for n in data["summary"]["notes"] if "waypoints lie outside" in n]
     # a waypoint after the recording's end is scored, and said so
-    late = lines[1:] + [f"{int(1000 * 45.0)}\tTYPE_WAYPOINT\t10.0\t60.0"]
+    late = [*lines[1:], f"{int(1000 * 45.0)}\tTYPE_WAYPOINT\t10.0\t60.0"]
     path.write_text("\n".join(sorted(late, key=lambda s: int(s.split("\t")[0]))) + "\n")
     assert main(["analyze", str(path), "--json"]) == 0
     notes = json.loads(capsys.readouterr().out)["summary"]["notes"]
