@@ -39,8 +39,10 @@ def mounting_matrix(mounting: Mounting, declared: str | None = None) -> FloatArr
         return np.array(mounting.matrix, dtype=float)
     name = (declared if mounting.preset == "auto" else mounting.preset) or "unknown"
     if name not in MOUNTINGS:
-        raise SettingsError(f"unknown mounting {name!r}; choose one of {sorted(MOUNTINGS)}"
-                            " or 'matrix'")
+        where = "the recording declares" if mounting.preset == "auto" else "settings name"
+        raise SettingsError(f"{where} an unknown mounting {name!r}; set mounting.preset to "
+                            f"one of {sorted(MOUNTINGS)}, or to 'matrix' with "
+                            "mounting.matrix")
     return np.array(MOUNTINGS[name], dtype=float)
 
 

@@ -17,6 +17,16 @@ from typing import Any
 from pydantic import ValidationError
 
 
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a TCP port number, got {text!r}") from None
+    if not 0 <= port <= 65535:  # 0: any free port
+        raise argparse.ArgumentTypeError(f"expected a TCP port from 0 to 65535, got {text!r}")
+    return port
+
+
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``serve`` on an ``argparse`` sub-parsers object."""
     p: argparse.ArgumentParser = subparsers.add_parser(
@@ -25,7 +35,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "(PDR_DATA_DIR, PDR_OPERATOR_TOKEN, PDR_CORS_ORIGINS, ...); these options override "
         "them.")
     p.add_argument("--host", help="interface to listen on (default 127.0.0.1, or PDR_HOST)")
-    p.add_argument("--port", type=int, help="TCP port (default 8000, or PDR_PORT)")
+    p.add_argument("--port", type=_port, help="TCP port (default 8000, or PDR_PORT)")
     p.add_argument("--data", type=Path, help="data folder: database, recordings, maps "
                    "(default ./pdr-data, or PDR_DATA_DIR)")
     p.add_argument("--log-level", default="info",
