@@ -12,7 +12,8 @@ class FormatError(PdrError):
 
     def __init__(self, message: str, *, path: str | None = None, line: int | None = None,
                  column: int | None = None) -> None:
-        self.reason = message
+        # a quoted piece of a binary file must not put control bytes on a terminal
+        self.reason = _printable(message)
         self.path = path
         self.line = line
         self.column = column
@@ -27,6 +28,11 @@ class FormatError(PdrError):
         if self.column is not None:
             where.append(f"column {self.column}")
         return f"{', '.join(where)}: {self.reason}" if where else self.reason
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters (other than tab and newline) written as escapes."""
+    return "".join(c if c.isprintable() or c in "\t\n" else repr(c)[1:-1] for c in text)
 
 
 class SettingsError(PdrError):

@@ -324,3 +324,14 @@ def test_one_bad_counter_drops_its_row_not_the_rest_of_the_log(tmp_path):
     recording = read_recording(log, "inemo-log")
     assert len(recording) == 599
     assert any("Dropped 1 of 600" in note for note in recording.notes)
+
+
+def test_a_quoted_binary_cell_does_not_put_control_bytes_in_the_message(tmp_path):
+    from pdr.errors import FormatError
+    from pdr.formats import read_recording
+
+    path = tmp_path / "walk.csv"
+    path.write_bytes(b"t_s,acc_x,acc_y,acc_z\n0.0,1,2,9.8\n0.02,\x00\x1b[2J,2,9.8\n")
+    with pytest.raises(FormatError) as caught:
+        read_recording(path)
+    assert not any(ord(c) < 32 and c not in "\t\n" for c in str(caught.value))
