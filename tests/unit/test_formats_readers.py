@@ -330,8 +330,9 @@ def test_a_quoted_binary_cell_does_not_put_control_bytes_in_the_message(tmp_path
     from pdr.errors import FormatError
     from pdr.formats import read_recording
 
-    path = tmp_path / "walk.csv"
-    path.write_bytes(b"t_s,acc_x,acc_y,acc_z\n0.0,1,2,9.8\n0.02,\x00\x1b[2J,2,9.8\n")
+    path = tmp_path / "walk.csv"  # a header the error quotes, with a NUL and an escape
+    path.write_bytes(b"t_s,acc_x_g\x00\x1b[2J,acc_y_g,acc_z_g\n0.0,1,1,1\n")
     with pytest.raises(FormatError) as caught:
-        read_recording(path)
+        read_recording(path, "mobgap-csv")
+    assert "\\x00\\x1b[2J" in str(caught.value)
     assert not any(ord(c) < 32 and c not in "\t\n" for c in str(caught.value))
