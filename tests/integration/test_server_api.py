@@ -199,6 +199,11 @@ def test_profiles_crud(client: TestClient, auth: dict[str, str], demo_id: str) -
     bad = client.put(f"/api/profiles/{pid}", headers=auth, json={
         "name": "Anna B", "settings": {"kalman": {"r_deg2": -1}}})
     assert bad.status_code == 422 and bad.json()["range"] == "> 0.0 and ≤ 100000.0"
+    crossed = client.put(f"/api/profiles/{pid}", headers=auth, json={
+        "name": "Anna B", "settings": {"disturbance": {"m2_medium_uT": 20.0}}})
+    assert crossed.status_code == 422 and crossed.json()["field"] == "settings.disturbance"
+    assert crossed.json()["detail"] == ("settings.disturbance: m2_medium_uT (20) must not "
+                                        "exceed m2_high_uT (10)")
     by_profile = client.post(f"/api/recordings/{demo_id}/analysis", json={"profile": pid})
     assert by_profile.json()["settings"]["preset"] == "thesis"
     assert client.delete(f"/api/profiles/{pid}", headers=auth).status_code == 204
