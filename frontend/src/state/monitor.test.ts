@@ -30,6 +30,15 @@ describe("reduceMonitor", () => {
     expect(Object.keys(s.handsets)).toEqual(["a"]);
     expect(s.followed).toBeNull();
   });
+  it("keeps each handset's latest problem, and ignores problems of no handset known", () => {
+    let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0)] })]);
+    const problem = (handset: string | null, kind: string, message: string): ServerMessage => ({ type: "problem", version: 1, kind, message, t: 1, handset, field: null });
+    s = reduceMonitor(s, [msg(5000, problem("a", "lost_frames", "4 data frames lost")), msg(6000, problem("a", "device_error", "another board answered"))]);
+    expect(s.handsets.a!.problem).toEqual({ kind: "device_error", message: "another board answered", at: 6000 });
+    s = reduceMonitor(s, [msg(7000, { type: "handset", version: 1, state: hs("a", 1) })]);
+    expect(s.handsets.a!.problem?.kind).toBe("device_error"); // kept across state updates
+    expect(reduceMonitor(s, [msg(8000, problem("ghost", "lost_frames", "x"))])).toBe(s);
+  });
   it("positions grow the trail, repeated positions do not", () => {
     let s = reduceMonitor(initialMonitor, [msg(0, { type: "handset", version: 1, state: hs("a", 0) })]);
     s = reduceMonitor(s, [msg(1000, pos("a", 1)), msg(2000, pos("a", 1)), msg(3000, pos("a", 2))]);

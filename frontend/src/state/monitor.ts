@@ -17,6 +17,15 @@ export interface Handset {
   readonly x: number;
   readonly y: number;
   readonly heading_deg: number | null;
+  /** The latest problem the server reported for it (lost frames, another board, …). */
+  readonly problem: HandsetProblem | null;
+}
+
+export interface HandsetProblem {
+  readonly kind: string;
+  readonly message: string;
+  /** Wall clock (ms) when it was received. */
+  readonly at: number;
 }
 
 export interface Alarm {
@@ -60,7 +69,7 @@ function withPoint(h: Handset, at: number, x: number, y: number, minutes: number
 }
 
 function fromState(state: HandsetState, previous?: Handset): Handset {
-  return { state, trail: previous?.trail ?? [], x: state.x, y: state.y, heading_deg: state.heading_deg };
+  return { state, trail: previous?.trail ?? [], x: state.x, y: state.y, heading_deg: state.heading_deg, problem: previous?.problem ?? null };
 }
 
 /** An active alarm as a handset's state reports it: the server's wording, and the time the
@@ -103,6 +112,11 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
       if (!h || name == null) return s;
       const moved = withPoint(h, at, m.x, m.y, s.trailMinutes);
       return { ...s, handsets: { ...s.handsets, [name]: { ...moved, heading_deg: m.heading_deg ?? h.heading_deg } }, version: s.version + 1 };
+    }
+    case "problem": {
+      const h = m.handset != null ? s.handsets[m.handset] : undefined;
+      if (!h || m.handset == null) return s;
+      return { ...s, handsets: { ...s.handsets, [m.handset]: { ...h, problem: { kind: m.kind, message: m.message, at } } }, version: s.version + 1 };
     }
     case "alarm": {
       const key = alarmKey(m.handset, m.kind);

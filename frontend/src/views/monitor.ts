@@ -163,6 +163,7 @@ export class MonitorView {
             h("span", { className: "status", "aria-label": `${name} status` }, st.status),
           ),
           h("span", { className: "pick-meta" }, `${st.steps} steps · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${st.lost_frames} frames lost` : ""}`),
+          hs.problem ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(hs.problem.at).toLocaleTimeString()}: ${hs.problem.message}`) : null,
           button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),
         );
       }),
