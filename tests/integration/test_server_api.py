@@ -313,7 +313,7 @@ def test_a_simulated_walk_with_its_truth_and_a_map(client: TestClient, auth: dic
         "truth": ("t.json", b'{"format": "nope"}', "application/json")})
     assert bad.status_code == 422 and bad.json()["field"] == "truth"
     # a recording named like a ground truth keeps its own content beside its truth
-    for name in ("walk.truth.json", "upload.truth.json"):
+    for name in ("walk.truth.json", "upload.truth.json", "truth"):
         odd = served.post("/api/recordings", headers=auth, files={
             "file": (name, walk_path.read_bytes(), "text/plain"),
             "truth": (truth.name, truth.read_bytes(), "application/json")})

@@ -84,10 +84,12 @@ def test_images_are_checked(client: TestClient, auth: dict[str, str]) -> None:
     broken = upload(client, auth, "broken", b"<svg width='10' height='10'><g></svg>")
     assert broken.status_code == 422 and broken.json()["line"] == 1
     assert upload(client, auth, "../evil", SVG).status_code == 422
-    for size in ("nan nan", "inf 10", "1e400 10"):
+    huge = "9" * 400
+    for attributes in ('viewBox="0 0 nan nan"', 'viewBox="0 0 inf 10"', 'viewBox="0 0 1e400 10"',
+                       f'width="{huge}" height="10"'):
         odd = upload(client, auth, "odd", f'<svg xmlns="http://www.w3.org/2000/svg" '
-                     f'viewBox="0 0 {size}"/>'.encode())
-        assert odd.status_code == 422 and odd.json()["field"] == "image", odd.text
+                     f'{attributes}/>'.encode())
+        assert odd.status_code == 422 and odd.json()["field"] == "image", (attributes, odd.text)
     same = client.post("/api/maps/0123456789abcdef/georeference", headers=auth, json={
         "points_px": [[1, 1], [1, 1]], "distance_m": 1.0})
     assert same.status_code == 404

@@ -48,6 +48,10 @@ def test_settings_the_tracker_refuses_keep_the_current_run() -> None:
     assert handset.facts.run == 1 and handset.facts.samples > before
     assert handset.facts.settings["mounting"]["preset"] == "auto"  # what is in use
     assert not handset.facts.closed
+    # usable settings after that: applied, and the facts say so
+    handset.apply_settings(settings_mod.from_dict({"step_length": {"k": 0.5}}))
+    pump_for(handset, line, 0.3)
+    assert handset.facts.run == 2 and handset.facts.settings["step_length"]["k"] == 0.5
 
 
 def test_a_fault_of_the_pipeline_is_a_problem_not_the_end(monkeypatch: pytest.MonkeyPatch

@@ -223,6 +223,23 @@ def batches_in(events: list[SourceEvent]) -> list[SampleBatch]:
     return [e for e in events if isinstance(e, SampleBatch)]
 
 
+def test_frames_lost_after_a_stall_are_counted_as_lost() -> None:
+    line = Line()
+    session = session_on(line)
+    session.open()
+    session.start()
+    events = collect(session, 1.0, line)
+    # the host stops reading for 8 s; 200 frames of the backlog are lost on the way, and
+    # the frames before and after that gap arrive together
+    line.drop = set(range(line.sent + 100, line.sent + 300))
+    line.now += 8.0
+    events += collect(session, 0.5, line)
+    assert sum(pr.count for pr in problems(events, "lost_frames")) == 200
+    assert not problems(events, "counter_jump")
+    batch = batches(events)
+    assert abs(batch.t[-1] - batch.channels["host_t"][-1]) < 0.2  # on time, not 4 s early
+
+
 def test_garbage_is_discarded_and_reported() -> None:
     line = Line()
     session = session_on(line)

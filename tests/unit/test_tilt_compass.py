@@ -109,11 +109,14 @@ def test_a_calibration_that_did_not_go_round_is_refused():
     with pytest.raises(PipelineError, match=r"cover 120° of the circle, less than 270°"):
         compass.fit_ellipsoid(part)
     # a straight walk: the field wobbles by a few µT, which an ellipse also fits
-    with pytest.raises(PipelineError, match=r"fitted field is [\d.]+ µT, not the Earth's"):
+    with pytest.raises(PipelineError, match=r"fitted horizontal field is [\d.]+ µT, not"):
         compass.fit_caruso(level_turn(360.0, field_uT=2.0))
     offset = np.array([5.0, 1.0, -2.0])
     tumble = Rotation.random(2000, random_state=3).apply([2.0, 0.0, 0.0]) + offset
     with pytest.raises(PipelineError, match=r"fitted field is 2\.0 µT"):
         compass.fit_ellipsoid(tumble)
     assert compass.fit_caruso(level_turn(360.0)).field_uT == pytest.approx(45.0, rel=1e-3)
+    # Caruso sees the horizontal field only: 14 µT at 74° inclination is a good turn
+    assert compass.fit_caruso(level_turn(360.0, field_uT=14.0)).field_uT == \
+        pytest.approx(14.0, rel=1e-3)
     assert compass.fit_ellipsoid(tumble * 25.0).field_uT == pytest.approx(50.0, rel=1e-3)

@@ -360,8 +360,7 @@ class DeviceSession:
         counters = values["counter"].astype(np.float64)
         claimed = np.array([f.lost_before for f, _ in usable], dtype=np.float64)
         host = np.array([t for _, t in usable], dtype=np.float64)
-        lost = self._timestamps.plausible(claimed, host)
-        t = self._timestamps.stamp(counters, lost, host)
+        t, lost = self._timestamps.stamp(counters, claimed, host)
         sc = scales(self.mode.raw)
         fields = codec.fields
         channels = {"counter": counters, "lost_before": lost,
@@ -469,6 +468,7 @@ class DeviceSession:
             return False
         self.state = "acquiring" if self._acquire_after_reconnect else "idle"
         self._acquire_after_reconnect = False
+        self._other_board = None  # a board found there in a later loss is said again
         self.reconnections += 1
         gap = self._timestamps.gap_before_next(self._clock())
         since = self._clock() - (self._lost_since or self._clock())

@@ -9,7 +9,7 @@ frame. The first acquisition of a session starts at ``t = 0``; a later one (afte
 or a reconnection) is anchored at the host time of its first arrival, and never before the
 previous sample. Arrival times (``host_t``, same origin) are kept beside.
 
-A counter gap is believed only as far as the host clock allows (:meth:`FrameClock.plausible`):
+A counter gap is believed only as far as the host clock allows (:meth:`FrameClock.stamp`):
 one corrupted counter byte on the line would otherwise claim 65 536 lost frames and move
 every later sample 22 minutes (at 50 Hz) into the future.
 """
@@ -25,6 +25,8 @@ from ..samples import FloatArray
 #: How far a loss may run ahead of the host clock (s): arrivals on a USB serial line come
 #: in bursts, so the frames around a real loss can arrive together.
 LOSS_SLACK_S = 1.0
+#: How far a board's clock may run ahead of the host's (a share of the session's time).
+CLOCK_DRIFT = 0.01
 
 
 @dataclass
@@ -40,26 +42,12 @@ class FrameClock:
         self._origin: float | None = None  # host clock value at session time 0
         self._acq: _Acquisition | None = None
         self._rate = 0.0
-        self._last_host: float | None = None  # arrival of the last data frame
         self.last_t: float | None = None
 
     def new_acquisition(self, rate_hz: float) -> None:
         """Start/stop or a reconnection: the next frame's counter restarts at 1."""
         self._acq = None
         self._rate = float(rate_hz)
-
-    def plausible(self, lost_before: FloatArray, host_times: FloatArray) -> FloatArray:
-        """``lost_before`` where the host clock bears it out: a frame whose counter jumped
-        further than the time since the frame before it arrived (plus
-        :data:`LOSS_SLACK_S`) was corrupted on the line, and counts as following that
-        frame (no loss)."""
-        if len(lost_before) == 0:
-            return lost_before
-        first = host_times[0] if self._last_host is None else self._last_host
-        previous = np.concatenate(([first], host_times[:-1]))
-        self._last_host = float(host_times[-1])
-        allowed = np.floor((host_times - previous + LOSS_SLACK_S) * self._rate)
-        return np.where(lost_before > allowed, 0.0, lost_before)
 
     def gap_before_next(self, host_now: float) -> float | None:
         """How long since the last sample (for a reconnection message), if known."""
@@ -68,14 +56,18 @@ class FrameClock:
         return host_now - self._origin - self.last_t
 
     def stamp(self, counters: FloatArray, lost_before: FloatArray,
-              host_times: FloatArray) -> FloatArray:
-        """Session times (s) of consecutive data frames of the current acquisition.
+              host_times: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Session times (s) of consecutive data frames of the current acquisition, and the
+        frame losses believed.
 
         ``counters`` are the frames' sample counters, ``lost_before`` the frames the parser
-        says were lost before each, ``host_times`` their arrival on the host clock.
+        says were lost before each, ``host_times`` their arrival on the host clock. A loss
+        is believed only if the host clock bears it out: a frame the loss would stamp later
+        than its own arrival (plus :data:`LOSS_SLACK_S` and :data:`CLOCK_DRIFT` of the
+        session's time) was corrupted on the line, and follows the frame before it.
         """
         if len(counters) == 0:
-            return np.empty(0)
+            return np.empty(0), lost_before
         if self._rate <= 0:
             raise ValueError("FrameClock.new_acquisition(rate) was not called")
         steps = 1 + lost_before.astype(np.int64)
@@ -83,11 +75,19 @@ class FrameClock:
             steps[0] = 0
             self._acq = _Acquisition(self._anchor(int(counters[0]), float(host_times[0])),
                                      int(counters[0]) - 1)
-        k = self._acq.k + np.cumsum(steps)
-        self._acq.k = int(k[-1])
-        t = self._acq.anchor + k / self._rate
+        acq = self._acq
+        arrival = self.session_time(host_times)
+        latest = arrival * (1.0 + CLOCK_DRIFT) + LOSS_SLACK_S
+        believed = lost_before.astype(np.float64).copy()
+        for i in np.flatnonzero(steps > 1):  # rare: in order, as each refusal moves the rest
+            k_i = acq.k + int(steps[: i + 1].sum())
+            if acq.anchor + k_i / self._rate > latest[i]:
+                steps[i], believed[i] = 1, 0.0
+        k = acq.k + np.cumsum(steps)
+        acq.k = int(k[-1])
+        t = acq.anchor + k / self._rate
         self.last_t = float(t[-1])
-        return np.asarray(t, dtype=np.float64)
+        return np.asarray(t, dtype=np.float64), believed
 
     def session_time(self, host_times: FloatArray) -> FloatArray:
         """Host clock readings on the session's time axis (after the first frame)."""

@@ -98,16 +98,18 @@ def fit_ellipsoid(mag: FloatArray) -> IronCalibration:
 
 #: A calibration turn must sweep this much of the circle, seen in the calibrated field.
 MIN_TURN_DEG = 270.0
-#: The calibrated field must come out in this range (µT): the Earth's is 22-67 µT.
-FIELD_RANGE_UT = (15.0, 150.0)
+#: The calibrated field must come out in this range (µT): the Earth's is 22-67 µT. Caruso's
+#: level turn sees only its horizontal part, down to a few µT near the magnetic poles.
+FIELD_RANGE_UT = {"ellipsoid": (15.0, 150.0), "caruso": (3.0, 150.0)}
 
 
 def _checked(mag: FloatArray, fit: IronCalibration) -> IronCalibration:
     """``fit``, if the samples went round the circle and the field it gives is the Earth's
     (a straight walk fits an ellipse of a few µT that would wreck every heading)."""
-    low, high = FIELD_RANGE_UT
+    low, high = FIELD_RANGE_UT[fit.method]
     if not low <= fit.field_uT <= high:
-        raise PipelineError(f"the fitted field is {fit.field_uT:.1f} µT, not the Earth's "
+        part = "horizontal field" if fit.method == "caruso" else "field"
+        raise PipelineError(f"the fitted {part} is {fit.field_uT:.1f} µT, not the Earth's "
                             f"({low:g}-{high:g} µT): the device did not turn through a full "
                             "circle, or sat next to iron")
     calibrated = (mag - np.array(fit.hard_iron_uT)) @ np.array(fit.soft_iron).T

@@ -165,11 +165,16 @@ class Handset:
         facts = self.facts
         try:
             tracker = self._new_tracker(settings, (facts.x, facts.y), facts.heading_deg)
-        except PdrError as exc:
-            facts.settings = self._tracker.settings.model_dump(mode="json")  # still in use
+        except Exception as exc:  # a refused run must not end the handset
+            with self._lock:
+                if self._pending is None:  # nothing newer asked for: say what is in use
+                    facts.settings = self._tracker.settings.model_dump(mode="json")
             return [self._problem("settings_refused", f"the new settings were not applied: "
                                   f"{exc}", t=t)]
         self._tracker = tracker
+        with self._lock:
+            if self._pending is None:
+                facts.settings = settings.model_dump(mode="json")
         facts.run += 1
         return []
 

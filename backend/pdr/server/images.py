@@ -84,9 +84,9 @@ def _svg(data: bytes) -> ImageInfo:
         except (IndexError, ValueError):
             raise ApiError(422, "the SVG gives neither width and height in px nor a viewBox",
                            field="image") from None
-        if not (math.isfinite(width) and math.isfinite(height)):
-            raise ApiError(422, f"the SVG's viewBox size ({box[2]} x {box[3]}) is not a pair "
-                           "of finite numbers", field="image")
+    if not (math.isfinite(width) and math.isfinite(height)):
+        raise ApiError(422, f"the SVG's size ({width} x {height}) is not a pair of finite "
+                       "numbers", field="image")
     return _sized("image/svg+xml", "svg", round(width), round(height))
 
 

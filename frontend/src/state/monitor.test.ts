@@ -26,9 +26,12 @@ describe("reduceMonitor", () => {
   });
   it("a disconnected handset leaves the list, and is no longer followed", () => {
     let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0), hs("b", 1)] }), { kind: "follow", handset: "b" }]);
-    s = reduceMonitor(s, [msg(1, { type: "handset", version: 1, state: hs("b", 1, "closed") })]);
+    s = reduceMonitor(s, [msg(1, { type: "alarm", version: 1, handset: "b", kind: "silent", active: true, since: 1, message: "b sends nothing" })]);
+    expect(unacknowledged(s).length).toBe(1);
+    s = reduceMonitor(s, [msg(2, { type: "handset", version: 1, state: hs("b", 1, "closed") })]);
     expect(Object.keys(s.handsets)).toEqual(["a"]);
     expect(s.followed).toBeNull();
+    expect(unacknowledged(s)).toEqual([]); // its alarms went with it
   });
   it("keeps each handset's latest problem, and ignores problems of no handset known", () => {
     let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0)] })]);

@@ -100,7 +100,8 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
       if (st.status === "closed") {
         // disconnected: it leaves the list (as it leaves the server's snapshot)
         const { [st.name]: _gone, ...handsets } = s.handsets;
-        return { ...s, handsets, followed: s.followed === st.name ? null : s.followed, version: s.version + 1 };
+        const alarms = s.alarms.filter((a) => a.handset !== st.name); // nobody to attend to
+        return { ...s, handsets, alarms, followed: s.followed === st.name ? null : s.followed, version: s.version + 1 };
       }
       const h = fromState(st, s.handsets[st.name]);
       return { ...s, handsets: { ...s.handsets, [st.name]: withPoint(h, at, st.x, st.y, s.trailMinutes) }, version: s.version + 1 };

@@ -78,7 +78,8 @@ async def upload_recording(services: Services, _: Operator,
         await save_upload(file, target, limit)
         truth_file = None
         if truth is not None:
-            truth_file = folder / "truth" / "upload.truth.json"  # apart from any file name
+            # a hidden folder: safe_name never makes a recording's name start with a dot
+            truth_file = folder / ".truth" / "upload.truth.json"
             truth_file.parent.mkdir()
             await save_upload(truth, truth_file, limit)
         row = await asyncio.to_thread(services.catalog.import_file, target, name=name,
