@@ -255,3 +255,29 @@ def test_a_reload_opens_the_same_recording_on_the_same_map(
     page.get_by_role("link", name="Replay").click()
     expect(view.get_by_role("heading", name=re.compile("exp2-building-a.txt"))).to_be_visible()
     assert page_errors == []
+
+
+def test_what_the_server_reports_on_the_replay_is_shown(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    sockets: list[Any] = []
+
+    def through(ws: Any) -> None:
+        ws.connect_to_server()
+        sockets.append(ws)
+
+    page.route_web_socket(re.compile(r".*/ws/replay/.*"), through)
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_role("button", name=re.compile(r"^exp3-building-c\.txt")).click()
+    expect(view.get_by_label("Replay source", exact=True)).to_have_text("replayed by the server")
+    page.wait_for_timeout(1000)  # the statuses that answer the opening controls are in
+    # as the server says them to a client that reads too slowly, or after a bad control
+    sockets[-1].send(json.dumps({"type": "stream", "version": 1, "dropped": 7, "coalesced": 0,
+                                 "queued": 0}))
+    sockets[-1].send(json.dumps({"type": "problem", "version": 1, "kind": "bad_message",
+                                 "message": "speed must be 0 or 0.1 to 1000", "t": None,
+                                 "handset": None, "field": "speed"}))
+    expect(view.get_by_label("Dropped updates", exact=True)).to_contain_text("7 plot updates")
+    expect(page.get_by_role("alert").filter(
+        has_text="The replay says: speed must be 0 or 0.1 to 1000")).to_be_visible()
+    assert page_errors == []

@@ -43,6 +43,8 @@ export class ReplayView {
   private timeOut = h("output", { "aria-label": "Replay time" }, "–");
   private speed = h("select", { "aria-label": "Speed" });
   private source = h("span", { className: "muted", "aria-label": "Replay source" });
+  /** What the server dropped for this view (plot updates only; steps never are). */
+  private dropped = h("span", { className: "muted", "aria-label": "Dropped updates" });
   private summary = h("div", { className: "summary" });
   private table = h("div", {});
   private notes = h("ul", { className: "notes" });
@@ -121,6 +123,7 @@ export class ReplayView {
       this.timeOut,
       labelled("Speed", this.speed),
       this.source,
+      this.dropped,
     );
     const startPanel = h(
       "section",
@@ -369,6 +372,11 @@ export class ReplayView {
 
   private render(s: ReplayState, prev: ReplayState): void {
     const st = s.status;
+    if (s.problems !== prev.problems && s.problems.length) {
+      const last = s.problems[s.problems.length - 1]!;
+      if (last !== prev.problems[prev.problems.length - 1]) notify(`The replay says: ${last.message}`, "error");
+    }
+    if (s.dropped !== prev.dropped) this.dropped.textContent = s.dropped ? `· ${s.dropped} plot updates dropped (slow connection; the track is complete)` : "";
     if (s.trackVersion !== prev.trackVersion) {
       const a = this.analysis;
       const start = a ? this.startPoint(a) : null;
