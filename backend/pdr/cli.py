@@ -8,50 +8,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from . import __version__
+from . import __version__, argtypes
 from . import settings as settings_mod
 from .errors import PdrError
 from .settings import Settings
-
-
-def _parse_xy(text: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}")
-    return x, y
-
-
-def _finite(low: float, high: float) -> Callable[[str], float]:
-    """An argument type: a number from ``low`` to ``high`` (never NaN)."""
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not low <= value <= high:  # false for NaN
-            raise argparse.ArgumentTypeError(f"expected a number from {low:g} to {high:g}, "
-                                             f"got {text!r}")
-        return value
-    return parse
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
-    return value
 
 
 def _load_settings(args: argparse.Namespace) -> Settings:
@@ -221,8 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", default="auto", help="recording format (default: auto)")
     p.add_argument("--settings", help="settings JSON (a partial tree over its preset)")
     p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
-    p.add_argument("--start", type=_parse_xy, help="start position X,Y in metres")
-    p.add_argument("--heading", type=_finite(-360.0, 360.0),
+    p.add_argument("--start", type=argtypes.point, help="start position X,Y in metres")
+    p.add_argument("--heading", type=argtypes.number(-360.0, 360.0),
                    help="initial heading, degrees clockwise from +y")
     p.add_argument("--map", help="map JSON (pdr-map): its north and declination, and its walls "
                    "for map matching")
@@ -235,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("calibrate", help="fit Weinberg's k or the compass, into a profile")
     p.add_argument("recording")
     group = p.add_mutually_exclusive_group(required=True)
-    group.add_argument("--distance", type=_finite(0.5, 100_000.0),
+    group.add_argument("--distance", type=argtypes.number(0.5, 100_000.0),
                        help="known length of the walk (m)")
     group.add_argument("--compass", action="store_true", help="fit hard/soft iron from a "
                        "recording of the device turned through 360°")
@@ -266,8 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_serve(sub)
 
     p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
-    p.add_argument("--hours", type=_finite(0.001, 100.0), default=1.0)
-    p.add_argument("--devices", type=_positive_int, default=200)
+    p.add_argument("--hours", type=argtypes.number(0.001, 100.0), default=1.0)
+    p.add_argument("--devices", type=argtypes.whole_number(1, 1_000_000), default=200)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
     return parser

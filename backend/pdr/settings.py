@@ -249,13 +249,6 @@ class Disturbance(_Frozen):
     m2_high_uT: float = Field(
         default=10.0, gt=0.0, le=200.0, description="Deviation for level 'high' (µT)."
     )
-
-    @model_validator(mode="after")
-    def _ordered_levels(self) -> Disturbance:
-        if self.m2_medium_uT > self.m2_high_uT:
-            raise ValueError(f"m2_medium_uT ({self.m2_medium_uT:g}) must not exceed "
-                             f"m2_high_uT ({self.m2_high_uT:g})")
-        return self
     gate: Literal["rate", "m2", "either", "none"] = Field(
         default="rate",
         description="Which detector keeps the compass out of the filter (thesis: rate).",
@@ -264,6 +257,13 @@ class Disturbance(_Frozen):
         default="high",
         description="With gate 'm2' or 'either': the level from which a step counts as disturbed.",
     )
+
+    @model_validator(mode="after")
+    def _ordered_levels(self) -> Disturbance:
+        if self.m2_medium_uT > self.m2_high_uT:
+            raise ValueError(f"m2_medium_uT ({self.m2_medium_uT:g}) must not exceed "
+                             f"m2_high_uT ({self.m2_high_uT:g})")
+        return self
 
 
 class Kalman(_Frozen):
@@ -406,11 +406,17 @@ def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     return merged
 
 
+def error_message(item: Any) -> str:
+    """A validation error's message; a check across fields says it all, without pydantic's
+    "Value error, " before it."""
+    return str(item["msg"]).removeprefix("Value error, ")
+
+
 def _describe(error: ValidationError) -> str:
     parts = []
     for item in error.errors():
         where = ".".join(str(p) for p in item["loc"])
-        parts.append(f"{where}: {item['msg'].removeprefix('Value error, ')}")
+        parts.append(f"{where}: {error_message(item)}")
     return "; ".join(parts)
 
 

@@ -22,6 +22,24 @@ def replay_time(page: Any) -> float:
     return float(replay_view(page).get_attribute("data-t") or "nan")
 
 
+def replay_sockets(page: Any) -> list[Any]:
+    """The page's replay sockets, passed on to the server and kept hold of (newest last),
+    so a test can close them or speak as the server."""
+    sockets: list[Any] = []
+
+    def through(ws: Any) -> None:
+        ws.connect_to_server()
+        sockets.append(ws)
+
+    page.route_web_socket(re.compile(r".*/ws/replay/.*"), through)
+    return sockets
+
+
+def wait_until_played_past(page: Any, t: float) -> None:
+    page.wait_for_function("(t) => Number(document.querySelector("
+                           "'[aria-label=\"Replay and analysis\"]').dataset.t) > t", arg=t)
+
+
 def test_the_dashboard_lists_the_demo_map_and_recordings(page: Any, server: Server, shot: Any,
                                                          page_errors: list[str]) -> None:
     open_dashboard(page, server)
@@ -174,13 +192,7 @@ def test_a_walk_on_a_map_with_walls_shows_its_hindsight_track(
 
 def test_a_replay_goes_on_in_the_browser_when_the_server_closes_its_socket(
         page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
-    sockets: list[Any] = []
-
-    def through(ws: Any) -> None:  # pass the replay socket on, keeping hold of it
-        ws.connect_to_server()
-        sockets.append(ws)
-
-    page.route_web_socket(re.compile(r".*/ws/replay/.*"), through)
+    sockets = replay_sockets(page)
     open_dashboard(page, server)
     view = replay_view(page)
     view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt")).click()
@@ -188,15 +200,13 @@ def test_a_replay_goes_on_in_the_browser_when_the_server_closes_its_socket(
     expect(source).to_have_text("replayed by the server")
     view.get_by_label("Speed", exact=True).select_option("5")
     view.get_by_role("button", name="Play").click()
-    page.wait_for_function("() => Number(document.querySelector("
-                           "'[aria-label=\"Replay and analysis\"]').dataset.t) > 10")
+    wait_until_played_past(page, 10.0)
     # Home while playing: back to the start at once, confirmed (not after a 10 s wait)
     page.locator("body").click(position={"x": 2, "y": 2})
     page.keyboard.press("Home")
     expect(view).to_have_attribute("data-seeking", "false", timeout=3000)
     assert replay_time(page) < 5.0
-    page.wait_for_function("() => Number(document.querySelector("
-                           "'[aria-label=\"Replay and analysis\"]').dataset.t) > 8")
+    wait_until_played_past(page, 8.0)
     before = replay_time(page)
     sockets[-1].close(code=1001, reason="server went away")
     expect(source).to_contain_text("replayed in the browser")
@@ -259,13 +269,7 @@ def test_a_reload_opens_the_same_recording_on_the_same_map(
 
 def test_what_the_server_reports_on_the_replay_is_shown(
         page: Any, server: Server, page_errors: list[str]) -> None:
-    sockets: list[Any] = []
-
-    def through(ws: Any) -> None:
-        ws.connect_to_server()
-        sockets.append(ws)
-
-    page.route_web_socket(re.compile(r".*/ws/replay/.*"), through)
+    sockets = replay_sockets(page)
     open_dashboard(page, server)
     view = replay_view(page)
     view.get_by_role("button", name=re.compile(r"^exp3-building-c\.txt")).click()

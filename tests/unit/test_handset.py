@@ -7,17 +7,15 @@ import json
 from typing import Any
 
 import pytest
-from test_inemo_session import Line, session_on
+from test_inemo_session import Line, acquiring
 
 from pdr import settings as settings_mod
 from pdr.server.handset import Handset, HandsetSetup
 from pdr.sources.live import LiveSource
 
 
-def acquiring(line: Line) -> Handset:
-    session = session_on(line)
-    session.open()
-    session.start()
+def live_handset(line: Line) -> Handset:
+    session = acquiring(line)
     return Handset(LiveSource(session, name="h1"),
                    HandsetSetup(name="h1", settings=settings_mod.preset("default")))
 
@@ -37,7 +35,7 @@ def problems(messages: list[dict[str, Any]], kind: str) -> list[dict[str, Any]]:
 
 def test_settings_the_tracker_refuses_keep_the_current_run() -> None:
     line = Line()
-    handset = acquiring(line)
+    handset = live_handset(line)
     pump_for(handset, line, 0.5)
     before = handset.facts.samples
     # valid settings that this handset cannot use (a mounting name nobody knows)
@@ -57,7 +55,7 @@ def test_settings_the_tracker_refuses_keep_the_current_run() -> None:
 def test_a_fault_of_the_pipeline_is_a_problem_not_the_end(monkeypatch: pytest.MonkeyPatch
                                                            ) -> None:
     line = Line()
-    handset = acquiring(line)
+    handset = live_handset(line)
 
     def broken(*_: Any) -> list[Any]:
         raise ValueError("cannot convert float NaN to integer")

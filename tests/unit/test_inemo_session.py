@@ -117,6 +117,14 @@ def session_on(line: Line, mode: OutputMode | None = None, **options: object) ->
                          sleep=line.sleep, **options)  # type: ignore[arg-type]
 
 
+def acquiring(line: Line, mode: OutputMode | None = None, **options: object) -> DeviceSession:
+    """A session on ``line``, opened and acquiring."""
+    session = session_on(line, mode, **options)
+    session.open()
+    session.start()
+    return session
+
+
 def collect(session: DeviceSession, seconds: float, line: Line) -> list[SourceEvent]:
     events: list[SourceEvent] = []
     end = line.now + seconds
@@ -151,9 +159,7 @@ def test_ahrs_mode_reads_back_50_hz() -> None:
 @pytest.mark.parametrize("rate", [50, 100])
 def test_acquisition_gives_every_frame_in_order_with_values_and_times(rate: int) -> None:
     line = Line()
-    session = session_on(line, OutputMode(rate_hz=rate))
-    session.open()
-    session.start()
+    session = acquiring(line, OutputMode(rate_hz=rate))
     batch = batches(collect(session, 2.0, line))
     n = len(batch)
     assert n >= 2 * rate - 1
@@ -172,9 +178,7 @@ def test_acquisition_gives_every_frame_in_order_with_values_and_times(rate: int)
 def test_lost_frames_are_reported_and_time_keeps_the_gap() -> None:
     line = Line()
     line.drop = {10, 11, 12, 40}
-    session = session_on(line)
-    session.open()
-    session.start()
+    session = acquiring(line)
     events = collect(session, 1.5, line)
     lost = problems(events, "lost_frames")
     assert sum(pr.count for pr in lost) == 4
@@ -186,9 +190,7 @@ def test_lost_frames_are_reported_and_time_keeps_the_gap() -> None:
 def test_a_corrupted_counter_is_not_taken_for_lost_frames() -> None:
     line = Line()
     line.flip = {12}
-    session = session_on(line)
-    session.open()
-    session.start()
+    session = acquiring(line)
     events = collect(session, 1.5, line)
     batch = batches(events)
     # the flipped counter claims 32 767 frames lost, and the next one 32 767 more: the host
@@ -201,9 +203,7 @@ def test_a_corrupted_counter_is_not_taken_for_lost_frames() -> None:
 
 def test_another_board_at_the_lost_port_is_not_taken_over() -> None:
     line = Line()
-    session = session_on(line, reconnect_interval_s=0.2)
-    session.open()
-    session.start()
+    session = acquiring(line, reconnect_interval_s=0.2)
     collect(session, 0.5, line)
     line.plugged = False
     collect(session, 0.5, line)
@@ -225,9 +225,7 @@ def batches_in(events: list[SourceEvent]) -> list[SampleBatch]:
 
 def test_frames_lost_after_a_stall_are_counted_as_lost() -> None:
     line = Line()
-    session = session_on(line)
-    session.open()
-    session.start()
+    session = acquiring(line)
     events = collect(session, 1.0, line)
     # the host stops reading for 8 s; 200 frames of the backlog are lost on the way, and
     # the frames before and after that gap arrive together
@@ -242,9 +240,7 @@ def test_frames_lost_after_a_stall_are_counted_as_lost() -> None:
 
 def test_garbage_is_discarded_and_reported() -> None:
     line = Line()
-    session = session_on(line)
-    session.open()
-    session.start()
+    session = acquiring(line)
     collect(session, 0.2, line)
     line.garbage = b"\x01\x02\x03"
     events = collect(session, 0.3, line)
@@ -295,9 +291,7 @@ def test_unplug_keeps_frames_reports_gap_and_resumes_into_the_same_log(tmp_path:
     line = Line()
     writer = InemoLogWriter(tmp_path / "live.tsv", ("acc", "gyro", "mag", "pressure",
                                                     "temperature"), clock=lambda: line.now)
-    session = session_on(line, recorder=writer, reconnect_interval_s=0.2)
-    session.open()
-    session.start()
+    session = acquiring(line, recorder=writer, reconnect_interval_s=0.2)
     before = collect(session, 1.0, line)
     line.out += b"\x40\x19\x52\x00"  # a truncated frame on the line when it is pulled
     session.poll(0.01)
@@ -323,9 +317,7 @@ def test_unplug_keeps_frames_reports_gap_and_resumes_into_the_same_log(tmp_path:
 
 def test_port_that_does_not_come_back_ends_the_session() -> None:
     line = Line()
-    session = session_on(line, reconnect_timeout_s=1.0)
-    session.open()
-    session.start()
+    session = acquiring(line, reconnect_timeout_s=1.0)
     collect(session, 0.2, line)
     line.plugged = False
     with pytest.raises(PortLost, match="did not come back within 1 s"):
@@ -343,9 +335,7 @@ def test_close_stops_and_disconnects() -> None:
 
 def test_a_silent_board_after_replug_is_retried_without_new_disconnections() -> None:
     line = Line()
-    session = session_on(line, answer_timeout_s=0.3, reconnect_interval_s=0.2)
-    session.open()
-    session.start()
+    session = acquiring(line, answer_timeout_s=0.3, reconnect_interval_s=0.2)
     collect(session, 0.3, line)
     line.plugged = False
     events = collect(session, 0.5, line)
@@ -365,9 +355,7 @@ def kinds(events: list[SourceEvent]) -> list[str]:
 
 def test_frames_read_just_before_the_port_vanishes_are_kept() -> None:
     line = Line()
-    session = session_on(line, reconnect_interval_s=0.2)
-    session.open()
-    session.start()
+    session = acquiring(line, reconnect_interval_s=0.2)
     events = collect(session, 0.5, line)
     line.now += 0.2  # frames pile up on the line
     line.pull_after_read = True

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import asyncio
 
-from test_inemo_session import Line, session_on
+from test_inemo_session import Line, acquiring
 
 from pdr.sources.base import EndOfStream, Problem, SampleBatch, SourceEvent
 from pdr.sources.live import LiveSource, _joined
@@ -13,9 +13,7 @@ from pdr.sources.live import LiveSource, _joined
 
 def test_live_source_yields_batches_and_ends_when_closed() -> None:
     line = Line()
-    session = session_on(line)
-    session.open()
-    session.start()
+    session = acquiring(line)
     live = LiveSource(session, name="board-1")
     assert live.info.name == "board-1" and live.info.rate_hz == 50 and live.info.has_mag
 
@@ -36,9 +34,7 @@ def test_live_source_yields_batches_and_ends_when_closed() -> None:
 
 def test_live_source_ends_when_the_port_does_not_come_back() -> None:
     line = Line()
-    session = session_on(line, reconnect_timeout_s=0.5)
-    session.open()
-    session.start()
+    session = acquiring(line, reconnect_timeout_s=0.5)
     live = LiveSource(session)
 
     async def scenario() -> list[SourceEvent]:

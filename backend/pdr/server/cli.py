@@ -16,15 +16,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-
-def _port(text: str) -> int:
-    try:
-        port = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a TCP port number, got {text!r}") from None
-    if not 0 <= port <= 65535:  # 0: any free port
-        raise argparse.ArgumentTypeError(f"expected a TCP port from 0 to 65535, got {text!r}")
-    return port
+from .. import argtypes
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -35,7 +27,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "(PDR_DATA_DIR, PDR_OPERATOR_TOKEN, PDR_CORS_ORIGINS, ...); these options override "
         "them.")
     p.add_argument("--host", help="interface to listen on (default 127.0.0.1, or PDR_HOST)")
-    p.add_argument("--port", type=_port, help="TCP port (default 8000, or PDR_PORT)")
+    p.add_argument("--port", type=argtypes.whole_number(0, 65535, "a TCP port"),
+                   help="TCP port (default 8000, or PDR_PORT; 0: any free port)")
     p.add_argument("--data", type=Path, help="data folder: database, recordings, maps "
                    "(default ./pdr-data, or PDR_DATA_DIR)")
     p.add_argument("--log-level", default="info",

@@ -163,20 +163,17 @@ class Handset:
         """A new run with ``settings``; settings it cannot use leave the current run going,
         with a problem saying why."""
         facts = self.facts
+        refused: list[Envelope] = []
         try:
-            tracker = self._new_tracker(settings, (facts.x, facts.y), facts.heading_deg)
+            self._tracker = self._new_tracker(settings, (facts.x, facts.y), facts.heading_deg)
+            facts.run += 1
         except Exception as exc:  # a refused run must not end the handset
-            with self._lock:
-                if self._pending is None:  # nothing newer asked for: say what is in use
-                    facts.settings = self._tracker.settings.model_dump(mode="json")
-            return [self._problem("settings_refused", f"the new settings were not applied: "
-                                  f"{exc}", t=t)]
-        self._tracker = tracker
+            refused.append(self._problem("settings_refused", f"the new settings were not "
+                                         f"applied: {exc}", t=t))
         with self._lock:
-            if self._pending is None:
-                facts.settings = settings.model_dump(mode="json")
-        facts.run += 1
-        return []
+            if self._pending is None:  # nothing newer asked for: say what is in use
+                facts.settings = self._tracker.settings.model_dump(mode="json")
+        return refused
 
     def _account(self, events: list[Event], received_at: float) -> None:
         facts = self.facts

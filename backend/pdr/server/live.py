@@ -26,7 +26,6 @@ import multiprocessing
 import threading
 import time
 from multiprocessing.connection import Connection
-from pathlib import Path
 from typing import Any
 
 from ..inemo.emulator import Emulator
@@ -441,7 +440,3 @@ def _same(a: HandsetState, b: HandsetState) -> bool:
               "distance_m", "last_step_at", "lost_frames"}
     return a.model_dump(exclude=ignore) == b.model_dump(exclude=ignore)
 
-
-def recording_name(facts: HandsetFacts) -> str:
-    """The name under which a finished live session is stored."""
-    return f"{facts.name}-{Path(facts.log_path).name}" if facts.log_path else facts.name

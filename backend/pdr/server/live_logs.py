@@ -14,7 +14,6 @@ from pathlib import Path
 
 from .catalog import Catalog
 from .handset import HandsetFacts
-from .live import recording_name
 from .problems import ApiError
 from .store import RecordingRow
 
@@ -26,7 +25,7 @@ def keep(catalog: Catalog, facts: HandsetFacts) -> RecordingRow | None:
     path = facts.log_path
     if path is None or not Path(path).is_file():
         return None
-    return _import(catalog, Path(path), recording_name(facts))
+    return _import(catalog, Path(path), facts.name)
 
 
 def recover(catalog: Catalog, live_dir: Path) -> list[str]:
@@ -35,15 +34,16 @@ def recover(catalog: Catalog, live_dir: Path) -> list[str]:
         return []
     kept = []
     for path in sorted(p for p in live_dir.glob("*/*") if p.is_file()):
-        row = _import(catalog, path, f"{path.parent.name}-{path.name}")
+        row = _import(catalog, path, path.parent.name)
         if row is not None:
             kept.append(row.name)
     return kept
 
 
-def _import(catalog: Catalog, path: Path, name: str) -> RecordingRow | None:
+def _import(catalog: Catalog, path: Path, handset: str) -> RecordingRow | None:
+    """The log of ``handset`` at ``path``, stored as ``<handset>-<log file name>``."""
     try:
-        return catalog.import_file(path, name=name, origin="live")
+        return catalog.import_file(path, name=f"{handset}-{path.name}", origin="live")
     except ApiError as error:  # too short to be a recording: nothing worth keeping
         log.info("the live log %s is not kept: %s", path, error.problem.detail)
         return None

@@ -41,7 +41,7 @@ def _settings_problem(error: ValidationError) -> ApiError:
         loc = tuple(str(p) for p in item["loc"])
         where = ".".join(("settings", *loc))
         message = "unknown setting" if item["type"] == "extra_forbidden" else \
-            item["msg"].removeprefix("Value error, ")  # a check across fields says it all
+            settings_mod.error_message(item)
         problems.append(FieldProblem(field=where, message=message, range=field_range(loc)))
     first = problems[0]
     suffix = f" (allowed: {first.range})" if first.range else ""

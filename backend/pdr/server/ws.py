@@ -67,8 +67,7 @@ async def replay_endpoint(
         return
     try:
         query = _replay_query({"speed": speed, "autoplay": autoplay, "truth": truth})
-        session = await _replay_session(services, rec_id, profile, map, query.speed,
-                                        query.autoplay, query.truth)
+        session = await _replay_session(services, rec_id, profile, map, query)
     except ApiError as error:
         code = CLOSE_NOT_FOUND if error.status == 404 else CLOSE_INVALID
         await _refuse(websocket, ProblemMessage(kind="not_found" if code == CLOSE_NOT_FOUND
@@ -92,20 +91,21 @@ def _replay_query(raw: dict[str, str | None]) -> ReplayQuery:
     try:
         return ReplayQuery.model_validate({k: v for k, v in raw.items() if v is not None})
     except ValidationError as error:
-        problem = error.errors()[0]
-        where = ".".join(str(p) for p in problem["loc"])
-        raise ApiError(422, f"invalid query: {where}: {problem['msg']}", field=where) from None
+        raise _invalid_query(error) from None
+
+
+def _invalid_query(error: ValidationError) -> ApiError:
+    problem = error.errors()[0]
+    where = ".".join(str(p) for p in problem["loc"])
+    return ApiError(422, f"invalid query: {where}: {problem['msg']}", field=where)
 
 
 async def _replay_session(services: AppServices, rec_id: str, profile: str | None,
-                          map_id: str | None, speed: float, autoplay: bool,
-                          truth: bool) -> ReplaySession:
+                          map_id: str | None, query: ReplayQuery) -> ReplaySession:
     try:
-        body = AnalysisBody(profile=profile, map=map_id, truth=truth)
+        body = AnalysisBody(profile=profile, map=map_id, truth=query.truth)
     except ValidationError as error:
-        problem = error.errors()[0]
-        where = ".".join(str(p) for p in problem["loc"])
-        raise ApiError(422, f"invalid query: {where}: {problem['msg']}", field=where) from None
+        raise _invalid_query(error) from None
     row, recording, inputs = await asyncio.to_thread(load_inputs, services.catalog, rec_id,
                                                      body)
     info = row.info
@@ -113,11 +113,12 @@ async def _replay_session(services: AppServices, rec_id: str, profile: str | Non
                                duration_s=info["duration_s"],
                                sample_rate_hz=info["sample_rate_hz"], sensors=info["sensors"],
                                samples=info["samples"])
+    speed = query.speed
     if speed != 0 and not 0.1 <= speed <= 1000:
         raise ApiError(422, "speed must be 0 (as fast as possible) or 0.1 to 1000",
                        field="speed")
     return ReplaySession(recording, summary, inputs, services.hub.new_queue(),
-                         speed=float("inf") if speed == 0 else speed, autoplay=autoplay)
+                         speed=float("inf") if speed == 0 else speed, autoplay=query.autoplay)
 
 
 def _replay_controls(session: ReplaySession) -> Callable[[str], None]:

@@ -44,10 +44,10 @@ export function options(select: HTMLSelectElement, items: { value: string; label
   if (items.some((o) => o.value === keep)) select.value = keep;
 }
 
-/** Announce a message in the page's status line (polite) or as an alert. */
 /** How long a notice stays (ms): errors longer, to be read. */
 const NOTICE_MS = { info: 6000, error: 12000 } as const;
 
+/** Announce a message in the page's status line (polite) or as an alert. */
 export function notify(text: string, kind: "info" | "error" = "info"): void {
   const region = document.getElementById(kind === "error" ? "alert-region" : "status-region") as (HTMLElement & { _t?: number }) | null;
   if (!region) return;

@@ -96,7 +96,6 @@ export function mapLabel(m: MapEntry): string {
   return `${m.title || m.name}${m.georeferenced ? "" : " (not georeferenced)"}`;
 }
 
-/** A select of the maps (with "no map"); changes call ``onChange``. */
 /** Where a recording came from, and when (two uploads of one file differ by this). */
 function origin(r: RecordingRow): string {
   if (r.origin === "bundled") return "demo";
@@ -104,6 +103,7 @@ function origin(r: RecordingRow): string {
   return `${r.origin === "live" ? "live" : "uploaded"}${when}`;
 }
 
+/** A select of the maps (with "no map"); changes call ``onChange``. */
 export function mapPicker(ctx: Context, onChange: (id: string | null) => void): HTMLElement {
   const select = h("select", {});
   const render = (): void =>

@@ -204,9 +204,10 @@ export class ReplayView {
 
   private openStream(id: string, analysis: Analysis, name: string, token: number): void {
     const request = this.ctx.request();
+    const inBrowser = (): LocalReplay => new LocalReplay(analysis, summaryOf(id, name, analysis));
     if (request.start || request.heading_deg != null) {
       // the replay socket takes a map and a profile, not a start or heading
-      this.attach(new LocalReplay(analysis, summaryOf(id, name, analysis)), "replayed in the browser (with the start given here)");
+      this.attach(inBrowser(), "replayed in the browser (with the start given here)");
       return;
     }
     const query = request.map ? `?map=${encodeURIComponent(this.ctx.mapId!)}` : "";
@@ -218,7 +219,7 @@ export class ReplayView {
     const fallback = (why: string): void => {
       if (opened || token !== this.loadToken || this.stream !== socket) return;
       socket.close();
-      this.attach(new LocalReplay(analysis, summaryOf(id, name, analysis)), `replayed in the browser (${why})`);
+      this.attach(inBrowser(), `replayed in the browser (${why})`);
     };
     const timer = setTimeout(() => fallback("the server's replay did not answer"), SERVER_REPLAY_TIMEOUT_MS);
     socket.onState((state, detail) => {
@@ -229,7 +230,7 @@ export class ReplayView {
         clearTimeout(timer);
         fallback(detail || "no replay socket");
       } else if (state === "closed" && opened && token === this.loadToken && this.stream === socket) {
-        this.resumeInBrowser(analysis, id, name, detail || "closed");
+        this.resumeInBrowser(inBrowser(), detail || "closed");
       }
     });
     this.attach(socket, "replayed by the server");
@@ -237,10 +238,9 @@ export class ReplayView {
 
   /** The server's replay went away after it had started: go on in the browser, from the
    * same time and in the same state, and say so. */
-  private resumeInBrowser(analysis: Analysis, id: string, name: string, why: string): void {
+  private resumeInBrowser(local: LocalReplay, why: string): void {
     const t = this.estimatedTime();
     const playing = this.store.state.status.state === "playing";
-    const local = new LocalReplay(analysis, summaryOf(id, name, analysis));
     this.attach(local, `replayed in the browser (the server's replay closed: ${why})`);
     queueMicrotask(() => {
       // after the replay's own start (its session message, queued first)
@@ -372,10 +372,8 @@ export class ReplayView {
 
   private render(s: ReplayState, prev: ReplayState): void {
     const st = s.status;
-    if (s.problems !== prev.problems && s.problems.length) {
-      const last = s.problems[s.problems.length - 1]!;
-      if (last !== prev.problems[prev.problems.length - 1]) notify(`The replay says: ${last.message}`, "error");
-    }
+    const problem = s.problems[s.problems.length - 1];
+    if (problem && problem !== prev.problems[prev.problems.length - 1]) notify(`The replay says: ${problem.message}`, "error");
     if (s.dropped !== prev.dropped) this.dropped.textContent = s.dropped ? `· ${s.dropped} plot updates dropped (slow connection; the track is complete)` : "";
     if (s.trackVersion !== prev.trackVersion) {
       const a = this.analysis;

@@ -25,6 +25,13 @@ def check_id(ident: str, what: str) -> str:
     return ident
 
 
+def stored_file(path: Path, what: str) -> Path:
+    """``path`` if the data folder still holds it; else a 404 saying it is missing."""
+    if not path.is_file():
+        raise ApiError(404, f"the {what} is missing from the data folder")
+    return path
+
+
 async def save_upload(upload: UploadFile, target: Path, limit: int) -> int:
     """Copy ``upload`` to ``target``; 413 beyond ``limit`` bytes, 422 when it is empty."""
     size = 0

@@ -24,7 +24,7 @@ from ..images import inspect_image
 from ..problems import ApiError, responses
 from ..services import Services
 from ..store import MapRow, StoreConflict
-from .common import StoreIdPath, check_id, save_upload
+from .common import StoreIdPath, check_id, save_upload, stored_file
 
 router = APIRouter(prefix="/maps", tags=["maps"])
 
@@ -146,9 +146,7 @@ def get_map_image(services: Services, map_id: StoreIdPath) -> FileResponse:
     # an SVG may hold scripts: never let it run in our origin
     headers = {"Content-Security-Policy": "default-src 'none'; style-src 'unsafe-inline'; "
                "img-src data:", "X-Content-Type-Options": "nosniff"}
-    path = services.store.map_image_path(row)
-    if not path.is_file():
-        raise ApiError(404, f"the image of map {row.name!r} is missing from the data folder")
+    path = stored_file(services.store.map_image_path(row), f"image of map {row.name!r}")
     return FileResponse(path, media_type=row.media_type, headers=headers)
 
 

@@ -12,10 +12,10 @@ from pydantic import BaseModel, Field
 from ...formats import FORMAT_NAMES
 from ..auth import Operator
 from ..catalog import discard, staging_dir
-from ..problems import ApiError, responses
+from ..problems import responses
 from ..services import Services
 from ..store import RecordingRow, safe_name
-from .common import StoreIdPath, check_id, save_upload
+from .common import StoreIdPath, check_id, save_upload, stored_file
 
 router = APIRouter(prefix="/recordings", tags=["recordings"])
 
@@ -98,10 +98,7 @@ def get_recording(services: Services, rec_id: StoreIdPath) -> RecordingOut:
             response_class=FileResponse, responses=responses(404))
 def download_recording(services: Services, rec_id: StoreIdPath) -> FileResponse:
     row = services.catalog.row(check_id(rec_id, "recording"))
-    path = services.store.recording_path(row)
-    if not path.is_file():
-        raise ApiError(404, f"the file of recording {row.name!r} is missing from the data "
-                       "folder")
+    path = stored_file(services.store.recording_path(row), f"file of recording {row.name!r}")
     return FileResponse(path, filename=row.name, media_type="application/octet-stream")
 
 
