@@ -6,11 +6,13 @@
    the score against the truth;
 3. a map declares its north and declination, and its walls turn on map matching;
 4. the start: the caller's, else the first waypoint the recording declares, else the truth's,
-   else (0, 0); with declared waypoints the result carries the Table 4.2 row.
+   else (0, 0); with declared waypoints the result carries the Table 4.2 row;
+5. position fixes ``(t, x, y)`` the caller knows (beacons crossed, an operator's word).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,6 +34,7 @@ class Inputs:
     heading_deg: float | None
     walls: FloatArray | None = None  # wall segments (x0, y0, x1, y1) of the map, metres
     truth: GroundTruth | None = None
+    fixes: tuple[tuple[float, float, float], ...] = ()  # known positions (t, x, y)
 
 
 def declared_waypoints(recording: Recording) -> FloatArray | None:
@@ -45,7 +48,8 @@ def declared_waypoints(recording: Recording) -> FloatArray | None:
 
 def resolve(settings: Settings, recording: Recording, *, start: tuple[float, float] | None,
             heading_deg: float | None, floor: maps.Map | None = None,
-            truth: GroundTruth | None = None) -> Inputs:
+            truth: GroundTruth | None = None,
+            fixes: Sequence[tuple[float, float, float]] = ()) -> Inputs:
     """Every input of a run over ``recording`` (steps 2 to 4 of the module docstring)."""
     waypoints = declared_waypoints(recording)
     if start is None and waypoints is not None:
@@ -61,13 +65,14 @@ def resolve(settings: Settings, recording: Recording, *, start: tuple[float, flo
     if floor is not None:
         settings = with_changes(settings, maps.site_settings(floor))
         walls = maps.wall_segments(floor) if floor.walls else None
-    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth)
+    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth,
+                  tuple(sorted(fixes)))
 
 
 def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
     """What ``pdr analyze --json`` prints for these inputs."""
     result = analyze(recording, inputs.settings, start=inputs.start,
-                     heading_deg=inputs.heading_deg, walls=inputs.walls)
+                     heading_deg=inputs.heading_deg, walls=inputs.walls, fixes=inputs.fixes)
     data = to_json(result)
     waypoints = declared_waypoints(recording)
     if waypoints is not None and len(waypoints) >= 2:

@@ -45,3 +45,15 @@ def point(text: str) -> tuple[float, float]:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}")
     return x, y
+
+
+def fix(text: str) -> tuple[float, float, float]:
+    """``T,X,Y``: a known position (metres) at a time (s, the recording's clock)."""
+    try:
+        t, x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected T,X,Y (seconds, metres), got {text!r}") \
+            from None
+    if not all(math.isfinite(v) for v in (t, x, y)):
+        raise argparse.ArgumentTypeError(f"expected T,X,Y (seconds, metres), got {text!r}")
+    return t, x, y

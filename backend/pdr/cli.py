@@ -44,8 +44,17 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         from .maps import load_map
 
         floor = load_map(args.map)
+    truth = _simulated_truth(args)
+    fixes = list(args.fix or [])
+    if args.beacons is not None:
+        if floor is None or truth is None:
+            raise PdrError("--beacons needs --map (its checkpoints are the beacons) and a "
+                           "simulated walk's ground truth (where the walker passed them)")
+        from .simulate.beacons import beacon_fixes
+
+        fixes += beacon_fixes(truth, floor, args.beacons)
     inputs = resolve(_load_settings(args), recording, start=args.start,
-                     heading_deg=args.heading, floor=floor, truth=_simulated_truth(args))
+                     heading_deg=args.heading, floor=floor, truth=truth, fixes=fixes)
     data = analysis_json(recording, inputs)
     if args.json:
         json.dump(data, sys.stdout, allow_nan=False)
@@ -95,6 +104,11 @@ def _print_summary(data: dict[str, Any]) -> None:
     levels = summ["levels"]
     print(f"disturbed  {summ['disturbed_steps']} steps gated; m2 levels low {levels['low']}, "
           f"medium {levels['medium']}, high {levels['high']}")
+    fixes = data.get("fixes") or []
+    if fixes:
+        moved = [f["moved_m"] for f in fixes]
+        print(f"fixes      {len(fixes)} known positions taken; the track was "
+              f"{sum(moved) / len(moved):.1f} m from them on average, {max(moved):.1f} m at most")
     for line in data.get("truth_lines", []):
         print(line)
     row = data.get("table_4_2")
@@ -194,6 +208,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--truth", help="ground-truth JSON of a simulated walk (default: "
                    "<recording stem>.truth.json beside the recording, if there is one)")
     p.add_argument("--no-truth", action="store_true", help="ignore any ground truth")
+    p.add_argument("--fix", type=argtypes.fix, action="append", metavar="T,X,Y",
+                   help="a known position: at T s the walker was at X,Y m (repeatable); the "
+                   "first step ending after T starts there")
+    p.add_argument("--beacons", type=argtypes.number(0.1, 50.0), metavar="RADIUS",
+                   help="a simulated walk: a fix at the map's checkpoint each time the true "
+                   "track passes within RADIUS m of it, as short-range beacons would give")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_analyze)
 

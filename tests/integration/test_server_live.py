@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import asyncio
+import json
+import math
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -196,3 +198,59 @@ def test_a_server_restart_keeps_the_live_sessions(configure: Any, auth: dict[str
     assert len(live) == 2 and live[0] == "lost-iNemo_crashed.txt", live
     assert live[1].startswith("walker-"), live
     assert not leftover.exists()
+
+
+def test_a_position_fix_moves_the_handset_and_the_steps_after_it(
+        configure: Any, live_server_for: Any, auth: dict[str, str], walking: Emulator) -> None:
+    maps = Path(__file__).resolve().parents[2] / "maps"
+    server = live_server_for(configure(bundled_maps=maps))
+
+    async def scenario() -> None:
+        async with httpx.AsyncClient(base_url=server.http, timeout=10) as http, \
+                connect(f"{server.ws}/ws/live") as ws:
+            await receive(ws)
+            campus = (await http.get("/api/maps")).json()[0]["id"]
+            made = await http.post("/api/devices", headers=auth, json={
+                "name": "guard", "port": walking.path, "mounting": "flu", "map": campus,
+                "start": [10.0, 8.0], "heading_deg": 90.0})
+            assert made.status_code == 201, made.text
+            seen: list[Message] = []
+            await until(ws, lambda m: len(steps_of(seen, 1)) >= 4, seen)
+
+            fixed = await http.post("/api/devices/guard/fix", headers=auth,
+                                    json={"checkpoint": "A-lobby"})
+            assert fixed.status_code == 200, fixed.text
+            assert (fixed.json()["x"], fixed.json()["y"]) == (32.0, 8.0)
+            fix = await until(ws, lambda m: m["type"] == "fix", seen)
+            assert (fix["handset"], fix["checkpoint"], fix["x"], fix["y"]) == \
+                ("guard", "A-lobby", 32.0, 8.0)
+            assert fix["moved_m"] > 1.0
+            await until(ws, lambda m: m["type"] == "position" and m["x"] == 32.0, seen)
+            after = await until(ws, lambda m: m["type"] == "step" and m["t"] > fix["t"], seen)
+            assert math.hypot(after["x"] - 32.0, after["y"] - 8.0) < 2.0
+            await until(ws, lambda m: m["type"] == "step" and m["index"] > after["index"] + 2,
+                        seen)
+
+            # refused: no such checkpoint, half a point, both, no token, no such handset
+            for body, status in (({"checkpoint": "nowhere"}, 422), ({"x": 1.0}, 422),
+                                 ({"x": 1.0, "y": 2.0, "checkpoint": "A-lobby"}, 422),
+                                 ({"x": math.nan, "y": 0.0}, 422)):
+                answer = await http.post("/api/devices/guard/fix", headers=auth,
+                                         content=json.dumps(body))
+                assert answer.status_code == status, (body, answer.text)
+            assert (await http.post("/api/devices/guard/fix", json={"x": 1, "y": 1})
+                    ).status_code == 401
+            assert (await http.post("/api/devices/nobody/fix", headers=auth,
+                                    json={"x": 1, "y": 1})).status_code == 404
+
+            # the re-run of the recording takes the fix: the same track as live
+            rerun = (await http.post("/api/devices/guard/rerun", json={})).json()
+            assert [f["index"] for f in rerun["fixes"]] == [after["index"]]
+            batch = {s["index"]: s for s in rerun["steps"]}
+            for live in steps_of(seen, 1)[:-1]:
+                assert (live["x"], live["y"]) == pytest.approx(
+                    (batch[live["index"]]["x"], batch[live["index"]]["y"]), abs=1e-6)
+            gone = await http.delete("/api/devices/guard", headers=auth)
+            assert gone.json()["fixes"] == [[fix["t"], 32.0, 8.0]]
+
+    asyncio.run(scenario())

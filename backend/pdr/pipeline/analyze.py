@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,7 +17,15 @@ from ..samples import FloatArray, Recording
 from ..settings import Settings
 from .mounting import mounting_matrix
 from .step_detection import Candidate
-from .tracker import DisturbanceEvent, Event, HeadingSeries, SignalSeries, StepEvent, Tracker
+from .tracker import (
+    DisturbanceEvent,
+    Event,
+    FixEvent,
+    HeadingSeries,
+    SignalSeries,
+    StepEvent,
+    Tracker,
+)
 
 #: A whole recording is fed to the tracker in chunks of this many samples (11 minutes at
 #: 100 Hz): as fast as one chunk, with a fraction of the temporary arrays.
@@ -37,6 +46,7 @@ class Analysis:
     start: tuple[float, float]
     notes: tuple[str, ...]
     smoothed: FloatArray | None = None  # map-matched positions with hindsight, per step
+    fixes: tuple[FixEvent, ...] = ()  # the known positions taken, in order
 
     @property
     def distance_m(self) -> float:
@@ -68,10 +78,14 @@ def make_tracker(recording: Recording, settings: Settings, *,
 
 
 def analyze(recording: Recording, settings: Settings, *, start: tuple[float, float] = (0.0, 0.0),
-            heading_deg: float | None = None, walls: FloatArray | None = None) -> Analysis:
-    """Run the pipeline over a whole recording (matched to ``walls`` when given)."""
+            heading_deg: float | None = None, walls: FloatArray | None = None,
+            fixes: Sequence[tuple[float, float, float]] = ()) -> Analysis:
+    """Run the pipeline over a whole recording (matched to ``walls`` when given; ``fixes``
+    are known positions ``(t, x, y)``, see :meth:`Tracker.fix`)."""
     tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg,
                            walls=walls, history=True)
+    for t, x, y in fixes:
+        tracker.fix(t, x, y)
     events: list[Event] = []
     for begin in range(0, len(recording), CHUNK_SAMPLES):
         part = recording.slice(begin, begin + CHUNK_SAMPLES)
@@ -87,7 +101,8 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
     return Analysis(recording, settings, steps, disturbances, tracker.candidates, headings,
                     signal, start,
                     _notes(recording, settings, heading_deg, tracker.dropped_samples),
-                    tracker.smoothed_positions())
+                    tracker.smoothed_positions(),
+                    tuple(e for e in events if isinstance(e, FixEvent)))
 
 
 def join_headings(parts: list[HeadingSeries], has_gyro: bool, has_mag: bool) -> HeadingSeries:
@@ -177,6 +192,8 @@ def to_json(analysis: Analysis) -> dict[str, Any]:
         "candidates": [{"t": c.t, "verdict": c.verdict, "value": c.value}
                        for c in analysis.candidates],
         "start": list(analysis.start),
+        "fixes": [{k: v for k, v in dataclasses.asdict(f).items() if k != "type"}
+                  for f in analysis.fixes],
         "smoothed_track": None if analysis.smoothed is None else analysis.smoothed.tolist(),
         "signals": {"t": analysis.signal.t, "vertical_acc": analysis.signal.vertical_acc},
         "headings": {"t": analysis.headings.t, "heading_deg": analysis.headings.heading_deg,

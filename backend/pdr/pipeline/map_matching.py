@@ -60,16 +60,26 @@ class MapMatcher:
         self._walls = np.asarray(walls, dtype=float).reshape(-1, 4)
         self._rng = np.random.default_rng(settings.seed)
         n = settings.particles
-        spread = settings.start_spread_m
+        x, y = self._scatter(start)
         self._p = _Particles(
-            x=start[0] + self._rng.normal(0.0, spread, n),
-            y=start[1] + self._rng.normal(0.0, spread, n),
+            x=x, y=y,
             heading_offset=self._rng.normal(0.0, math.radians(settings.heading_offset_deg), n),
             scale=1.0 + self._rng.normal(0.0, settings.length_scale_sigma, n))
-        # a particle scattered through a wall from the start is put back on the start
-        x0, y0 = np.full(n, start[0]), np.full(n, start[1])
-        behind = crosses(x0, y0, self._p.x, self._p.y, self._walls)
-        self._p.x[behind], self._p.y[behind] = start
+
+    def _scatter(self, at: tuple[float, float]) -> tuple[FloatArray, FloatArray]:
+        """Particle positions spread around ``at`` (``start_spread_m``); one scattered
+        through a wall from it is put back on it."""
+        n, spread = self._s.particles, self._s.start_spread_m
+        x = at[0] + self._rng.normal(0.0, spread, n)
+        y = at[1] + self._rng.normal(0.0, spread, n)
+        behind = crosses(np.full(n, at[0]), np.full(n, at[1]), x, y, self._walls)
+        x[behind], y[behind] = at
+        return x, y
+
+    def relocate(self, x: float, y: float) -> None:
+        """A known position: every particle is gathered around it; their heading offsets
+        and step-length factors, what the walk taught them, are kept."""
+        self._p.x, self._p.y = self._scatter((x, y))
 
     def step(self, length: float, heading: float) -> tuple[float, float]:
         """Move every particle by one step; returns the matched position."""

@@ -9,6 +9,7 @@ the two cannot disagree in their math.
 from __future__ import annotations
 
 import math
+from bisect import insort
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,7 +26,7 @@ from .kalman import HeadingFilter
 from .map_matching import MapMatcher
 from .mounting import rates_to_body, to_body
 from .smoothing import VerticalSignal
-from .step_detection import SIGNAL, TIME, Candidate, Segment, StepDetector
+from .step_detection import SIGNAL, TIME, TIME_TOLERANCE_S, Candidate, Segment, StepDetector
 from .tilt import level_caruso, level_projection
 
 
@@ -71,6 +72,25 @@ class DisturbanceEvent:
 
 
 @dataclass(frozen=True)
+class FixEvent:
+    """A known position (a beacon crossed, an operator's word) taken at step ``index``.
+
+    The fix holds at time ``t``; the first step that ends after ``t`` (by more than
+    ``TIME_TOLERANCE_S``) starts from it, so a live tracker told at the latest sample and a
+    batch run given the same ``t`` agree.
+    ``moved_m`` is how far the track was from it: the drift the fix removed.
+    """
+
+    t: float
+    index: int
+    x: float
+    y: float
+    moved_m: float
+
+    type: str = field(default="fix", init=False)
+
+
+@dataclass(frozen=True)
 class HeadingSeries:
     """Headings (map degrees) at a decimated rate, columnar, for plotting.
 
@@ -97,7 +117,7 @@ class SignalSeries:
     type: str = field(default="signal", init=False)
 
 
-Event = StepEvent | DisturbanceEvent | HeadingSeries | SignalSeries
+Event = StepEvent | DisturbanceEvent | FixEvent | HeadingSeries | SignalSeries
 
 
 class _Decimator:
@@ -225,6 +245,8 @@ class _StepStage:
         self._heading0 = self._gyro0 = self._gyro_prev = 0.0
         self._t_prev: float | None = None
         self._disturbed = False
+        self._fixes: list[tuple[float, float, float]] = []  # pending (t, x, y), by time
+        self._reported = start  # the position the last step reported
         self.count = 0
         self.states: list[_HeadingState] = []  # one per step, taken by the tracker
 
@@ -246,15 +268,19 @@ class _StepStage:
             if measured is not None and self._has_gyro else (None, False)
         verdict = disturbance.judge(rate_flag, deviation or 0.0, s.disturbance)
         compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
+        events: list[Event] = []
+        fixed = self._take_fix(seg.t_end)
+        if fixed is not None:
+            events.append(fixed)
         self._x, self._y = tracking.advance(self._x, self._y, length, heading_filter.x)
         x, y = (self._x, self._y) if self.matcher is None else \
             self.matcher.step(length, heading_filter.x)
-        events: list[Event] = []
+        self._reported = (x, y)
         if verdict.disturbed != self._disturbed:
             self._disturbed = verdict.disturbed
             events.append(DisturbanceEvent(seg.t_end, self.count, verdict.disturbed,
                                            verdict.level))
-        events.insert(0, StepEvent(
+        events.insert(1 if fixed is not None else 0, StepEvent(
             index=self.count, t=seg.t_end, t_start=seg.t_start, x=x, y=y, dr_x=self._x,
             dr_y=self._y,
             length_m=length, heading_deg=math.degrees(heading_filter.x),
@@ -268,6 +294,25 @@ class _StepStage:
         self.states.append(_HeadingState(seg.t_end, heading_filter.x, gyro))
         self.count += 1
         return events
+
+    def fix(self, t: float, x: float, y: float) -> None:
+        """Hold ``(x, y)`` as the position at time ``t``, from the first step ending after
+        ``t`` (a later fix before that step wins)."""
+        insort(self._fixes, (t, x, y))
+
+    def _take_fix(self, t_end: float) -> FixEvent | None:
+        """The latest pending fix before ``t_end``, made the start of this step (a step that
+        ends at the fix's own sample, as a log's rounded clock may read it, does not)."""
+        due = [f for f in self._fixes if f[0] < t_end - TIME_TOLERANCE_S]
+        if not due:
+            return None
+        del self._fixes[:len(due)]
+        t, x, y = due[-1]
+        moved = math.hypot(self._reported[0] - x, self._reported[1] - y)
+        self._x, self._y = x, y
+        if self.matcher is not None:
+            self.matcher.relocate(x, y)
+        return FixEvent(t, self.count, x, y, moved)
 
     def headings_at(self, after_step: FloatArray, gyro_at_step: FloatArray,
                     gyro: FloatArray | None, magnetic: FloatArray | None
@@ -375,6 +420,14 @@ class Tracker:
         self._buffer.append(self._samples(t, acc, gyro, mag))
         segments, candidates = self._detector.scan(self._buffer)
         return self._emit(segments, candidates, first_new)
+
+    def fix(self, t: float, x: float, y: float) -> None:
+        """A known position: the walker was at ``(x, y)`` (map metres) at time ``t`` (the
+        recording's clock). The first step ending after ``t`` starts there; the map
+        matcher's particles are gathered around it."""
+        if not all(math.isfinite(v) for v in (t, x, y)):
+            raise PipelineError(f"a position fix needs finite numbers, not {(t, x, y)}")
+        self._steps.fix(float(t), float(x), float(y))
 
     def finish(self) -> list[Event]:
         """Close the last step at the end of the data."""

@@ -13,7 +13,8 @@ recording (``recording.source`` is the recording's name):
 3. a map's north and declination (over the settings, as ``--map``) and its walls for map
    matching;
 4. the start: the request's, else the first waypoint the recording declares, else the
-   truth's, else (0, 0); with declared waypoints the result carries the Table 4.2 row.
+   truth's, else (0, 0); with declared waypoints the result carries the Table 4.2 row;
+5. the request's position fixes ``[t, x, y]``.
 
 The result is computed once per recording, effective inputs and map revision, then served
 from the store.
@@ -41,6 +42,8 @@ from .settings_input import parse_settings
 from .store import ID_PATTERN, MapRow, RecordingRow, Store
 
 Finite = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+#: A time on a recording's clock (s): some formats keep the Unix time.
+Time = Annotated[float, Field(allow_inf_nan=False, ge=-1e10, le=1e10)]
 #: Analyses computed at once (more wait): the pipeline is CPU-bound, and the web server's
 #: event loop shares the interpreter with the threads that run it.
 _RUNNING = threading.BoundedSemaphore(2)
@@ -64,6 +67,10 @@ class AnalysisBody(BaseModel):
                                 "walls apply.")
     truth: bool = Field(default=True, description="Use the recording's ground truth (site, "
                         "mounting, start; a score) when it has one.")
+    fixes: list[tuple[Time, Finite, Finite]] = Field(
+        default_factory=list, max_length=10000,
+        description="Known positions [t, x, y] (s on the recording's clock, metres): the "
+        "first step ending after t starts at x, y (beacons crossed, an operator's word).")
 
 
 def base_settings(store: Store, body: AnalysisBody) -> Settings:
@@ -86,7 +93,7 @@ def resolve(store: Store, body: AnalysisBody, recording: Recording,
     floor = _floor(store, body)
     return resolve_inputs(base_settings(store, body), recording, start=body.start,
                           heading_deg=body.heading_deg, floor=floor,
-                          truth=truth if body.truth else None)
+                          truth=truth if body.truth else None, fixes=body.fixes)
 
 
 def _floor(store: Store, body: AnalysisBody) -> maps.Map | None:
@@ -127,8 +134,8 @@ def truth_of(path: Path) -> GroundTruth | None:
         return None
 
 
-#: Raise when the analysis's output changes without a settings change (7: tie-proof sample counts).
-ANALYSIS_REVISION = 7
+#: Raise when the analysis's output changes without a settings change (8: position fixes).
+ANALYSIS_REVISION = 8
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 
 

@@ -7,7 +7,10 @@ never waits: the live worker (:mod:`.live_worker`) pumps every handset once per
 runs (each costs about the same whatever the number of samples in it).
 
 New settings apply from the moment they are set: the next batch goes to a new tracker
-(a new *run*) that starts where the handset is, with its current heading.
+(a new *run*) that starts where the handset is, with its current heading. A position fix
+holds from the last sample received: the handset is there at once, and the tracker's
+first step ending after that sample starts there (:meth:`Tracker.fix`); the server keeps
+the fixes, so that a re-run of the recording takes them too.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from ..sources.base import Problem, SampleBatch, concat_batches
 from ..sources.live import LiveSource
 from .events import track_messages
 from .hub import Envelope
-from .messages import PositionMessage, ProblemMessage
+from .messages import FixMessage, PositionMessage, ProblemMessage
 
 log = logging.getLogger("pdr.server.live")
 
@@ -45,6 +48,7 @@ class HandsetSetup:
     heading_deg: float | None = None
     walls: list[list[float]] | None = None
     position_interval_s: float = 1.0
+    map_id: str | None = None
 
 
 @dataclass
@@ -73,6 +77,7 @@ class HandsetFacts:
     mounting: str = "inemo-waist"
     start: tuple[float, float] = (0.0, 0.0)
     heading0_deg: float | None = None
+    map_id: str | None = None
 
 
 class Handset:
@@ -85,6 +90,7 @@ class Handset:
         self.name = setup.name
         self._tracker = self._new_tracker(setup.settings, setup.start, setup.heading_deg)
         self._pending: Settings | None = None
+        self._pending_fixes: list[tuple[float, float, float]] = []
         self._lock = threading.Lock()
         self._last_position = -math.inf
         log = source.log_path
@@ -93,13 +99,30 @@ class Handset:
             x=setup.start[0], y=setup.start[1], heading_deg=setup.heading_deg,
             log_path=None if log is None else str(log),
             settings=setup.settings.model_dump(mode="json"), mounting=setup.mounting,
-            start=setup.start, heading0_deg=setup.heading_deg)
+            start=setup.start, heading0_deg=setup.heading_deg, map_id=setup.map_id)
 
     def apply_settings(self, settings: Settings) -> None:
         """Use ``settings`` from the next batch on."""
         with self._lock:
             self._pending = settings
             self.facts.settings = settings.model_dump(mode="json")
+
+    def fix(self, x: float, y: float, checkpoint: str | None = None
+            ) -> tuple[tuple[float, float, float], list[Envelope]]:
+        """The handset is at ``(x, y)`` now (as of its last sample): the fix ``(t, x, y)``
+        and the messages saying so."""
+        facts = self.facts
+        with self._lock:
+            t = facts.t if facts.t is not None else 0.0  # before any sample: the first step
+            moved = math.hypot(facts.x - x, facts.y - y)
+            self._pending_fixes.append((t, x, y))
+            facts.x, facts.y = x, y
+        fixed = FixMessage(handset=self.name, run=facts.run, t=t, x=x, y=y, moved_m=moved,
+                           checkpoint=checkpoint)
+        position = PositionMessage(handset=self.name, run=facts.run, t=t, x=x, y=y,
+                                   heading_deg=facts.heading_deg)
+        return (t, x, y), [Envelope.of(fixed, droppable=False),
+                           Envelope.of(position, key=f"position:{self.name}")]
 
     @property
     def reconnecting(self) -> bool:
@@ -140,8 +163,11 @@ class Handset:
         facts.port_lost = False
         with self._lock:
             settings, self._pending = self._pending, None
+            fixes, self._pending_fixes = self._pending_fixes, []
         refused = self._apply(settings, batch.t_end) if settings is not None else []
         try:
+            for t, x, y in fixes:
+                self._tracker.fix(t, x, y)
             events = self._tracker.feed(batch.t, batch.acc, batch.gyro, batch.mag)
         except PdrError as exc:
             return [*refused, self._problem("pipeline_error", str(exc), t=batch.t_end)]

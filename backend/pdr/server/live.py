@@ -194,6 +194,7 @@ class _Watch:
     status: HandsetStatus = "connecting"
     alarms: dict[AlarmKind, float] = dataclasses.field(default_factory=dict)
     emulator: Emulator | None = None
+    fixes: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
 
 
 class LiveManager:
@@ -282,7 +283,7 @@ class LiveManager:
         folder = str(self.recordings_dir / name) if record else None
         wire = {"settings": setup.settings.model_dump(mode="json"), "mounting": setup.mounting,
                 "start": list(setup.start), "heading_deg": setup.heading_deg,
-                "walls": setup.walls}
+                "walls": setup.walls, "map_id": setup.map_id}
         link = self._link_for_new()
         self._link_of[name] = link
         try:
@@ -325,6 +326,24 @@ class LiveManager:
             raise ApiError(404, str(error)) from None
         self._watched[name].facts.settings = settings
         return run
+
+    async def fix(self, name: str, x: float, y: float, checkpoint: str | None) -> HandsetState:
+        """The handset is at ``(x, y)`` now; its track goes on from there."""
+        self.facts(name)
+        try:
+            reply = await self._link(name).request("fix", name, x, y, checkpoint)
+        except WorkerError as error:
+            raise ApiError(404, str(error)) from None
+        watch = self._watched.get(name)
+        if watch is None:
+            raise ApiError(404, f"no handset named {name!r}")
+        watch.facts = HandsetFacts(**reply["facts"])
+        watch.fixes.append(tuple(reply["fix"]))
+        return _state(watch)
+
+    def fixes(self, name: str) -> list[tuple[float, float, float]]:
+        """The handset's position fixes so far, ``(t, x, y)`` in order."""
+        return list(self._watch_of(name).fixes)
 
     def _forget(self, name: str) -> None:
         self._link_of.pop(name, None)

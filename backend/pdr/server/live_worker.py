@@ -8,7 +8,8 @@ default (``PDR_LIVE_WORKER=process``; ``thread`` keeps it in the server's proces
 tests and small setups), and talks to the server over one pipe:
 
 * server to worker: ``("connect", req, name, port, rate_hz, setup, record_dir)``,
-  ``("disconnect", req, name)``, ``("settings", req, name, settings)``, ``("stop",)``;
+  ``("disconnect", req, name)``, ``("settings", req, name, settings)``,
+  ``("fix", req, name, x, y, checkpoint)``, ``("stop",)``;
 * worker to server: ``("publish", [(text, key, droppable), ...])`` every :data:`FLUSH_S`,
   ``("facts", [facts, ...])`` every :data:`FACTS_S`, ``("reply", req, error, payload)``,
   ``("gone", name, facts)`` when a handset's port is lost for good.
@@ -115,6 +116,8 @@ class Worker:
             self._disconnect(*message[1:])
         elif kind == "settings":
             self._settings(*message[1:])
+        elif kind == "fix":
+            self._fix(*message[1:])
 
     def _reply(self, req: int, error: str | None, payload: Any = None) -> None:
         self.send(("reply", req, error, payload))
@@ -159,6 +162,15 @@ class Worker:
             return
         handset.apply_settings(Settings.model_validate(settings))
         self._reply(req, None, handset.facts.run + 1)
+
+    def _fix(self, req: int, name: str, x: float, y: float, checkpoint: str | None) -> None:
+        handset = self.handsets.get(name)
+        if handset is None:
+            self._reply(req, f"no handset named {name!r}")
+            return
+        fixed, envelopes = handset.fix(x, y, checkpoint)
+        self._publish(envelopes)
+        self._reply(req, None, {"facts": _wire(handset.facts), "fix": fixed})
 
     # --- the cycle --------------------------------------------------------------------------
 
@@ -231,5 +243,6 @@ def _setup(name: str, data: dict[str, Any], options: WorkerOptions) -> HandsetSe
                         mounting=data.get("mounting", "inemo-waist"),
                         start=(float(start[0]), float(start[1])),
                         heading_deg=data.get("heading_deg"), walls=data.get("walls"),
-                        position_interval_s=options.position_interval_s)
+                        position_interval_s=options.position_interval_s,
+                        map_id=data.get("map_id"))
 

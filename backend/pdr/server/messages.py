@@ -235,6 +235,20 @@ class PositionMessage(_Message):
     heading_deg: float | None
 
 
+class FixMessage(_Message):
+    """A handset's position was fixed (a beacon crossed, an operator's word): its track goes
+    on from ``x, y``."""
+
+    type: Literal["fix"] = "fix"
+    handset: str
+    run: int
+    t: float = Field(description="Session time the fix holds from (s): the last sample's.")
+    x: float
+    y: float
+    moved_m: float = Field(description="How far the handset's position was from the fix.")
+    checkpoint: str | None = Field(default=None, description="The map checkpoint, if named.")
+
+
 class AlarmMessage(_Message):
     """An alarm was raised (``active``) or cleared."""
 
@@ -256,7 +270,7 @@ class SnapshotMessage(_Message):
 ServerMessage = Annotated[
     SessionMessage | RunMessage | RewindMessage | StepMessage | HeadingMessage
     | SignalMessage | DisturbanceMessage | StatusMessage | ProblemMessage | StreamMessage
-    | SnapshotMessage | HandsetMessage | PositionMessage | AlarmMessage,
+    | SnapshotMessage | HandsetMessage | PositionMessage | FixMessage | AlarmMessage,
     Field(discriminator="type")]
 
 

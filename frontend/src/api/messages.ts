@@ -35,6 +35,23 @@ export interface DisturbanceMessage {
   readonly version: 1;
 }
 
+/** A handset's position was fixed (a beacon crossed, an operator's word): its track goes on from ``x, y``. */
+export interface FixMessage {
+  /** The map checkpoint, if named. */
+  readonly checkpoint: string | null;
+  readonly handset: string;
+  /** How far the handset's position was from the fix. */
+  readonly moved_m: number;
+  readonly run: number;
+  /** Session time the fix holds from (s): the last sample's. */
+  readonly t: number;
+  readonly type: "fix";
+  /** Schema version. */
+  readonly version: 1;
+  readonly x: number;
+  readonly y: number;
+}
+
 /** A handset's state changed (superseded by the next one for the same handset). */
 export interface HandsetMessage {
   readonly state: HandsetState;
@@ -159,7 +176,7 @@ export interface SeekControl {
   readonly version: 1;
 }
 
-export type ServerMessage = SessionMessage | RunMessage | RewindMessage | StepMessage | HeadingMessage | SignalMessage | DisturbanceMessage | StatusMessage | ProblemMessage | StreamMessage | SnapshotMessage | HandsetMessage | PositionMessage | AlarmMessage;
+export type ServerMessage = SessionMessage | RunMessage | RewindMessage | StepMessage | HeadingMessage | SignalMessage | DisturbanceMessage | StatusMessage | ProblemMessage | StreamMessage | SnapshotMessage | HandsetMessage | PositionMessage | FixMessage | AlarmMessage;
 
 /** First message of a replay: what is replayed and how. */
 export interface SessionMessage {

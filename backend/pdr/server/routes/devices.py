@@ -4,7 +4,9 @@
 on a pseudo-terminal that plays a stored recording in a loop (``emulate``), and runs it as
 a live handset; its samples are recorded to a GUI log. ``DELETE`` disconnects it and keeps
 the log as a stored recording. ``PUT .../settings`` applies new settings from that moment;
-``POST .../rerun`` runs the pipeline over what the handset recorded so far.
+``POST .../fix`` says where the handset is now (a point, or a checkpoint of its map, like a
+beacon of an existing positioning system): its track goes on from there. ``POST .../rerun``
+runs the pipeline over what the handset recorded so far, with those fixes.
 
 A port must resolve to a path matching ``PDR_DEVICE_PORTS`` (serial devices and
 pseudo-terminals by default); URLs (``socket://``, ``rfc2217://``) are refused.
@@ -25,10 +27,11 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ...analysis_inputs import Inputs, analysis_json
 from ...inemo.emulator import Emulator
+from ...maps import MapError
 from ...pipeline.mounting import MOUNTINGS, mounting_matrix
 from ...settings import Settings, with_changes
 from .. import live_logs
-from ..analysis import AnalysisBody, StoreId, live_inputs, resolve
+from ..analysis import AnalysisBody, Finite, StoreId, live_inputs, map_of, resolve
 from ..auth import Operator
 from ..catalog import check_readable, dumps
 from ..handset import HandsetFacts, HandsetSetup
@@ -69,6 +72,8 @@ class ConnectBody(AnalysisBody):
     def _one_source(self) -> ConnectBody:
         if (self.port is None) == (self.emulate is None):
             raise ValueError("give exactly one of 'port' and 'emulate'")
+        if self.fixes:
+            raise ValueError("a handset's position is fixed with POST /api/devices/{name}/fix")
         if self.mounting not in MOUNTINGS:
             raise ValueError(f"mounting must be one of {', '.join(sorted(MOUNTINGS))}")
         return self
@@ -83,6 +88,32 @@ class SettingsBody(BaseModel):
 class DisconnectOut(BaseModel):
     handset: HandsetState
     recording: RecordingOut | None = Field(description="The stored recording of the session.")
+    fixes: list[tuple[float, float, float]] = Field(
+        default_factory=list, description="The session's position fixes [t, x, y], to "
+        "analyse the recording with (its clock).")
+
+
+class FixBody(BaseModel):
+    """Where a handset is now: a point of the map, or one of its checkpoints."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    x: Finite | None = None
+    y: Finite | None = None
+    checkpoint: str | None = Field(default=None, min_length=1, max_length=80,
+                                   description="A checkpoint of the handset's map (or of "
+                                   "``map``), like a beacon of an existing system.")
+    map: StoreId | None = Field(default=None, description="The map of the checkpoint "
+                                "(default: the one the handset was connected with).")
+
+    @model_validator(mode="after")
+    def _one_place(self) -> FixBody:
+        point = self.x is not None, self.y is not None
+        if point[0] != point[1]:
+            raise ValueError("give both 'x' and 'y'")
+        if point[0] == (self.checkpoint is not None):
+            raise ValueError("give either 'x' and 'y', or 'checkpoint'")
+        return self
 
 
 def _checked_port(pattern: str, port: str) -> str:
@@ -136,7 +167,8 @@ async def connect(services: Services, _: Operator, body: ConnectBody) -> Handset
 def _setup(body: ConnectBody, inputs: Inputs) -> HandsetSetup:
     return HandsetSetup(name=body.name, settings=inputs.settings, mounting=body.mounting,
                         start=inputs.start, heading_deg=inputs.heading_deg,
-                        walls=None if inputs.walls is None else inputs.walls.tolist())
+                        walls=None if inputs.walls is None else inputs.walls.tolist(),
+                        map_id=body.map)
 
 
 def _start_emulator(services: Services, rec_id: str) -> Emulator:
@@ -149,9 +181,11 @@ def _start_emulator(services: Services, rec_id: str) -> Emulator:
 @router.delete("/{name}", summary="Disconnect a handset; its recording is kept",
                responses=responses(401, 404))
 async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOut:
+    fixes = services.live.fixes(name)
     state, facts = await services.live.disconnect(name)
     row = await asyncio.to_thread(live_logs.keep, services.catalog, facts)
-    return DisconnectOut(handset=state, recording=None if row is None else RecordingOut.of(row))
+    return DisconnectOut(handset=state, recording=None if row is None else RecordingOut.of(row),
+                         fixes=fixes)
 
 
 @router.put("/{name}/settings", summary="New settings for a handset, from now on",
@@ -163,6 +197,31 @@ async def change_settings(services: Services, _: Operator, name: str,
     mounting_matrix(settings.mounting, facts.mounting)  # refused here (422), not at a step
     await services.live.apply_settings(name, settings.model_dump(mode="json"))
     return services.live.state(name)
+
+
+@router.post("/{name}/fix", summary="The handset is here now: its track goes on from there",
+             responses=responses(401, 404, 422))
+async def fix(services: Services, _: Operator, name: str, body: FixBody) -> HandsetState:
+    """A position fix (a beacon crossed, an operator's word) holds from the handset's last
+    sample: the handset is there at once, and its next step starts there. Re-runs of its
+    recording take the fixes too."""
+    facts = services.live.facts(name)
+    x, y = body.x, body.y
+    if body.checkpoint is not None:
+        map_id = body.map or facts.map_id
+        if map_id is None:
+            raise ApiError(422, f"the handset {name!r} has no map; name one with 'map'",
+                           field="map")
+        row = services.store.map(map_id)
+        if row is None:
+            raise ApiError(422, f"no map with id {map_id!r}", field="map")
+        try:
+            point = map_of(row).checkpoint(body.checkpoint)
+        except MapError as error:
+            raise ApiError(422, str(error), field="checkpoint") from None
+        x, y = point.x, point.y
+    assert x is not None and y is not None
+    return await services.live.fix(name, x, y, body.checkpoint)
 
 
 @router.post("/{name}/rerun", summary="Re-run a handset's history from its recording",
@@ -177,14 +236,16 @@ def rerun(services: Services, name: str,
     if path is None:
         raise ApiError(409, f"the handset {name!r} is not being recorded")
     recording = check_readable(Path(path), "auto", Path(path).name)
-    inputs = resolve(services.store, _as_handset(body or AnalysisBody(), facts), recording)
+    inputs = resolve(services.store, _as_handset(body or AnalysisBody(), facts,
+                                                 services.live.fixes(name)), recording)
     if inputs.settings.mounting.preset == "auto":  # a GUI log declares no mounting
         inputs = dataclasses.replace(inputs, settings=with_changes(
             inputs.settings, {"mounting": {"preset": facts.mounting}}))
     return Response(dumps(analysis_json(recording, inputs)), media_type="application/json")
 
 
-def _as_handset(request: AnalysisBody, facts: HandsetFacts) -> AnalysisBody:
+def _as_handset(request: AnalysisBody, facts: HandsetFacts,
+                fixes: list[tuple[float, float, float]]) -> AnalysisBody:
     """A re-run's request: what it leaves open is as the handset has it."""
     changes: dict[str, Any] = {}
     if request.settings is None and request.profile is None:
@@ -193,4 +254,8 @@ def _as_handset(request: AnalysisBody, facts: HandsetFacts) -> AnalysisBody:
         changes["start"] = tuple(facts.start)
     if request.heading_deg is None:
         changes["heading_deg"] = facts.heading0_deg
+    if request.map is None:  # its walls matched the live track
+        changes["map"] = facts.map_id
+    if not request.fixes:
+        changes["fixes"] = fixes
     return request.model_copy(update=changes)
