@@ -310,6 +310,38 @@ _NUMBERS = re.compile(r"\[\s*(-?[0-9.eE+-]+(?:,\s*-?[0-9.eE+-]+)*)\s*\]")
 _ROWS = re.compile(r"\[\s*((?:\[[^\[\]]*\],\s*)*\[[^\[\]]*\])\s*\]")
 
 
+def redrawn(doc: dict[str, Any], metres_per_pixel: float,
+            origin_px: Sequence[float]) -> dict[str, Any]:
+    """A map document (JSON) on a new scale and origin, with everything drawn on it (walls,
+    buildings, zones, checkpoints, routes: metres) moved so it stays on the same pixels."""
+    old_mpp, (old_x, old_y) = float(doc["metres_per_pixel"]), doc["origin_px"]
+    new_x, new_y = float(origin_px[0]), float(origin_px[1])
+
+    def move(p: Sequence[float]) -> list[float]:  # metres -> pixel (y down) -> new metres
+        px, py = old_x + p[0] / old_mpp, old_y - p[1] / old_mpp
+        return [(px - new_x) * metres_per_pixel, (new_y - py) * metres_per_pixel]
+
+    def zone(z: dict[str, Any]) -> dict[str, Any]:
+        if z.get("shape") == "circle":
+            return {**z, "center": move(z["center"]),
+                    "radius_m": z["radius_m"] * metres_per_pixel / old_mpp}
+        return {**z, "points": [move(p) for p in z["points"]]}
+
+    def checkpoint(c: dict[str, Any]) -> dict[str, Any]:
+        x, y = move((c["x"], c["y"]))
+        return {**c, "x": x, "y": y}
+
+    out = dict(doc, metres_per_pixel=metres_per_pixel, origin_px=[new_x, new_y])
+    out["walls"] = [{**w, "points": [move(p) for p in w["points"]]} for w in doc.get("walls", [])]
+    out["buildings"] = [{**b, "outline": [move(p) for p in b["outline"]]}
+                        for b in doc.get("buildings", [])]
+    out["disturbance_zones"] = [zone(z) for z in doc.get("disturbance_zones", [])]
+    out["checkpoints"] = [checkpoint(c) for c in doc.get("checkpoints", [])]
+    out["routes"] = [{**r, "waypoints": [move(p) for p in r["waypoints"]]}
+                     for r in doc.get("routes", [])]
+    return out
+
+
 def compact_json(data: Any) -> str:
     """Indented JSON with every vector and matrix on one line."""
     text = json.dumps(data, indent=1, ensure_ascii=False)

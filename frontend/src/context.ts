@@ -17,6 +17,10 @@ export class Context {
    * recording's own (its first waypoint, else the origin; the compass). */
   start: [number, number] | null = null;
   heading: number | null = null;
+  /** Whether the operator chose the map; until then it follows the recording (the map it
+   * was made on, else none): a map's north and walls must not apply to a recording made
+   * elsewhere. */
+  mapChosen = false;
   private listeners = new Map<Topic, Set<() => void>>();
   private analyses = new Map<string, Promise<Analysis>>();
   private mapDocs = new Map<string, Promise<{ entry: MapEntry; image: HTMLImageElement | null }>>();
@@ -44,7 +48,7 @@ export class Context {
     this.maps = await this.client.maps();
     this.mapDocs.clear();
     if (this.mapId && !this.maps.some((m) => m.id === this.mapId)) this.mapId = null;
-    if (!this.mapId && this.maps.length) this.mapId = this.maps.find((m) => m.georeferenced)?.id ?? null;
+    if (!this.mapChosen) this.mapId = this.siteMap(this.recordingId);
     this.emit("maps");
   }
 
@@ -53,7 +57,11 @@ export class Context {
     this.emit("profiles");
   }
 
-  select(recordingId: string | null, mapId: string | null = this.mapId): void {
+  /** Select a recording and, when given, the map the operator chose (null: none); without
+   * one, the map follows the recording until the operator chooses. */
+  select(recordingId: string | null, mapId?: string | null): void {
+    if (mapId !== undefined) this.mapChosen = true;
+    if (mapId === undefined) mapId = this.mapChosen ? this.mapId : this.siteMap(recordingId);
     if (recordingId === this.recordingId && mapId === this.mapId) return;
     this.recordingId = recordingId;
     this.mapId = mapId;
@@ -62,6 +70,17 @@ export class Context {
 
   recording(id: string | null = this.recordingId): RecordingRow | null {
     return this.recordings.find((r) => r.id === id) ?? null;
+  }
+
+  /** The georeferenced map a recording was made on, if its ground truth names one here. */
+  siteMap(recordingId: string | null): string | null {
+    const name = this.recording(recordingId)?.site_map;
+    return name ? (this.maps.find((m) => m.name === name && m.georeferenced)?.id ?? null) : null;
+  }
+
+  /** A map to show where none is selected (the Monitor's live handsets). */
+  anyMap(): string | null {
+    return this.mapId ?? this.maps.find((m) => m.georeferenced)?.id ?? null;
   }
 
   /** The analysis of a recording (cached per request). */

@@ -75,10 +75,11 @@ function main(): void {
   /** The recording and map the address names, where they exist. */
   const selectFromAddress = ({ recording, map }: Address): void => {
     const rec = recording && ctx.recordings.some((r) => r.id === recording) ? recording : ctx.recordingId;
-    const mapId = map === undefined || (map && !ctx.maps.some((m) => m.id === map)) ? ctx.mapId : map;
-    ctx.select(rec, mapId);
+    // the address names a map only when the operator chose it (else the map follows the recording)
+    const known = map === null || (map !== undefined && ctx.maps.some((m) => m.id === map));
+    ctx.select(rec, known ? map : undefined);
   };
-  const keepAddress = (): void => history.replaceState(null, "", formatAddress(current ?? "replay", ctx.recordingId, ctx.mapId));
+  const keepAddress = (): void => history.replaceState(null, "", formatAddress(current ?? "replay", ctx.recordingId, ctx.mapChosen ? ctx.mapId : undefined));
   ctx.on("selection", keepAddress);
   const route = (): void => {
     const address = parseAddress(window.location.hash);

@@ -92,6 +92,23 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
     undo.click()  # nothing more drawn: the saved checkpoint stays
     expect(scale).to_contain_text("1 checkpoints · 0 zones")
+    # a drawing not saved is not lost to another choice of map without asking
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill("pending")
+    click_image_pixel(page, 200, 200)
+    expect(scale).to_contain_text("2 checkpoints")
+    asked: list[str] = []
+    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    picker = view.get_by_label("Map to edit", exact=True)
+    picker.select_option("")
+    expect(scale).to_contain_text("2 checkpoints")
+    assert asked and "unsaved" in asked[0], asked
+    assert picker.input_value() == entry["id"]
+    page.once("dialog", lambda d: d.accept())
+    picker.select_option("")
+    expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
+    picker.select_option(entry["id"])
+    expect(scale).to_contain_text("1 checkpoints · 0 zones")
     # the replay shows the plan; a zone drawn and saved in Maps shows there without a reload
     page.goto(f"{server.url}/#/replay")
     replay = page.get_by_role("region", name="Replay and analysis")

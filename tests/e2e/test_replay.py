@@ -92,9 +92,13 @@ def test_an_uploaded_recording_is_drawn_with_the_step_count_of_pdr_analyze(
         view.get_by_role("button", name="Export GeoJSON").click()
     collection = json.loads(Path(geojson.value.path()).read_text())
     assert len(collection["features"]) == expected + 1  # the line and one point per step
+    line = collection["features"][0]["geometry"]["coordinates"]
+    assert len(line) == expected + 1  # from the start
     with page.expect_download() as csv:
         view.get_by_role("button", name="Export CSV").click()
-    assert len(Path(csv.value.path()).read_text().strip().splitlines()) == expected + 1
+    rows = Path(csv.value.path()).read_text().strip().splitlines()
+    assert len(rows) == expected + 2  # the header, the start and one row per step
+    assert rows[1].split(",")[3:5] == [str(v) for v in line[0]]
     with page.expect_download() as png:
         view.get_by_role("button", name="Export PNG").click()
     assert Path(png.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -284,4 +288,27 @@ def test_what_the_server_reports_on_the_replay_is_shown(
     expect(view.get_by_label("Dropped updates", exact=True)).to_contain_text("7 plot updates")
     expect(page.get_by_role("alert").filter(
         has_text="The replay says: speed must be 0 or 0.1 to 1000")).to_be_visible()
+    assert page_errors == []
+
+
+def test_the_map_follows_the_recording_until_the_operator_chooses_one(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    picker = view.get_by_label("Map", exact=True)
+    campus = next(m["id"] for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
+    # a walk made on the campus is analysed on it; one made elsewhere on no plan at all
+    view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt")).click()
+    expect(picker).to_have_value(campus)
+    view.get_by_role("button", name=re.compile(r"^demo-synthetic-walk\.csv")).click()
+    expect(view.get_by_role("heading", name=re.compile("demo-synthetic-walk.csv"))).to_be_visible()
+    expect(picker).to_have_value("")
+    rec_id = server.recording_id("demo-synthetic-walk.csv")
+    expect(page).to_have_url(re.compile(rf"#/replay\?recording={rec_id}$"))
+    # chosen, the map stays for every recording, and the address keeps the choice
+    picker.select_option(campus)
+    view.get_by_role("button", name=re.compile(r"^exp2-building-a\.txt")).click()
+    view.get_by_role("button", name=re.compile(r"^demo-synthetic-walk\.csv")).click()
+    expect(picker).to_have_value(campus)
+    expect(page).to_have_url(re.compile(rf"#/replay\?recording={rec_id}&map={campus}$"))
     assert page_errors == []

@@ -126,3 +126,38 @@ def test_bundled_map_image(configure: Any, open_client: Any, demo_path: Path) ->
     assert floor["georeferenced"]
     image = served.get(f"/api/maps/{floor['id']}/image")
     assert image.status_code == 200 and image.content.lstrip().startswith(b"<")
+
+
+def test_a_new_georeference_keeps_everything_drawn_on_its_pixels(client: TestClient,
+                                                                auth: dict[str, str]) -> None:
+    map_id = upload(client, auth, "lab-3", SVG).json()["id"]
+    client.post(f"/api/maps/{map_id}/georeference", headers=auth, json={
+        "points_px": [[100, 300], [300, 300]], "distance_m": 10.0})  # 0.05 m/px, origin 100,300
+    drawn = client.patch(f"/api/maps/{map_id}", headers=auth, json={
+        "walls": [{"points": [[0, 0], [10, 0]]}],
+        "buildings": [{"name": "A", "outline": [[0, 0], [10, 0], [10, 5]]}],
+        "checkpoints": [{"name": "door", "x": 10.0, "y": 5.0}],
+        "disturbance_zones": [{"shape": "circle", "id": "col", "center": [0, 0],
+                               "radius_m": 1.0, "strength_uT": 20.0},
+                              {"shape": "polygon", "id": "lift", "points": [[0, 0], [1, 0],
+                                                                            [1, 1]],
+                               "strength_uT": 10.0}],
+        "routes": [{"name": "r", "waypoints": [[0, 0], [10, 5]]}]})
+    assert drawn.status_code == 200, drawn.text
+    # a finer scale (0.025 m/px) and another origin (200, 350)
+    again = client.post(f"/api/maps/{map_id}/georeference", headers=auth, json={
+        "points_px": [[200, 350], [600, 350]], "distance_m": 10.0})
+    assert again.status_code == 200, again.text
+    doc = again.json()["map"]
+
+    def pixel(p: list[float]) -> list[float]:
+        return [round(doc["origin_px"][0] + p[0] / doc["metres_per_pixel"], 6),
+                round(doc["origin_px"][1] - p[1] / doc["metres_per_pixel"], 6)]
+
+    assert [pixel(p) for p in doc["walls"][0]["points"]] == [[100, 300], [300, 300]]
+    assert [pixel(p) for p in doc["buildings"][0]["outline"]][2] == [300, 200]
+    assert pixel([doc["checkpoints"][0]["x"], doc["checkpoints"][0]["y"]]) == [300, 200]
+    circle, polygon = doc["disturbance_zones"]
+    assert pixel(circle["center"]) == [100, 300] and circle["radius_m"] == pytest.approx(0.5)
+    assert pixel(polygon["points"][2]) == [120, 280]
+    assert [pixel(p) for p in doc["routes"][0]["waypoints"]] == [[100, 300], [300, 200]]

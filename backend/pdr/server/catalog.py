@@ -88,10 +88,11 @@ def check_readable(path: Path, format: str, shown_as: str) -> Recording:
     return recording
 
 
-def check_truth(path: Path) -> None:
-    """A simulator ground truth that can be read; 422 saying why otherwise."""
+def check_truth(path: Path) -> str:
+    """A simulator ground truth that can be read (the name of its site's map); 422 saying
+    why otherwise."""
     try:
-        load_truth(path)
+        return load_truth(path).site.map
     except TruthError as error:
         reason = str(error).split(": ", 1)[-1]
         raise ApiError(422, f"truth: {reason}", field="truth") from None
@@ -119,9 +120,8 @@ class Catalog:
         them; a bad file is a 422 (and nothing is kept)."""
         shown = safe_name(name, "recording")
         recording = check_readable(path, format, shown)
-        if truth is not None:
-            check_truth(truth)
-        info = {**recording_info(recording), "truth": truth is not None}
+        site_map = check_truth(truth) if truth is not None else None
+        info = {**recording_info(recording), "truth": truth is not None, "site_map": site_map}
         row = self.store.add_recording(path, name=shown, file_name=shown,
                                        format=recording.format, sha256=sha256_of(path),
                                        origin=origin, info=info, move=move)

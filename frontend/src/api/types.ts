@@ -110,6 +110,8 @@ export interface RecordingRow {
   readonly notes?: string[];
   readonly declared?: Record<string, unknown>;
   readonly waypoints?: number;
+  /** The map the recording was made on (its ground truth's site), by name. */
+  readonly site_map?: string | null;
 }
 
 export type Point = [number, number];

@@ -3,7 +3,8 @@ import type { Analysis } from "../api/types";
 import { baseName, trackCsv, trackGeoJson } from "./export";
 
 const a = {
-  recording: { source: "walk.csv" },
+  recording: { source: "walk.csv", t0: 0 },
+  start: [0, 0],
   summary: { steps: 2, distance_m: 1.2 },
   steps: [
     { index: 0, t: 1, t_start: 0.5, x: 0, y: 0.6, length_m: 0.6, heading_deg: 0, compass_deg: null, gyro_deg: 1, disturbance_level: "low", disturbed: false, rate_difference_dps: 2, m2_deviation_uT: 0, closed_by: "crossing" },
@@ -15,14 +16,17 @@ describe("exports", () => {
   it("GeoJSON has the track line and one point per step", () => {
     const g = trackGeoJson(a, "campus") as { features: { geometry: { type: string; coordinates: unknown } ; properties: Record<string, unknown> }[] };
     expect(g.features.length).toBe(3);
-    expect(g.features[0]!.geometry).toEqual({ type: "LineString", coordinates: [[0, 0.6], [0, 1.2]] });
+    // the line starts at the start, as the map draws it
+    expect(g.features[0]!.geometry).toEqual({ type: "LineString", coordinates: [[0, 0], [0, 0.6], [0, 1.2]] });
     expect(g.features[2]!.properties.disturbance_level).toBe("high");
   });
   it("CSV has a header and a row per step, empty cells for nulls", () => {
     const lines = trackCsv(a).trim().split("\n");
-    expect(lines.length).toBe(3);
-    expect(lines[0]!.startsWith("index,t,t_start,x,y")).toBe(true);
-    expect(lines[1]!.split(",")[7]).toBe("");
+    expect(lines.length).toBe(4);
+    expect(lines[0]!.startsWith("index,t,t_start,x,y,dr_x,dr_y")).toBe(true);
+    expect(lines[1]!.split(",").slice(0, 7)).toEqual(["", "0", "", "0", "0", "0", "0"]);  // the start
+    expect(lines[2]!.split(",")[9]).toBe("");  // compass_deg null
+    expect(lines[2]!.split(",")[5]).toBe("");  // no dr_x in this fake step
   });
   it("file names are safe", () => {
     expect(baseName("my walk (1).csv")).toBe("my_walk_1_");

@@ -2,11 +2,18 @@
 // frame) and CSV, and the view as PNG (the map canvas with the plots beneath it).
 import type { Analysis } from "../api/types";
 
-const STEP_COLUMNS = ["index", "t", "t_start", "x", "y", "length_m", "heading_deg", "compass_deg", "gyro_deg", "disturbance_level", "disturbed", "rate_difference_dps", "m2_deviation_uT", "closed_by"] as const;
+const STEP_COLUMNS = ["index", "t", "t_start", "x", "y", "dr_x", "dr_y", "length_m", "heading_deg", "compass_deg", "gyro_deg", "disturbance_level", "disturbed", "rate_difference_dps", "m2_deviation_uT", "closed_by"] as const;
 
-/** A FeatureCollection: the track as a LineString and each step as a Point. */
+/** The track's points: the start, then each step's end (the map draws the same line). */
+function trackPoints(a: Analysis): number[][] {
+  const points = a.steps.map((s) => [s.x, s.y]);
+  return a.start ? [[a.start[0], a.start[1]], ...points] : points;
+}
+
+/** A FeatureCollection: the track as a LineString (from the start) and each step as a
+ * Point; ``mapName`` is the pdr map's name, which the frame refers to. */
 export function trackGeoJson(a: Analysis, mapName: string | null = null): object {
-  const coordinates = a.steps.map((s) => [s.x, s.y]);
+  const coordinates = trackPoints(a);
   return {
     type: "FeatureCollection",
     // Not WGS84: indoor map-frame metres (x right, y up) of the named pdr map.
@@ -28,9 +35,16 @@ function csvCell(v: unknown): string {
   return /[",\n]/.test(text) ? `"${text.replace(/"/g, '""')}"` : text;
 }
 
-/** One row per step, with a header. */
+/** A row for the start (index empty, t of the recording's first sample), then one per
+ * step, with a header; x, y are the reported (map-matched) track, dr_x, dr_y dead
+ * reckoning. */
 export function trackCsv(a: Analysis): string {
   const lines = [STEP_COLUMNS.join(",")];
+  if (a.start) {
+    const [x, y] = a.start;
+    const start: Record<string, unknown> = { t: a.recording.t0, x, y, dr_x: x, dr_y: y };
+    lines.push(STEP_COLUMNS.map((k) => csvCell(start[k])).join(","));
+  }
   for (const s of a.steps) lines.push(STEP_COLUMNS.map((k) => csvCell(s[k])).join(","));
   return lines.join("\n") + "\n";
 }

@@ -10,6 +10,8 @@ describe("the page's address", () => {
   it("tells no floor plan from a map not given", () => {
     expect(parseAddress(formatAddress("tuning", null, null))).toEqual({ view: "tuning", recording: null, map: null });
     expect(parseAddress("#/monitor")).toEqual({ view: "monitor", recording: null, map: undefined });
+    // a map the operator did not choose stays out of the address: it follows the recording
+    expect(formatAddress("replay", "0123456789abcdef", undefined)).toBe("#/replay?recording=0123456789abcdef");
   });
   it("ignores what is not a view address", () => {
     expect(parseAddress("")).toEqual({ view: null, recording: null, map: undefined });

@@ -17,9 +17,10 @@ export function parseAddress(hash: string): Address {
   return { view: m[1]!, recording: query.get("recording") || null, map: map === null ? undefined : map || null };
 }
 
-export function formatAddress(view: string, recording: string | null, map: string | null): string {
+/** ``map`` undefined: the operator chose none, so the address leaves it out. */
+export function formatAddress(view: string, recording: string | null, map: string | null | undefined): string {
   const query = new URLSearchParams();
   if (recording) query.set("recording", recording);
-  query.set("map", map ?? "");
+  if (map !== undefined) query.set("map", map ?? "");
   return `#/${view}?${query.toString()}`;
 }

@@ -28,32 +28,6 @@ export function bearingDeg(a: Point, b: Point): number {
   return deg <= -180 ? deg + 360 : deg;
 }
 
-/** Keep the map points of everything drawn (metres) when the scale or origin change. */
-function remap(old: MapDoc, next: Pick<MapDoc, "origin_px" | "metres_per_pixel">, p: Point): Point {
-  const [px, py] = toPixel(old, p[0], p[1]);
-  return fromPixel(next, px, py);
-}
-
-/** ``doc`` with a new scale, origin and north; drawn features stay on the same pixels. */
-export function georeference(doc: MapDoc, change: { metres_per_pixel?: number; origin_px?: Point; north_deg?: number }): MapDoc {
-  const next = { origin_px: change.origin_px ?? doc.origin_px, metres_per_pixel: change.metres_per_pixel ?? doc.metres_per_pixel };
-  const m = (p: Point): Point => remap(doc, next, p);
-  const k = doc.metres_per_pixel > 0 ? next.metres_per_pixel / doc.metres_per_pixel : 1;
-  return {
-    ...doc,
-    ...next,
-    north_deg: change.north_deg ?? doc.north_deg,
-    walls: doc.walls?.map((w) => ({ ...w, points: w.points.map(m) })),
-    buildings: doc.buildings?.map((b) => ({ ...b, outline: b.outline.map(m) })),
-    checkpoints: doc.checkpoints?.map((c) => {
-      const [x, y] = m([c.x, c.y]);
-      return { ...c, x, y };
-    }),
-    disturbance_zones: doc.disturbance_zones?.map((z) => (z.shape === "circle" ? { ...z, center: m(z.center), radius_m: z.radius_m * k } : { ...z, points: z.points.map(m) })),
-    routes: doc.routes?.map((r) => ({ ...r, waypoints: r.waypoints.map(m) })),
-  };
-}
-
 /** A name the map format accepts (letters, digits, ``_.-``, starting with a letter or digit). */
 export function safeName(text: string, fallback = "item"): string {
   const cleaned = text.trim().replace(/[^A-Za-z0-9_.-]+/g, "-").replace(/^[^A-Za-z0-9]+/, "").slice(0, 80);

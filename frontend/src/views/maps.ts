@@ -7,7 +7,7 @@ import type { MapDoc, MapEntry, Point, Zone } from "../api/types";
 import type { Context } from "../context";
 import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
-import { bearingDeg, fromPixel, georeference, safeName, scaleFromTwoPoints, uniqueName } from "../state/geo";
+import { bearingDeg, fromPixel, safeName, scaleFromTwoPoints, uniqueName } from "../state/geo";
 import { button, describe, fmt, h, labelled, loadImage, notify, options } from "../ui/dom";
 import { mapLabel } from "./common";
 
@@ -59,7 +59,14 @@ export class MapsView {
     const fill = (): void => options(this.select, [{ value: "", label: "(choose a map)" }, ...ctx.maps.map((m) => ({ value: m.id, label: mapLabel(m) }))], this.entry?.id);
     ctx.on("maps", fill);
     fill();
-    this.select.addEventListener("change", () => void this.open(this.select.value || null));
+    this.select.addEventListener("change", () => {
+      if (!this.mayDiscard()) return void (this.select.value = this.entry?.id ?? "");
+      void this.open(this.select.value || null);
+    });
+    // a reload or a closed tab would lose the drawing too: the browser asks first
+    window.addEventListener("beforeunload", (event) => {
+      if (this.dirty) event.preventDefault();
+    });
     const image = h("input", { type: "file", accept: "image/svg+xml,image/png,image/jpeg" });
     const name = h("input", { type: "text", maxlength: 80, placeholder: "e.g. building-a-floor-2" });
     const uploadError = h("p", { className: "error", role: "alert" });
@@ -136,6 +143,13 @@ export class MapsView {
 
   hide(): void {
     this.active = false;
+  }
+
+  /** Whether the drawing not yet saved may go (the operator is asked when there is one). */
+  private mayDiscard(): boolean {
+    if (!this.dirty || !this.entry) return true;
+    const n = this.drawn.length;
+    return window.confirm(`Discard the ${n} unsaved drawing${n === 1 ? "" : "s"} on ${this.entry.name}?`);
   }
 
   private async open(id: string | null): Promise<void> {
@@ -315,12 +329,8 @@ export class MapsView {
     const body: Georeference = { points_px: [this.a, this.b], distance_m: distance, north_deg: north, revision: entry.revision };
     if (this.origin) body.origin_px = this.origin;
     try {
-      // what is drawn stays on its pixels: remap it to the new scale and origin
-      const remapped = georeference(doc, { metres_per_pixel: mpp, origin_px: this.origin ?? this.a, north_deg: north });
-      let saved = await this.ctx.client.georeference(entry.id, body);
-      if ((doc.checkpoints?.length || doc.disturbance_zones?.length) && saved.doc) {
-        saved = await this.ctx.client.editMap(entry.id, { checkpoints: remapped.checkpoints ?? [], disturbance_zones: remapped.disturbance_zones ?? [] }, saved.revision);
-      }
+      // the server moves what is drawn with the new scale and origin: it stays on its pixels
+      const saved = await this.ctx.client.georeference(entry.id, body);
       notify(`Georeferenced ${saved.name}: ${fmt(saved.doc?.metres_per_pixel ?? mpp, 4)} m per pixel`);
       await this.ctx.refreshMaps();
       await this.open(entry.id);

@@ -46,7 +46,8 @@ export class MonitorView {
     const connect = async (): Promise<void> => {
       try {
         const body = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
-        const map = ctx.request().map;
+        // the handset's map: the chosen one, else the emulated walk's own, else the one shown
+        const map = ctx.mapId ?? (emulate.value ? ctx.siteMap(emulate.value) : null) ?? ctx.anyMap();
         await ctx.client.connect(map ? { ...body, map } : body);
         notify(`Connected ${body.name}`);
       } catch (e) {
@@ -72,7 +73,7 @@ export class MonitorView {
     );
     this.element = h("section", { className: "view two-col", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
     ctx.on("selection", () => {
-      if (this.active) void this.pane.setMap(ctx.mapId);
+      if (this.active) void this.pane.setMap(ctx.anyMap());
     });
   }
 
@@ -86,7 +87,7 @@ export class MonitorView {
 
   show(): void {
     this.active = true;
-    void this.pane.setMap(this.ctx.mapId);
+    void this.pane.setMap(this.ctx.anyMap());
     this.connect();
     this.pruneTimer = window.setInterval(() => this.store.dispatch({ kind: "prune", at: Date.now() }), 5000);
     this.pane.view.invalidate();

@@ -517,7 +517,7 @@ export class ReplayView {
 
   private exportGeoJson(): void {
     if (!this.analysis) return notify("Nothing to export: pick a recording first.", "error");
-    download(this.exportName("geojson"), JSON.stringify(trackGeoJson(this.analysis, this.ctx.mapId), null, 1), "application/geo+json");
+    download(this.exportName("geojson"), JSON.stringify(trackGeoJson(this.analysis, this.ctx.maps.find((m) => m.id === this.ctx.mapId)?.name ?? null), null, 1), "application/geo+json");
   }
 
   private exportCsv(): void {

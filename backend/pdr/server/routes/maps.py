@@ -184,15 +184,17 @@ async def upload_map(services: Services, _: Operator,
              responses=responses(401, 404, 409, 422))
 def georeference(services: Services, _: Operator, map_id: StoreIdPath,
                  body: Georeference) -> MapOut:
-    """Metres per pixel = ``distance_m`` / the pixel distance between ``points_px``."""
+    """Metres per pixel = ``distance_m`` / the pixel distance between ``points_px``; walls,
+    zones, checkpoints, buildings and routes move with the new scale and origin, so they stay
+    where they are drawn on the plan."""
     row = _row(services, map_id)
     (x1, y1), (x2, y2) = body.points_px
     pixels = math.hypot(x2 - x1, y2 - y1)
     if pixels < 1.0:
         raise ApiError(422, "the two points must be at least one pixel apart",
                        field="points_px")
-    doc = dict(row.doc, metres_per_pixel=body.distance_m / pixels,
-               origin_px=list(body.origin_px or body.points_px[0]))
+    # what is drawn stays on its pixels
+    doc = maps.redrawn(row.doc, body.distance_m / pixels, body.origin_px or body.points_px[0])
     if body.north_deg is not None:
         doc["north_deg"] = body.north_deg
     if body.declination_deg is not None:

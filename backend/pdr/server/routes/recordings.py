@@ -39,6 +39,8 @@ class RecordingOut(BaseModel):
     declared: dict[str, Any] = Field(description="What the file declares about itself.")
     waypoints: int = Field(description="Ground-truth waypoints it carries.")
     truth: bool = Field(description="Whether a simulator ground truth is kept with it.")
+    site_map: str | None = Field(default=None, description="The name of the map the "
+                                 "recording was made on, if its ground truth says.")
 
     @classmethod
     def of(cls, row: RecordingRow) -> RecordingOut:
@@ -48,7 +50,8 @@ class RecordingOut(BaseModel):
                    t0=info["t0"], duration_s=info["duration_s"],
                    sample_rate_hz=info["sample_rate_hz"], sensors=info["sensors"],
                    samples=info["samples"], notes=info["notes"], declared=info["declared"],
-                   waypoints=info["waypoints"], truth=info.get("truth", False))
+                   waypoints=info["waypoints"], truth=info.get("truth", False),
+                   site_map=info.get("site_map"))
 
 
 FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
