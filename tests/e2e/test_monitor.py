@@ -5,6 +5,7 @@ operator acknowledges."""
 from __future__ import annotations
 
 import contextlib
+import json
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -89,4 +90,47 @@ def test_emulated_handsets_move_and_a_stopped_one_raises_an_alarm(
     expect(stopper).to_have_count(1)
     assert any(r["origin"] == "live" and r["name"].startswith("walker-")
                for r in server.api("GET", "/api/recordings"))
+    assert page_errors == []
+
+
+def click_map_point(page: Any, name: str, x: float, y: float) -> None:
+    """Click the canvas ``name`` at map point (x, y) metres (x right, y up)."""
+    canvas = page.get_by_role("img", name=name)
+    view = json.loads(canvas.get_attribute("data-view"))
+    canvas.click(position={"x": view["width"] / 2 + (x - view["cx"]) * view["ppm"],
+                           "y": view["height"] / 2 - (y - view["cy"]) * view["ppm"]})
+
+
+def test_the_operator_fixes_a_handsets_position_at_a_checkpoint_and_by_a_click(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    demo = server.recording_id("demo-synthetic-walk.csv")
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    expect(view.get_by_label("Live connection", exact=True)).to_have_text("live")
+    server.api("POST", "/api/devices", json={"name": "guard", "emulate": demo,
+                                             "start": [10.0, 8.0]})
+    try:
+        guard = view.get_by_role("list", name="Handsets").locator('[data-handset="guard"]')
+        expect(guard).to_contain_text(re.compile(r"[1-9]\d* steps"), timeout=10_000)
+        panel = view.get_by_role("region", name="Position fix")
+        panel.get_by_label("Handset to fix", exact=True).select_option("guard")
+        panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
+        panel.get_by_role("button", name="Fix at checkpoint").click()
+        expect(guard.get_by_label("guard last fix", exact=True)).to_contain_text(
+            "fixed at A-lobby")
+        state = server.api("GET", "/api/devices/guard")
+        assert abs(state["x"] - 32.0) < 3.0 and abs(state["y"] - 8.0) < 3.0, state
+        shot("fixed at a checkpoint")
+        # placed by a click: the next click on the map puts it there (Escape cancels)
+        panel.get_by_role("button", name="Place the handset by a click on the map").click()
+        expect(panel.get_by_label("Position fix status")).to_contain_text("Click the map")
+        page.keyboard.press("Escape")
+        expect(panel.get_by_label("Position fix status")).to_have_text("Placing cancelled.")
+        panel.get_by_role("button", name="Place the handset by a click on the map").click()
+        click_map_point(page, "Live map", 60.0, 8.0)
+        expect(panel.get_by_label("Position fix status")).to_contain_text("guard fixed at (")
+        placed = server.api("GET", "/api/devices/guard")
+        assert abs(placed["x"] - 60.0) < 3.0 and abs(placed["y"] - 8.0) < 3.0, placed
+    finally:
+        server.api("DELETE", "/api/devices/guard")
     assert page_errors == []

@@ -282,6 +282,11 @@ export class Client {
     return this.request("POST", "/api/devices", body, "connect");
   }
 
+  /** The handset is here now (a point in map metres, or a checkpoint of its map). */
+  fix(name: string, body: { x: number; y: number } | { checkpoint: string; map?: string }): Promise<HandsetState> {
+    return this.request("POST", `/api/devices/${encodeURIComponent(name)}/fix`, body, "fix the position");
+  }
+
   disconnect(name: string): Promise<unknown> {
     return this.request("DELETE", `/api/devices/${encodeURIComponent(name)}`, undefined, "disconnect");
   }

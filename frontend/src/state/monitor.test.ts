@@ -48,6 +48,18 @@ describe("reduceMonitor", () => {
     expect(s.handsets.a!.trail.map((p) => p.x)).toEqual([0, 1, 2]);
     expect(s.handsets.a!.heading_deg).toBe(45);
   });
+  it("a fix moves the handset and starts a fresh trail there", () => {
+    let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0)] }), msg(1000, pos("a", 1)), msg(2000, pos("a", 2))]);
+    expect(s.handsets.a!.trail.length).toBe(3);
+    const fix: ServerMessage = { type: "fix", version: 1, handset: "a", run: 1, t: 2, x: 30, y: 8, moved_m: 28.1, checkpoint: "A-lobby" };
+    s = reduceMonitor(s, [msg(3000, fix), msg(3500, { type: "fix", version: 1, handset: "ghost", run: 1, t: 2, x: 1, y: 1, moved_m: 0, checkpoint: null })]);
+    const a = s.handsets.a!;
+    expect([a.x, a.y, a.trail]).toEqual([30, 8, [{ at: 3000, x: 30, y: 8 }]]);
+    expect(a.fix).toEqual({ checkpoint: "A-lobby", moved_m: 28.1, at: 3000 });
+    expect(Object.keys(s.handsets)).toEqual(["a"]);
+    s = reduceMonitor(s, [msg(4000, pos("a", 31))]);  // and the track goes on from there
+    expect(s.handsets.a!.trail.map((p) => p.x)).toEqual([30, 31]);
+  });
   it("a position for an unknown handset is ignored", () => {
     expect(reduceMonitor(initialMonitor, [msg(0, pos("ghost", 1))])).toBe(initialMonitor);
   });

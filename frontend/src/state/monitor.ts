@@ -19,6 +19,15 @@ export interface Handset {
   readonly heading_deg: number | null;
   /** The latest problem the server reported for it (lost frames, another board, …). */
   readonly problem: HandsetProblem | null;
+  /** The latest position fix: where, and how far the track was from it. */
+  readonly fix: HandsetFix | null;
+}
+
+export interface HandsetFix {
+  readonly checkpoint: string | null;
+  readonly moved_m: number;
+  /** Wall clock (ms) when it was received. */
+  readonly at: number;
 }
 
 export interface HandsetProblem {
@@ -69,7 +78,7 @@ function withPoint(h: Handset, at: number, x: number, y: number, minutes: number
 }
 
 function fromState(state: HandsetState, previous?: Handset): Handset {
-  return { state, trail: previous?.trail ?? [], x: state.x, y: state.y, heading_deg: state.heading_deg, problem: previous?.problem ?? null };
+  return { state, trail: previous?.trail ?? [], x: state.x, y: state.y, heading_deg: state.heading_deg, problem: previous?.problem ?? null, fix: previous?.fix ?? null };
 }
 
 /** An active alarm as a handset's state reports it: the server's wording, and the time the
@@ -113,6 +122,13 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
       if (!h || name == null) return s;
       const moved = withPoint(h, at, m.x, m.y, s.trailMinutes);
       return { ...s, handsets: { ...s.handsets, [name]: { ...moved, heading_deg: m.heading_deg ?? h.heading_deg } }, version: s.version + 1 };
+    }
+    case "fix": {
+      // the track jumps to the fix: a fresh trail starts there (the one before was off)
+      const h = s.handsets[m.handset];
+      if (!h) return s;
+      const fixed: Handset = { ...h, x: m.x, y: m.y, trail: [{ at, x: m.x, y: m.y }], fix: { checkpoint: m.checkpoint ?? null, moved_m: m.moved_m, at } };
+      return { ...s, handsets: { ...s.handsets, [m.handset]: fixed }, version: s.version + 1 };
     }
     case "problem": {
       const h = m.handset != null ? s.handsets[m.handset] : undefined;

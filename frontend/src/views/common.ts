@@ -160,6 +160,11 @@ export class MapPane {
   }
 
   /** Show the floor plan ``id`` (or none); ``reload`` brings a newer revision of the same. */
+  /** The id of the map shown, or null. */
+  get shownMapId(): string | null {
+    return this.mapId;
+  }
+
   async setMap(id: string | null, reload = false): Promise<void> {
     if (id === this.mapId && !reload) return;
     const same = id === this.mapId;

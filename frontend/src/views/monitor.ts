@@ -1,7 +1,9 @@
 // Monitor: every live handset on the floor plan with its trail (last N minutes), status
 // (online, stale, offline) and alarms; the list beside the map; click a handset to follow
-// it; acknowledge an alarm. Fed by /ws/live (snapshot first, then handset, position,
-// step and alarm messages); the connect form starts a board on a port or an emulated one.
+// it; acknowledge an alarm; fix a handset's position (at a checkpoint, like a beacon of the
+// existing system, or by a click on the map). Fed by /ws/live (snapshot first, then handset,
+// position, step, fix and alarm messages); the connect form starts a board on a port or an
+// emulated one.
 import { wsUrl } from "../api/client";
 import { SocketStream, type StreamState } from "../api/stream";
 import type { Context } from "../context";
@@ -22,6 +24,11 @@ export class MonitorView {
   private alarms = h("ul", { className: "alarms", "aria-label": "Alarms" });
   private connection = h("span", { className: "badge", "aria-label": "Live connection" }, "not connected");
   private trail = h("input", { type: "number", min: 0.5, max: 240, step: 0.5, value: 5 });
+  private fixHandset = h("select", {});
+  private fixCheckpoint = h("select", {});
+  private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
+  /** The handset the next click on the map places, if any. */
+  private placing: string | null = null;
   private pruneTimer = 0;
   private active = false;
   private fitted = false;
@@ -30,7 +37,7 @@ export class MonitorView {
   private trailArrays = new WeakMap<Handset["trail"], { xs: Float64Array; ys: Float64Array }>();
 
   constructor(private readonly ctx: Context) {
-    this.pane = new MapPane(ctx, "Live map", { onClick: (x, y) => this.pick(x, y) });
+    this.pane = new MapPane(ctx, "Live map", { onClick: (x, y) => (this.placing ? void this.fixAt(this.placing, { x, y }) : this.pick(x, y)) });
     this.pane.view.layers.splice(2, 0, this.handsetLayer);
     this.trail.addEventListener("change", () => {
       const minutes = Number(this.trail.value);
@@ -63,17 +70,35 @@ export class MonitorView {
       labelled("Serial port", port),
       button("Connect", () => void connect(), { className: "primary" }),
     );
+    const fixPanel = h(
+      "section",
+      { className: "panel", "aria-label": "Position fix" },
+      h("h2", {}, "Position fix"),
+      labelled("Handset to fix", this.fixHandset),
+      labelled("At checkpoint", this.fixCheckpoint, "a checkpoint of the map shown, as a beacon would report it"),
+      h(
+        "div",
+        { className: "row" },
+        button("Fix at checkpoint", () => void this.fixAtCheckpoint()),
+        button("Place on the map…", () => this.startPlacing(), { "aria-label": "Place the handset by a click on the map" }),
+      ),
+      this.fixNote,
+    );
+    document.addEventListener("keydown", (e) => {
+      if (e.key === "Escape" && this.placing) this.stopPlacing("Placing cancelled.");
+    });
     const side = h(
       "aside",
       { className: "side" },
       h("section", { className: "panel" }, h("h2", {}, "Handsets ", this.connection), this.list),
       h("section", { className: "panel" }, h("h2", {}, "Alarms"), this.alarms),
+      fixPanel,
       h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id)), labelled("Trail (minutes)", this.trail)),
       form,
     );
     this.element = h("section", { className: "view two-col", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
     ctx.on("selection", () => {
-      if (this.active) void this.pane.setMap(ctx.anyMap());
+      if (this.active) void this.showMap();
     });
   }
 
@@ -87,7 +112,7 @@ export class MonitorView {
 
   show(): void {
     this.active = true;
-    void this.pane.setMap(this.ctx.anyMap());
+    void this.showMap();
     this.connect();
     this.pruneTimer = window.setInterval(() => this.store.dispatch({ kind: "prune", at: Date.now() }), 5000);
     this.pane.view.invalidate();
@@ -96,6 +121,49 @@ export class MonitorView {
   hide(): void {
     this.active = false;
     clearInterval(this.pruneTimer);
+    if (this.placing) this.stopPlacing("");
+  }
+
+  /** The map the handsets are shown on, and its checkpoints to fix at. */
+  private async showMap(): Promise<void> {
+    await this.pane.setMap(this.ctx.anyMap());
+    const checkpoints = this.pane.plan.doc?.checkpoints ?? [];
+    options(this.fixCheckpoint, checkpoints.length ? checkpoints.map((c) => ({ value: c.name, label: `${c.name} (${fmt(c.x, 1)}, ${fmt(c.y, 1)}) m` })) : [{ value: "", label: "(the map has no checkpoints)" }]);
+  }
+
+  private startPlacing(): void {
+    const name = this.fixHandset.value;
+    if (!name) return notify("No handset to place: connect one first.", "error");
+    this.placing = name;
+    this.element.dataset.placing = name;
+    this.fixNote.textContent = `Click the map where ${name} is (Escape cancels).`;
+  }
+
+  private stopPlacing(note: string): void {
+    this.placing = null;
+    delete this.element.dataset.placing;
+    this.fixNote.textContent = note;
+  }
+
+  private async fixAtCheckpoint(): Promise<void> {
+    const name = this.fixHandset.value;
+    const checkpoint = this.fixCheckpoint.value;
+    const map = this.pane.shownMapId;
+    if (!name) return notify("No handset to fix: connect one first.", "error");
+    if (!checkpoint || !map) return notify("The map shown has no checkpoint to fix at.", "error");
+    await this.fixAt(name, { checkpoint, map });
+  }
+
+  private async fixAt(name: string, body: { x: number; y: number } | { checkpoint: string; map: string }): Promise<void> {
+    try {
+      const state = await this.ctx.client.fix(name, body);
+      const where = "checkpoint" in body ? body.checkpoint : `(${fmt(state.x, 1)}, ${fmt(state.y, 1)}) m`;
+      this.stopPlacing(`${name} fixed at ${where}.`);
+      notify(`Fixed ${name} at ${where}`);
+    } catch (e) {
+      this.stopPlacing("");
+      notify(`Cannot fix the position: ${describe(e)}`, "error");
+    }
   }
 
   private connectionState(s: StreamState, detail: string): void {
@@ -165,11 +233,13 @@ export class MonitorView {
           ),
           h("span", { className: "pick-meta" }, `${st.steps} steps · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${st.lost_frames} frames lost` : ""}`),
           hs.problem ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(hs.problem.at).toLocaleTimeString()}: ${hs.problem.message}`) : null,
+          hs.fix ? h("span", { className: "pick-meta", "aria-label": `${name} last fix` }, `${new Date(hs.fix.at).toLocaleTimeString()}: fixed${hs.fix.checkpoint ? ` at ${hs.fix.checkpoint}` : ""}, ${fmt(hs.fix.moved_m, 1)} m from the track`) : null,
           button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),
         );
       }),
     );
     if (!names.length) this.list.append(h("li", { className: "muted" }, "No handset connected."));
+    options(this.fixHandset, names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }], s.followed ?? undefined);
     const open = s.alarms.filter((a) => a.active);
     this.alarms.replaceChildren(
       ...open.map((a) =>
