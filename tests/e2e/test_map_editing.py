@@ -129,3 +129,36 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     after = canvas_stats(page, "Track map")
     assert after["sum"] != before, "the replay still shows the old plan"
     assert page_errors == []
+
+
+def test_without_a_pointer_enter_clicks_at_the_centre_of_the_plan(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server, "maps")
+    view = page.get_by_role("region", name="Maps")
+    campus = next(m for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
+    view.get_by_label("Map to edit", exact=True).select_option(campus["id"])
+    scale = view.get_by_label("Map scale", exact=True)
+    expect(scale).to_contain_text("17 checkpoints")
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill("by-keyboard")
+    canvas = page.get_by_role("img", name="Floor plan editor")
+    canvas.focus()
+    for _ in range(3):
+        page.keyboard.press("ArrowLeft")  # the plan moves right: the centre moves left
+    page.wait_for_timeout(200)
+    centre = json.loads(canvas.get_attribute("data-view"))
+    page.keyboard.press("Enter")
+    expect(scale).to_contain_text("18 checkpoints")
+    view.get_by_role("button", name="Save drawing").click()
+    expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+    doc = server.api("GET", f"/api/maps/{campus['id']}")["map"]
+    (placed,) = [c for c in doc["checkpoints"] if c["name"] == "by-keyboard"]
+    # the editor's frame is image pixels (x right, y = −row): the centre's pixel, in metres
+    px, row = centre["cx"], -centre["cy"]
+    expected = ((px - doc["origin_px"][0]) * doc["metres_per_pixel"],
+                (doc["origin_px"][1] - row) * doc["metres_per_pixel"])
+    assert abs(placed["x"] - expected[0]) < 0.2 and abs(placed["y"] - expected[1]) < 0.2, \
+        (placed, expected)
+    server.api("PATCH", f"/api/maps/{campus['id']}", json={  # the bundled map as it was
+        "checkpoints": [c for c in doc["checkpoints"] if c["name"] != "by-keyboard"]})
+    assert page_errors == []

@@ -11,8 +11,10 @@ export interface Layer {
 
 export interface ViewOptions {
   label: string;
-  /** Called with the map point of a click (not a drag). */
-  onClick?: (x: number, y: number, event: PointerEvent) => void;
+  /** A click (not a drag) at map point (x, y); from the keyboard (Enter on the focused view),
+   * at the centre, which a crosshair marks while the view has the focus (Space stays the
+   * replay's play key). */
+  onClick?: (x: number, y: number, event: PointerEvent | KeyboardEvent) => void;
   /** Called when the pointer moves over the map (null when it leaves). */
   onHover?: (point: [number, number] | null) => void;
   /** Arrow keys pan (default true); a view whose arrows mean something else turns it off. */
@@ -51,6 +53,13 @@ export class CanvasView {
     this.canvas.setAttribute("role", "img");
     this.canvas.setAttribute("aria-label", options.label);
     this.canvas.className = "map-canvas";
+    if (options.onClick) {
+      // the crosshair where Enter clicks shows while the view has the focus
+      this.canvas.setAttribute("aria-keyshortcuts", "Enter");
+      this.canvas.title = "Arrows pan, + and − zoom, 0 fits; Enter clicks at the centre";
+      this.canvas.addEventListener("focus", () => this.invalidate());
+      this.canvas.addEventListener("blur", () => this.invalidate());
+    }
     host.append(this.canvas);
     const ctx = this.canvas.getContext("2d", { alpha: false });
     if (!ctx) throw new Error("this browser cannot draw on a canvas");
@@ -84,6 +93,7 @@ export class CanvasView {
       layer.draw(ctx, vp);
       ctx.restore();
     }
+    if (this.options.onClick && document.activeElement === this.canvas) this.drawCrosshair();
     this.lastDrawMs = performance.now() - start;
     this.draws++;
     // the view, for tests and tools that click on map points: CSS px = centre + (p − c)·ppm
@@ -214,10 +224,28 @@ export class CanvasView {
       } else if (e.key === "+" || e.key === "=") this.zoomBy(1.25);
       else if (e.key === "-" || e.key === "_") this.zoomBy(0.8);
       else if (e.key === "0") this.fit(this.fitTarget, true);
+      else if (e.key === "Enter" && this.options.onClick) this.options.onClick(this.vp.cx, this.vp.cy, e);
       else return;
       e.preventDefault();
       e.stopPropagation();
     });
+  }
+
+  /** The centre, where Enter clicks: a crosshair in the accent colour. */
+  private drawCrosshair(): void {
+    const { ctx, vp } = this;
+    const x = (vp.width / 2) * vp.dpr;
+    const y = (vp.height / 2) * vp.dpr;
+    const r = 10 * vp.dpr;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.strokeStyle = "#f59e0b";
+    ctx.lineWidth = 2 * vp.dpr;
+    ctx.beginPath();
+    ctx.moveTo(x - r, y);
+    ctx.lineTo(x + r, y);
+    ctx.moveTo(x, y - r);
+    ctx.lineTo(x, y + r);
+    ctx.stroke();
   }
 
   private twoFingers(): { mid: [number, number]; dist: number } {
