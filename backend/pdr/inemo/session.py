@@ -297,10 +297,10 @@ class DeviceSession:
             return False
         data = b""
         try:
-            port.timeout = max(timeout_s, 0.0)
+            _set_timeout(port, max(timeout_s, 0.0))
             data = port.read(max(1, min(port.in_waiting, READ_SIZE)))
             if data and port.in_waiting:
-                port.timeout = 0
+                _set_timeout(port, 0)
                 data += port.read(port.in_waiting)
         except (serial.SerialException, OSError, TypeError, AttributeError) as exc:
             if data:  # read before the port failed: parsed, not lost
@@ -522,3 +522,8 @@ def _reason(exc: BaseException) -> str:
     return getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
 
 
+def _set_timeout(port: SerialPort, timeout_s: float) -> None:
+    """Set the read timeout only when it changes: pyserial reconfigures the tty (two
+    termios calls) at every assignment, a tenth of a live poll's time."""
+    if port.timeout != timeout_s:
+        port.timeout = timeout_s
