@@ -71,4 +71,12 @@ describe("metricDeltas", () => {
     const d = metricDeltas(analysis(100, 60, 0.1), analysis(100, 66, 0.05));
     expect(d.find((x) => x.label === "distance error")!.delta).toBeCloseTo(-5);
   });
+  it("takes a simulated walk's score against its truth (no mean error there)", () => {
+    const simulated = (rate: number, max: number): Analysis =>
+      ({ ...analysis(100, 60), truth: { table_4_2: { distance_error_rate: rate, max_position_error_m: max } } }) as unknown as Analysis;
+    const d = metricDeltas(simulated(0.22, 5.6), simulated(0.1, 4.1));
+    expect(d.find((x) => x.label === "distance error")).toMatchObject({ before: 22, after: 10 });
+    expect(d.find((x) => x.label === "max position error")!.delta).toBeCloseTo(-1.5);
+    expect(d.some((x) => x.label === "mean position error")).toBe(false);
+  });
 });

@@ -2,7 +2,7 @@
 // (pdr.settings.Settings.model_json_schema()): every setting with its group, unit,
 // default, range and kind, value checks against the same bounds the server enforces,
 // the partial tree of what changed, and the metric deltas between two analyses.
-import type { Analysis, SettingsTree } from "../api/types";
+import type { Analysis, SettingsTree, Table42Row } from "../api/types";
 
 export type FieldKind = "number" | "optional-number" | "choice" | "flag" | "fixed";
 
@@ -174,6 +174,12 @@ export interface Delta {
   readonly delta: number | null;
 }
 
+/** The score against ground truth: the declared waypoints' Table 4.2 row, else a simulated
+ * walk's score against its truth (which has no mean position error). */
+function scoreOf(a: Analysis): Partial<Table42Row> | undefined {
+  return a.table_4_2 ?? a.truth?.table_4_2;
+}
+
 /** Steps, distance and (with ground truth) the Table 4.2 errors, before and after. */
 export function metricDeltas(before: Analysis, after: Analysis): Delta[] {
   const row = (label: string, unit: string, a: number | null | undefined, b: number | null | undefined): Delta => ({
@@ -190,12 +196,12 @@ export function metricDeltas(before: Analysis, after: Analysis): Delta[] {
     row("disturbed steps", "", before.summary.disturbed_steps, after.summary.disturbed_steps),
     row("rejected candidates", "", sum(before.summary.rejected_candidates), sum(after.summary.rejected_candidates)),
   ];
-  const ta = before.table_4_2;
-  const tb = after.table_4_2;
+  const ta = scoreOf(before);
+  const tb = scoreOf(after);
   if (ta || tb) {
     out.push(row("distance error", "%", pct(ta?.distance_error_rate), pct(tb?.distance_error_rate)));
     out.push(row("max position error", "m", ta?.max_position_error_m, tb?.max_position_error_m));
-    out.push(row("mean position error", "m", ta?.mean, tb?.mean));
+    if (ta?.mean != null || tb?.mean != null) out.push(row("mean position error", "m", ta?.mean, tb?.mean));
   }
   return out;
 }
