@@ -14,6 +14,33 @@ def tuning_view(page: Any) -> Any:
     return page.get_by_role("region", name="Tuning")
 
 
+def open_tuning(page: Any, server: Server, recording: str, map_label: str | None = None) -> Any:
+    """The Tuning view on ``recording`` (and a map, by its label), its baseline analysed."""
+    open_dashboard(page, server, "tuning")
+    view = tuning_view(page)
+    view.get_by_label("Recording", exact=True).select_option(server.recording_id(recording))
+    if map_label is not None:
+        view.get_by_label("Map", exact=True).select_option(label=map_label)
+    expect(run_status(view)).to_have_text("Change a setting to re-run the analysis.",
+                                          timeout=15_000)
+    return view
+
+
+def run_status(view: Any) -> Any:
+    return view.get_by_role("status", name="Run status")
+
+
+def setting_row(view: Any, path: str) -> Any:
+    return view.get_by_role("row", name=re.compile(rf"^{re.escape(path)}\b"))
+
+
+def set_setting(view: Any, path: str, value: str) -> Any:
+    field = view.get_by_label(path, exact=True)
+    field.fill(value)
+    field.press("Enter")
+    return field
+
+
 def test_a_threshold_change_reruns_the_analysis_and_saves_as_a_profile(
         page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
     demo = server.recording_id("demo-synthetic-walk.csv")
@@ -67,4 +94,29 @@ def test_a_threshold_change_reruns_the_analysis_and_saves_as_a_profile(
     view.get_by_label("Start from", exact=True).select_option(label="preset: default")
     expect(view.get_by_label("steps.min_amplitude", exact=True)).to_have_value("1")
     shot("reloaded")
+    assert page_errors == []
+
+
+def test_integer_settings_refuse_fractions_and_the_servers_refusal_marks_its_rows(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    view = open_tuning(page, server, "demo-synthetic-walk.csv")
+    # a fraction or hex in an integer setting is refused here, before any run
+    for text in ("300.5", "0x1F4"):
+        particles = set_setting(view, "map_matching.particles", text)
+        expect(particles).to_have_attribute("aria-invalid", "true")
+        expect(setting_row(view, "map_matching.particles")).to_contain_text("enter a whole number")
+    expect(run_status(view)).to_have_text("Change a setting to re-run the analysis.")
+    set_setting(view, "map_matching.particles", "300")
+    expect(particles).not_to_have_attribute("aria-invalid", "true")
+    # a check only the server makes (across two fields) marks both rows with its message
+    set_setting(view, "steps.max_duration_s", "0.25")
+    expect(run_status(view)).to_contain_text("Refused:", timeout=15_000)
+    for path in ("steps.min_interval_s", "steps.max_duration_s"):
+        expect(view.get_by_label(path, exact=True)).to_have_attribute("aria-invalid", "true")
+        expect(setting_row(view, path)).to_contain_text("must be shorter than max_duration_s")
+    shot("refused")
+    set_setting(view, "steps.max_duration_s", "1.5")  # the default, as is 300 particles
+    expect(run_status(view)).to_have_text("Back at the baseline.", timeout=15_000)
+    expect(view.get_by_label("steps.min_interval_s", exact=True)).not_to_have_attribute(
+        "aria-invalid", "true")
     assert page_errors == []

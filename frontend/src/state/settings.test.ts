@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 import schema from "../api/settings.schema.json";
 import type { Analysis } from "../api/types";
-import { changesOf, checkValue, metricDeltas, rangeText, settingsFields, unitOf, valueAt, withValue } from "./settings";
+import { changesOf, checkValue, fieldProblems, metricDeltas, rangeText, settingsFields, unitOf, valueAt, withValue } from "./settings";
 
 const fields = settingsFields(schema);
 const byPath = (p: string) => fields.find((f) => f.path === p)!;
@@ -38,9 +38,41 @@ describe("checkValue", () => {
     expect(checkValue(f, "3")).toEqual({ ok: false, error: "must be at most 2 s" });
     expect(checkValue(f, "abc")).toEqual({ ok: false, error: "enter a number" });
   });
+  it("integers refuse fractions, and every number refuses non-decimal text", () => {
+    const particles = byPath("map_matching.particles");
+    expect(particles).toMatchObject({ kind: "number", integer: true, min: 10, max: 20000 });
+    expect(f.integer).toBe(false);
+    expect(checkValue(particles, "300")).toEqual({ ok: true, value: 300 });
+    expect(checkValue(particles, "300.5")).toEqual({ ok: false, error: "enter a whole number" });
+    expect(checkValue(particles, "0x1F4")).toEqual({ ok: false, error: "enter a whole number" });
+    expect(checkValue(f, "0x1")).toEqual({ ok: false, error: "enter a number" });
+    expect(checkValue(f, "Infinity")).toEqual({ ok: false, error: "enter a number" });
+    expect(checkValue(f, ".5")).toEqual({ ok: true, value: 0.5 });
+    expect(checkValue(f, "5e-1")).toEqual({ ok: true, value: 0.5 });
+  });
   it("exclusive bounds and empty optional numbers", () => {
     expect(checkValue(byPath("disturbance.rate_threshold_dps"), "0")).toMatchObject({ ok: false });
     expect(checkValue(byPath("disturbance.m2_reference_uT"), "")).toEqual({ ok: true, value: null });
+  });
+});
+
+describe("fieldProblems", () => {
+  it("points at the rows the server refused, with its message and range", () => {
+    const marks = fieldProblems(
+      {
+        detail: "settings.map_matching.particles: Input should be a valid integer (allowed: ≥ 10 and ≤ 20000)",
+        field: "settings.map_matching.particles",
+        errors: [{ field: "settings.map_matching.particles", message: "Input should be a valid integer", range: "≥ 10 and ≤ 20000" }],
+      },
+      fields,
+    );
+    expect([...marks]).toEqual([["map_matching.particles", "Input should be a valid integer (allowed: ≥ 10 and ≤ 20000)"]]);
+  });
+  it("a check across fields marks the fields it names; other places are not rows", () => {
+    const message = "min_interval_s (0.3 s) must be shorter than max_duration_s (0.25 s)";
+    expect([...fieldProblems({ detail: `settings.steps: ${message}`, field: "settings.steps" }, fields).keys()].sort()).toEqual(["steps.max_duration_s", "steps.min_interval_s"]);
+    expect(fieldProblems({ detail: "no map with id 'x'", field: "map" }, fields).size).toBe(0);
+    expect(fieldProblems({ detail: "the server answered 500" }, fields).size).toBe(0);
   });
 });
 

@@ -2,7 +2,7 @@
 // (pdr.settings.Settings.model_json_schema()): every setting with its group, unit,
 // default, range and kind, value checks against the same bounds the server enforces,
 // the partial tree of what changed, and the metric deltas between two analyses.
-import type { Analysis, SettingsTree, Table42Row } from "../api/types";
+import type { Analysis, Problem, SettingsTree, Table42Row } from "../api/types";
 
 export type FieldKind = "number" | "optional-number" | "choice" | "flag" | "fixed";
 
@@ -12,6 +12,8 @@ export interface SettingField {
   /** Dotted path, e.g. "steps.min_amplitude". */
   readonly path: string;
   readonly kind: FieldKind;
+  /** A whole number (JSON Schema "integer"): the server refuses a fraction. */
+  readonly integer: boolean;
   readonly unit: string;
   readonly description: string;
   readonly default: unknown;
@@ -73,11 +75,13 @@ function fieldOf(group: string, groupTitle: string, name: string, node: JsonNode
   let kind: FieldKind = "fixed";
   let bounds: JsonNode = node;
   let choices: string[] = [];
+  let integer = node.type === "integer";
   const nonNull = node.anyOf?.filter((n) => n.type !== "null") ?? [];
   if (node.type === "number" || node.type === "integer") kind = "number";
   else if (nonNull.length === 1 && (nonNull[0]!.type === "number" || nonNull[0]!.type === "integer") && node.anyOf!.length === 2) {
     kind = "optional-number";
     bounds = nonNull[0]!;
+    integer = bounds.type === "integer";
   } else if (node.enum) {
     kind = "choice";
     choices = node.enum.map(String);
@@ -89,6 +93,7 @@ function fieldOf(group: string, groupTitle: string, name: string, node: JsonNode
     name,
     path: `${group}.${name}`,
     kind,
+    integer,
     unit: unitOf(name, node.description),
     description: node.description ?? "",
     default: node.default ?? null,
@@ -122,6 +127,8 @@ export function rangeText(f: SettingField): string {
   return `${lo} … ${hi}`.trim();
 }
 
+const DECIMAL = /^[+-]?(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$/i;
+
 export type Checked = { readonly ok: true; readonly value: unknown } | { readonly ok: false; readonly error: string };
 
 /** Check a typed value for a field (the text of an input, a choice, a flag). */
@@ -131,11 +138,29 @@ export function checkValue(f: SettingField, raw: string | boolean): Checked {
   if (f.kind === "fixed") return { ok: false, error: "not editable here" };
   const text = String(raw).trim();
   if (f.kind === "optional-number" && text === "") return { ok: true, value: null };
+  // decimal text only: Number() also takes "0x1", "0b1" and "Infinity"
+  if (!DECIMAL.test(text)) return { ok: false, error: f.integer ? "enter a whole number" : "enter a number" };
   const value = Number(text);
-  if (text === "" || !Number.isFinite(value)) return { ok: false, error: "enter a number" };
+  if (!Number.isFinite(value)) return { ok: false, error: "enter a number" };
+  if (f.integer && !Number.isInteger(value)) return { ok: false, error: "enter a whole number" };
   if (f.min !== null && (f.minExclusive ? value <= f.min : value < f.min)) return { ok: false, error: `must be ${f.minExclusive ? "greater than" : "at least"} ${f.min}${f.unit ? " " + f.unit : ""}` };
   if (f.max !== null && (f.maxExclusive ? value >= f.max : value > f.max)) return { ok: false, error: `must be ${f.maxExclusive ? "less than" : "at most"} ${f.max}${f.unit ? " " + f.unit : ""}` };
   return { ok: true, value };
+}
+
+/** The rows a server's refusal points at (``settings.<group>.<name>``), with its message.
+ * A check across fields names its group only: the fields its message names are marked. */
+export function fieldProblems(problem: Problem, fields: readonly SettingField[]): Map<string, string> {
+  const out = new Map<string, string>();
+  const items = problem.errors?.length ? problem.errors : problem.field ? [{ field: problem.field, message: problem.detail.replace(`${problem.field}: `, ""), range: problem.range }] : [];
+  for (const item of items) {
+    if (!item.field.startsWith("settings.")) continue;
+    const path = item.field.slice("settings.".length);
+    const message = item.range && !item.message.includes(item.range) ? `${item.message} (allowed: ${item.range})` : item.message;
+    if (fields.some((f) => f.path === path)) out.set(path, message);
+    else for (const f of fields) if (f.group === path && new RegExp(`\\b${f.name}\\b`).test(message)) out.set(f.path, message);
+  }
+  return out;
 }
 
 export function valueAt(tree: SettingsTree, path: string): unknown {

@@ -3,11 +3,11 @@
 // baseline's with the metric deltas (steps, distance, errors against ground truth). The
 // edited tree can be saved as a named profile, and a profile (or a preset) loaded back.
 import bundledSchema from "../api/settings.schema.json";
-import type { AnalysisRequest } from "../api/client";
+import { type AnalysisRequest, ApiError } from "../api/client";
 import type { Analysis, SettingsTree } from "../api/types";
 import type { Context } from "../context";
 import { trackFromSteps } from "../map/layers";
-import { changesOf, checkValue, metricDeltas, rangeText, type SettingField, settingsFields, valueAt, withValue } from "../state/settings";
+import { changesOf, checkValue, fieldProblems, metricDeltas, rangeText, type SettingField, settingsFields, valueAt, withValue } from "../state/settings";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { legend, MapPane, mapPicker } from "./common";
 import { startOf } from "./replay";
@@ -23,9 +23,13 @@ export class TuningView {
   private edited: SettingsTree | null = null;
   private inputs = new Map<string, HTMLInputElement | HTMLSelectElement>();
   private errors = new Map<string, HTMLElement>();
+  /** Fields whose text was refused (by the checks or the server), and why. */
+  private invalid = new Map<string, string>();
+  /** ... of which the server refused: the next run checks them again. */
+  private serverMarked = new Set<string>();
   private form = h("div", { className: "settings-form" });
   private deltas = h("div", {});
-  private status = h("p", { className: "muted", role: "status" });
+  private status = h("p", { className: "muted", role: "status", "aria-label": "Run status" });
   private recording = h("select", {});
   private profile = h("select", {});
   private profileName = h("input", { type: "text", maxlength: 80, placeholder: "e.g. pocket walks" });
@@ -162,6 +166,8 @@ export class TuningView {
   private renderForm(): void {
     this.inputs.clear();
     this.errors.clear();
+    this.invalid.clear();
+    this.serverMarked.clear();
     const groups = new Map<string, SettingField[]>();
     for (const f of this.fields) groups.set(f.group, [...(groups.get(f.group) ?? []), f]);
     const table = h(
@@ -185,7 +191,7 @@ export class TuningView {
       options(control, f.choices.map((c) => ({ value: c, label: c })));
     } else if (f.kind === "flag") control = h("input", { id, type: "checkbox" });
     else if (f.kind === "fixed") control = h("input", { id, type: "text", readonly: true, className: "fixed" });
-    else control = h("input", { id, type: "text", inputmode: "decimal", size: 9, placeholder: f.kind === "optional-number" ? "auto" : "" });
+    else control = h("input", { id, type: "text", inputmode: f.integer ? "numeric" : "decimal", size: 9, placeholder: f.kind === "optional-number" ? "auto" : "" });
     const error = h("small", { className: "error", id: `${id}-error` });
     control.setAttribute("aria-describedby", `${id}-error`);
     control.addEventListener("change", () => this.changed(f));
@@ -214,8 +220,7 @@ export class TuningView {
       const v = valueAt(tree, f.path);
       if (control instanceof HTMLInputElement && control.type === "checkbox") control.checked = Boolean(v);
       else control.value = v == null ? "" : typeof v === "object" ? JSON.stringify(v) : String(v);
-      control.removeAttribute("aria-invalid");
-      this.errors.get(f.path)!.textContent = "";
+      this.unmark(f.path);
       const base = this.baseline ? valueAt(this.baseline.settings, f.path) : v;
       control.closest("tr")?.classList.toggle("changed", JSON.stringify(base) !== JSON.stringify(v));
     }
@@ -226,19 +231,42 @@ export class TuningView {
     const control = this.inputs.get(f.path)!;
     const raw = control instanceof HTMLInputElement && control.type === "checkbox" ? control.checked : control.value;
     const checked = checkValue(f, raw);
-    const error = this.errors.get(f.path)!;
-    if (!checked.ok) {
-      control.setAttribute("aria-invalid", "true");
-      error.textContent = checked.error;
-      return;
-    }
-    control.removeAttribute("aria-invalid");
-    error.textContent = "";
+    if (!checked.ok) return this.mark(f.path, checked.error);
+    this.unmark(f.path);
+    // what the server refused is checked again by the run this change starts
+    this.unmarkServer();
     this.edited = withValue(this.edited, f.path, checked.value);
     const base = this.baseline ? valueAt(this.baseline.settings, f.path) : undefined;
     control.closest("tr")?.classList.toggle("changed", JSON.stringify(base) !== JSON.stringify(checked.value));
     clearTimeout(this.timer);
     this.timer = window.setTimeout(() => void this.rerun(), typingNow ? RERUN_DELAY_MS * 2 : RERUN_DELAY_MS);
+  }
+
+  private mark(path: string, message: string, byServer = false): void {
+    const control = this.inputs.get(path);
+    if (!control) return;
+    control.setAttribute("aria-invalid", "true");
+    this.errors.get(path)!.textContent = message;
+    this.invalid.set(path, message);
+    if (byServer) this.serverMarked.add(path);
+  }
+
+  private unmark(path: string): void {
+    this.inputs.get(path)?.removeAttribute("aria-invalid");
+    const error = this.errors.get(path);
+    if (error) error.textContent = "";
+    this.invalid.delete(path);
+    this.serverMarked.delete(path);
+  }
+
+  private unmarkServer(): void {
+    for (const path of [...this.serverMarked]) this.unmark(path);
+  }
+
+  /** Mark the rows a refusal names (the status or notice says the rest). */
+  private markRefusal(e: unknown): void {
+    if (!(e instanceof ApiError)) return;
+    for (const [path, message] of fieldProblems(e.problem, this.fields)) this.mark(path, message, true);
   }
 
   private async rerun(): Promise<void> {
@@ -255,7 +283,9 @@ export class TuningView {
       this.showDeltas();
       this.status.textContent = Object.keys(changes).length ? `Re-run with ${describeChanges(changes)}.` : "Back at the baseline.";
     } catch (e) {
-      if (token === this.runToken) this.status.textContent = `Refused: ${describe(e)}`;
+      if (token !== this.runToken) return;
+      this.status.textContent = `Refused: ${describe(e)}`;
+      this.markRefusal(e);
     }
   }
 
@@ -326,6 +356,7 @@ export class TuningView {
       notify(`Saved profile ${row.name}`);
       void this.loadBaseline(true);
     } catch (e) {
+      this.markRefusal(e);
       notify(`The profile was not saved: ${describe(e)}`, "error");
     }
   }
