@@ -120,3 +120,27 @@ def test_integer_settings_refuse_fractions_and_the_servers_refusal_marks_its_row
     expect(view.get_by_label("steps.min_interval_s", exact=True)).not_to_have_attribute(
         "aria-invalid", "true")
     assert page_errors == []
+
+
+def test_a_profile_is_not_saved_while_a_field_is_invalid(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    view = open_tuning(page, server, "demo-synthetic-walk.csv")
+    set_setting(view, "steps.min_amplitude", "3.25")
+    expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
+    field = set_setting(view, "steps.min_amplitude", "99")
+    view.get_by_label("Profile name", exact=True).fill("e2e refused while invalid")
+    view.get_by_role("button", name="Save profile").click()
+    expect(page.get_by_role("alert")).to_have_text(
+        "Not saved: steps.min_amplitude must be at most 50 m/s². Correct it or reset to the "
+        "baseline.")
+    expect(field).to_be_focused()
+    expect(page.get_by_role("status").filter(has_text="Saved profile")).to_have_count(0)
+    names = [p["name"] for p in server.api("GET", "/api/profiles")]
+    assert "e2e refused while invalid" not in names
+    shot("refused")
+    # corrected, it saves
+    set_setting(view, "steps.min_amplitude", "3")
+    view.get_by_role("button", name="Save profile").click()
+    expect(page.get_by_role("status").filter(has_text="Saved profile e2e refused while invalid")
+           ).to_be_visible(timeout=15_000)
+    assert page_errors == []

@@ -348,6 +348,13 @@ export class TuningView {
     const name = this.profileName.value.trim();
     if (!name) return notify("Give the profile a name first.", "error");
     if (!this.edited) return notify("Nothing to save yet: pick a recording.", "error");
+    // the tree holds the last valid value of a refused field: saving it would save what
+    // the operator no longer sees
+    const bad = this.fields.find((f) => this.invalid.has(f.path));
+    if (bad) {
+      this.inputs.get(bad.path)?.focus();
+      return notify(`Not saved: ${bad.path} ${this.invalid.get(bad.path)!}. Correct it or reset to the baseline.`, "error");
+    }
     const existing = this.ctx.profiles.find((p) => p.name === name);
     try {
       const row = await this.ctx.client.saveProfile(name, this.edited, existing?.id);
