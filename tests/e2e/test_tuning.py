@@ -144,3 +144,45 @@ def test_a_profile_is_not_saved_while_a_field_is_invalid(
     expect(page.get_by_role("status").filter(has_text="Saved profile e2e refused while invalid")
            ).to_be_visible(timeout=15_000)
     assert page_errors == []
+
+
+def test_edits_follow_to_another_recording_and_map(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    campus, title = next((m["id"], m["title"]) for m in server.api("GET", "/api/maps")
+                         if m["name"] == "ascom-campus")
+    walk = server.recording_id("exp1-building-b.txt")
+
+    def steps(body: dict[str, Any]) -> int:
+        return int(server.api("POST", f"/api/recordings/{walk}/analysis", json=body)
+                   ["summary"]["steps"])
+
+    tuned_on_campus = steps({"map": campus, "settings": {"preset": "default",
+                                                         "steps": {"min_amplitude": 3.25}}})
+    assert tuned_on_campus != steps({"map": campus}), "the edit changes nothing on this walk"
+    view = open_tuning(page, server, "demo-synthetic-walk.csv", map_label=title)
+    set_setting(view, "steps.min_amplitude", "3.25")
+    set_setting(view, "kalman.r_deg2", "150")
+    set_setting(view, "kalman.r_deg2", "400")  # back at the default: no edit
+    expect(run_status(view)).to_have_text("Re-run with steps.min_amplitude = 3.25.",
+                                          timeout=15_000)
+    # another recording: the edit is kept, shown as changed, and re-run on the new baseline
+    view.get_by_label("Recording", exact=True).select_option(walk)
+    deltas = view.get_by_role("table", name="Metric deltas")
+    expect(deltas.get_by_label("Tuned steps", exact=True)).to_have_text(str(tuned_on_campus),
+                                                                         timeout=15_000)
+    expect(run_status(view)).to_have_text("Re-run with steps.min_amplitude = 3.25.")
+    expect(view.get_by_label("steps.min_amplitude", exact=True)).to_have_value("3.25")
+    expect(setting_row(view, "steps.min_amplitude")).to_have_class(re.compile(r"\bchanged\b"))
+    expect(setting_row(view, "kalman.r_deg2")).not_to_have_class(re.compile(r"\bchanged\b"))
+    # the simulated walk's score against its truth is among the deltas
+    expect(deltas.get_by_role("row", name=re.compile(r"^distance error"))).to_be_visible()
+    shot("other-recording")
+    # another map (none): still the operator's edit
+    view.get_by_label("Map", exact=True).select_option(label="(no floor plan)")
+    expect(run_status(view)).to_have_text("Re-run with steps.min_amplitude = 3.25.",
+                                          timeout=15_000)
+    expect(view.get_by_label("steps.min_amplitude", exact=True)).to_have_value("3.25")
+    # reset drops the edits
+    view.get_by_role("button", name="Reset to baseline").click()
+    expect(view.get_by_label("steps.min_amplitude", exact=True)).to_have_value("1")
+    assert page_errors == []

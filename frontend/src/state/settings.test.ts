@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 import schema from "../api/settings.schema.json";
 import type { Analysis } from "../api/types";
-import { changesOf, checkValue, fieldProblems, metricDeltas, rangeText, settingsFields, unitOf, valueAt, withValue } from "./settings";
+import { changesOf, checkValue, fieldProblems, leaves, metricDeltas, overlay, rangeText, settingsFields, unitOf, valueAt, withoutValue, withValue } from "./settings";
 
 const fields = settingsFields(schema);
 const byPath = (p: string) => fields.find((f) => f.path === p)!;
@@ -84,6 +84,22 @@ describe("trees", () => {
     expect(valueAt(base, "steps.min_amplitude")).toBe(1);
     expect(changesOf(base, edited)).toEqual({ steps: { min_amplitude: 2.5 } });
     expect(changesOf(base, base)).toEqual({});
+  });
+  it("keeps the operator's edits as a partial tree and lays it over any baseline", () => {
+    let edits = withValue({}, "steps.min_amplitude", 3.25);
+    edits = withValue(edits, "kalman.r_deg2", 100);
+    expect(edits).toEqual({ steps: { min_amplitude: 3.25 }, kalman: { r_deg2: 100 } });
+    edits = withoutValue(edits, "kalman.r_deg2");
+    expect(edits).toEqual({ steps: { min_amplitude: 3.25 } });
+    expect(withoutValue(edits, "tilt.x")).toBe(edits);
+    const other = { preset: "thesis", steps: { min_amplitude: 1, min_interval_s: 0.4 }, tracking: { north_deg: 20 } };
+    expect(overlay(other, edits)).toEqual({ preset: "thesis", steps: { min_amplitude: 3.25, min_interval_s: 0.4 }, tracking: { north_deg: 20 } });
+    expect(other.steps.min_amplitude).toBe(1);
+    expect(overlay(other, { mounting: { matrix: [[1, 0, 0]] } }).mounting).toEqual({ matrix: [[1, 0, 0]] });
+    expect(leaves({ steps: { min_amplitude: 3.25 }, mounting: { matrix: [[1]] } })).toEqual([
+      ["steps.min_amplitude", 3.25],
+      ["mounting.matrix", [[1]]],
+    ]);
   });
 });
 

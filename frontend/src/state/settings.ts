@@ -178,6 +178,35 @@ export function withValue(tree: SettingsTree, path: string, value: unknown): Set
   return { ...tree, [head]: withValue(inner, rest.join("."), value) };
 }
 
+/** A copy of ``tree`` without ``path`` (and without the groups that leaves empty). */
+export function withoutValue(tree: SettingsTree, path: string): SettingsTree {
+  const [head, ...rest] = path.split(".");
+  if (head === undefined || !(head in tree)) return tree;
+  const { [head]: inner, ...others } = tree;
+  if (!rest.length || !isGroup(inner)) return others;
+  const kept = withoutValue(inner, rest.join("."));
+  return Object.keys(kept).length ? { ...others, [head]: kept } : others;
+}
+
+/** ``changes`` (a partial tree) laid over ``base``, group by group, as the server merges. */
+export function overlay(base: SettingsTree, changes: SettingsTree): SettingsTree {
+  const out: Record<string, unknown> = { ...base };
+  for (const [key, value] of Object.entries(changes)) {
+    const was = base[key];
+    out[key] = isGroup(value) && isGroup(was) ? overlay(was, value) : value;
+  }
+  return out;
+}
+
+/** Every value of a (partial) tree with its dotted path. */
+export function leaves(tree: SettingsTree, prefix = ""): [string, unknown][] {
+  return Object.entries(tree).flatMap(([key, value]): [string, unknown][] => (isGroup(value) ? leaves(value, `${prefix}${key}.`) : [[`${prefix}${key}`, value]]));
+}
+
+function isGroup(v: unknown): v is SettingsTree {
+  return Boolean(v) && typeof v === "object" && !Array.isArray(v);
+}
+
 /** The partial tree of values in ``edited`` that differ from ``base``. */
 export function changesOf(base: SettingsTree, edited: SettingsTree): SettingsTree {
   const out: Record<string, unknown> = {};

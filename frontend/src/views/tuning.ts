@@ -1,13 +1,15 @@
 // Tuning: every setting of the pipeline (generated from the settings JSON Schema) with its
 // unit, default and range. A change re-runs the analysis; the new track is drawn over the
 // baseline's with the metric deltas (steps, distance, errors against ground truth). The
-// edited tree can be saved as a named profile, and a profile (or a preset) loaded back.
+// operator's edits are kept as a partial tree over the baseline, so that another recording
+// or map re-runs with them. They can be saved as a named profile, and a profile (or a
+// preset) loaded back.
 import bundledSchema from "../api/settings.schema.json";
 import { type AnalysisRequest, ApiError } from "../api/client";
 import type { Analysis, SettingsTree } from "../api/types";
 import type { Context } from "../context";
 import { trackFromSteps } from "../map/layers";
-import { changesOf, checkValue, fieldProblems, metricDeltas, rangeText, type SettingField, settingsFields, valueAt, withValue } from "../state/settings";
+import { checkValue, fieldProblems, leaves, metricDeltas, overlay, rangeText, type SettingField, settingsFields, valueAt, withoutValue, withValue } from "../state/settings";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { legend, MapPane, mapPicker } from "./common";
 import { startOf } from "./replay";
@@ -20,7 +22,8 @@ export class TuningView {
   private fields: SettingField[] = settingsFields(bundledSchema);
   private baseline: Analysis | null = null;
   private tuned: Analysis | null = null;
-  private edited: SettingsTree | null = null;
+  /** The operator's edits: a partial tree over whatever baseline is loaded. */
+  private edits: SettingsTree = {};
   private inputs = new Map<string, HTMLInputElement | HTMLSelectElement>();
   private errors = new Map<string, HTMLElement>();
   /** Fields whose text was refused (by the checks or the server), and why. */
@@ -37,6 +40,8 @@ export class TuningView {
   private runToken = 0;
   private active = false;
   private loadedKey = "";
+  /** A baseline is on its way: a re-run waits for it (and it re-runs the edits). */
+  private loading = false;
 
   constructor(private readonly ctx: Context) {
     this.pane = new MapPane(ctx, "Tuning map");
@@ -59,6 +64,8 @@ export class TuningView {
     this.profile.addEventListener("change", () => {
       const p = this.selectedProfile();
       if (p) this.profileName.value = p.name;
+      // another starting point: the edits were made over the last one
+      this.discardEdits();
       void this.loadBaseline(true);
     });
     ctx.on("selection", () => {
@@ -147,20 +154,33 @@ export class TuningView {
       return;
     }
     const token = ++this.runToken;
+    clearTimeout(this.timer);
+    this.loading = true;
     this.status.textContent = "Analysing the baseline…";
     try {
       const a = await this.ctx.analysis(id, this.baseRequest());
       if (token !== this.runToken) return;
+      this.loading = false;
       this.baseline = a;
       this.tuned = a;
-      this.edited = a.settings;
       this.fillForm();
       this.draw(true);
       this.showDeltas();
-      this.status.textContent = "Change a setting to re-run the analysis.";
+      // trying one tuning on several recordings: the edits follow to the new baseline
+      if (Object.keys(this.edits).length) void this.rerun();
+      else this.status.textContent = "Change a setting to re-run the analysis.";
     } catch (e) {
-      if (token === this.runToken) this.status.textContent = `The analysis failed: ${describe(e)}`;
+      if (token !== this.runToken) return;
+      this.loading = false;
+      this.status.textContent = `The analysis failed: ${describe(e)}`;
     }
+  }
+
+  /** The baseline's request with the edits over its preset or profile. */
+  private tunedRequest(): AnalysisRequest {
+    const v = this.profile.value;
+    if (v.startsWith("profile:")) return this.ctx.request({ profile: v.slice(8), settings: this.edits });
+    return this.ctx.request({ settings: { ...this.edits, preset: v.slice(7) || "default" } });
   }
 
   private renderForm(): void {
@@ -212,22 +232,28 @@ export class TuningView {
   }
 
   private fillForm(): void {
-    const tree = this.edited;
-    if (!tree) return;
+    if (!this.baseline) return;
+    const tree = overlay(this.baseline.settings, this.edits);
     for (const f of this.fields) {
       const control = this.inputs.get(f.path);
       if (!control) continue;
+      // a refused text stays, with its error, until the operator corrects it
+      if (this.invalid.has(f.path) && !this.serverMarked.has(f.path)) continue;
       const v = valueAt(tree, f.path);
       if (control instanceof HTMLInputElement && control.type === "checkbox") control.checked = Boolean(v);
       else control.value = v == null ? "" : typeof v === "object" ? JSON.stringify(v) : String(v);
       this.unmark(f.path);
-      const base = this.baseline ? valueAt(this.baseline.settings, f.path) : v;
-      control.closest("tr")?.classList.toggle("changed", JSON.stringify(base) !== JSON.stringify(v));
+      control.closest("tr")?.classList.toggle("changed", valueAt(this.edits, f.path) !== undefined);
     }
   }
 
+  private discardEdits(): void {
+    this.edits = {};
+    for (const path of [...this.invalid.keys()]) this.unmark(path);
+  }
+
   private changed(f: SettingField, typingNow = false): void {
-    if (!this.edited) return;
+    if (!this.baseline) return;
     const control = this.inputs.get(f.path)!;
     const raw = control instanceof HTMLInputElement && control.type === "checkbox" ? control.checked : control.value;
     const checked = checkValue(f, raw);
@@ -235,9 +261,10 @@ export class TuningView {
     this.unmark(f.path);
     // what the server refused is checked again by the run this change starts
     this.unmarkServer();
-    this.edited = withValue(this.edited, f.path, checked.value);
-    const base = this.baseline ? valueAt(this.baseline.settings, f.path) : undefined;
-    control.closest("tr")?.classList.toggle("changed", JSON.stringify(base) !== JSON.stringify(checked.value));
+    // back at the baseline's value is no edit: the next baseline's value holds there
+    const same = JSON.stringify(valueAt(this.baseline.settings, f.path)) === JSON.stringify(checked.value);
+    this.edits = same ? withoutValue(this.edits, f.path) : withValue(this.edits, f.path, checked.value);
+    control.closest("tr")?.classList.toggle("changed", !same);
     clearTimeout(this.timer);
     this.timer = window.setTimeout(() => void this.rerun(), typingNow ? RERUN_DELAY_MS * 2 : RERUN_DELAY_MS);
   }
@@ -271,12 +298,12 @@ export class TuningView {
 
   private async rerun(): Promise<void> {
     const id = this.ctx.recordingId;
-    if (!id || !this.edited || !this.baseline) return;
+    if (!id || !this.baseline || this.loading) return;
     const token = ++this.runToken;
-    const changes = changesOf(this.baseline.settings, this.edited);
+    const changes = this.edits;
     this.status.textContent = Object.keys(changes).length ? "Re-running the analysis…" : "Back at the baseline.";
     try {
-      const a = Object.keys(changes).length ? await this.ctx.analysis(id, this.ctx.request({ settings: this.edited })) : this.baseline;
+      const a = Object.keys(changes).length ? await this.ctx.analysis(id, this.tunedRequest()) : this.baseline;
       if (token !== this.runToken) return;
       this.tuned = a;
       this.draw(false);
@@ -336,7 +363,10 @@ export class TuningView {
 
   private reset(): void {
     if (!this.baseline) return;
-    this.edited = this.baseline.settings;
+    this.discardEdits();
+    clearTimeout(this.timer);
+    // a re-run on its way is for the edits just dropped (a baseline on its way is kept)
+    if (!this.loading) this.runToken++;
     this.tuned = this.baseline;
     this.fillForm();
     this.draw(false);
@@ -347,7 +377,7 @@ export class TuningView {
   private async save(): Promise<void> {
     const name = this.profileName.value.trim();
     if (!name) return notify("Give the profile a name first.", "error");
-    if (!this.edited) return notify("Nothing to save yet: pick a recording.", "error");
+    if (!this.baseline) return notify("Nothing to save yet: pick a recording.", "error");
     // the tree holds the last valid value of a refused field: saving it would save what
     // the operator no longer sees
     const bad = this.fields.find((f) => this.invalid.has(f.path));
@@ -357,9 +387,10 @@ export class TuningView {
     }
     const existing = this.ctx.profiles.find((p) => p.name === name);
     try {
-      const row = await this.ctx.client.saveProfile(name, this.edited, existing?.id);
+      const row = await this.ctx.client.saveProfile(name, overlay(this.baseline.settings, this.edits), existing?.id);
       await this.ctx.refreshProfiles();
       this.profile.value = `profile:${row.id}`;
+      this.discardEdits(); // the profile holds them now
       notify(`Saved profile ${row.name}`);
       void this.loadBaseline(true);
     } catch (e) {
@@ -375,6 +406,7 @@ export class TuningView {
       await this.ctx.client.deleteProfile(p.id);
       await this.ctx.refreshProfiles();
       this.profile.value = "preset:default";
+      this.discardEdits();
       notify(`Deleted profile ${p.name}`);
       void this.loadBaseline(true);
     } catch (e) {
@@ -384,13 +416,6 @@ export class TuningView {
 }
 
 function describeChanges(changes: SettingsTree): string {
-  const parts: string[] = [];
-  const walk = (node: SettingsTree, prefix: string): void => {
-    for (const [k, v] of Object.entries(node)) {
-      if (v && typeof v === "object" && !Array.isArray(v)) walk(v as SettingsTree, `${prefix}${k}.`);
-      else parts.push(`${prefix}${k} = ${JSON.stringify(v)}`);
-    }
-  };
-  walk(changes, "");
+  const parts = leaves(changes).map(([path, v]) => `${path} = ${JSON.stringify(v)}`);
   return parts.slice(0, 4).join(", ") + (parts.length > 4 ? ` and ${parts.length - 4} more` : "");
 }
