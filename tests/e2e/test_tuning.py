@@ -186,3 +186,38 @@ def test_edits_follow_to_another_recording_and_map(
     view.get_by_role("button", name="Reset to baseline").click()
     expect(view.get_by_label("steps.min_amplitude", exact=True)).to_have_value("1")
     assert page_errors == []
+
+
+def test_a_saved_profile_holds_the_edits_not_what_the_site_imposed(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    title = next(m["title"] for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
+    # a simulated walk on the campus: its truth sets the mounting, the map north and declination
+    view = open_tuning(page, server, "exp1-building-b.txt", map_label=title)
+    expect(view.get_by_label("tracking.north_deg", exact=True)).to_have_value("20")
+    set_setting(view, "steps.min_amplitude", "1.5")
+    expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
+
+    def saved(name: str) -> dict[str, Any]:
+        view.get_by_label("Profile name", exact=True).fill(name)
+        view.get_by_role("button", name="Save profile").click()
+        expect(page.get_by_role("status").filter(has_text=f"Saved profile {name}")).to_be_visible(
+            timeout=15_000)
+        expect(run_status(view)).to_have_text("Change a setting to re-run the analysis.",
+                                              timeout=15_000)
+        return next(p["settings"] for p in server.api("GET", "/api/profiles")
+                    if p["name"] == name)
+
+    default = server.api("GET", "/api/settings/presets")["default"]
+    over_preset = saved("e2e over the preset")
+    assert over_preset["steps"]["min_amplitude"] == 1.5
+    for group in ("tracking", "compass", "mounting"):
+        assert over_preset[group] == default[group], group
+    # over a profile: that profile's values and the new edit, still nothing of the site's
+    set_setting(view, "kalman.r_deg2", "150")
+    expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
+    over_profile = saved("e2e over a profile")
+    assert over_profile["steps"]["min_amplitude"] == 1.5
+    assert over_profile["kalman"]["r_deg2"] == 150
+    for group in ("tracking", "compass", "mounting"):
+        assert over_profile[group] == default[group], group
+    assert page_errors == []

@@ -385,9 +385,11 @@ export class TuningView {
       this.inputs.get(bad.path)?.focus();
       return notify(`Not saved: ${bad.path} ${this.invalid.get(bad.path)!}. Correct it or reset to the baseline.`, "error");
     }
+    const settings = this.profileSettings();
+    if (!settings) return notify("Not saved: the profile this started from is gone; pick a preset or a profile.", "error");
     const existing = this.ctx.profiles.find((p) => p.name === name);
     try {
-      const row = await this.ctx.client.saveProfile(name, overlay(this.baseline.settings, this.edits), existing?.id);
+      const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
       await this.ctx.refreshProfiles();
       this.profile.value = `profile:${row.id}`;
       this.discardEdits(); // the profile holds them now
@@ -397,6 +399,17 @@ export class TuningView {
       this.markRefusal(e);
       notify(`The profile was not saved: ${describe(e)}`, "error");
     }
+  }
+
+  /** What a profile saved now holds: the edits over the chosen preset or profile. Not the
+   * baseline's resolved settings: they carry what the site imposed (the map's or the
+   * truth's north and declination, the truth's mounting), which would corrupt another
+   * recording the profile is applied to. Null: the chosen profile is no longer listed. */
+  private profileSettings(): SettingsTree | null {
+    const v = this.profile.value;
+    if (!v.startsWith("profile:")) return { ...this.edits, preset: v.slice(7) || "default" };
+    const p = this.selectedProfile();
+    return p ? overlay(p.settings, this.edits) : null;
   }
 
   private async remove(): Promise<void> {
