@@ -221,3 +221,36 @@ def test_a_saved_profile_holds_the_edits_not_what_the_site_imposed(
     for group in ("tracking", "compass", "mounting"):
         assert over_profile[group] == default[group], group
     assert page_errors == []
+
+
+def test_an_edit_the_site_overrides_is_marked_not_claimed(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    title = next(m["title"] for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
+    view = open_tuning(page, server, "demo-synthetic-walk.csv", map_label=title)
+    row = setting_row(view, "tracking.north_deg")
+    # the map declares north 20°: an edit of it does nothing, and the view says so
+    set_setting(view, "tracking.north_deg", "45")
+    expect(run_status(view)).to_have_text(
+        "Re-run, but none of the changes took effect. Not used: tracking.north_deg (set by the "
+        "map: 20).", timeout=15_000)
+    expect(row).to_contain_text("set by the map: 20")
+    set_setting(view, "steps.min_amplitude", "3.25")
+    expect(run_status(view)).to_have_text(
+        "Re-run with steps.min_amplitude = 3.25. Not used: tracking.north_deg (set by the map: "
+        "20).", timeout=15_000)
+    shot("set-by-map")
+    # without a map, on a walk without ground truth, the edit takes effect
+    view.get_by_label("Map", exact=True).select_option(label="(no floor plan)")
+    expect(run_status(view)).to_have_text(
+        "Re-run with tracking.north_deg = 45, steps.min_amplitude = 3.25.", timeout=15_000)
+    expect(row).not_to_contain_text("set by")
+    # a simulated walk's ground truth declares its site (north 20°, declination 2.6°)
+    view.get_by_label("Recording", exact=True).select_option(
+        server.recording_id("exp1-building-b.txt"))
+    expect(row).to_contain_text("set by the ground truth: 20", timeout=15_000)
+    set_setting(view, "compass.declination_deg", "-3")
+    expect(setting_row(view, "compass.declination_deg")).to_contain_text(
+        "set by the ground truth: 2.6", timeout=15_000)
+    expect(run_status(view)).to_contain_text("Not used: tracking.north_deg (set by the ground "
+                                             "truth: 20), compass.declination_deg")
+    assert page_errors == []

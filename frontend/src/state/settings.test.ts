@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 import schema from "../api/settings.schema.json";
 import type { Analysis } from "../api/types";
-import { changesOf, checkValue, fieldProblems, leaves, metricDeltas, overlay, rangeText, settingsFields, unitOf, valueAt, withoutValue, withValue } from "./settings";
+import { changesOf, checkValue, fieldProblems, leaves, metricDeltas, overlay, overridden, rangeText, settingsFields, unitOf, valueAt, withoutValue, withValue } from "./settings";
 
 const fields = settingsFields(schema);
 const byPath = (p: string) => fields.find((f) => f.path === p)!;
@@ -100,6 +100,19 @@ describe("trees", () => {
       ["steps.min_amplitude", 3.25],
       ["mounting.matrix", [[1]]],
     ]);
+  });
+});
+
+describe("overridden", () => {
+  it("lists the edits the run's settings do not hold, with the value used instead", () => {
+    const edits = { steps: { min_amplitude: 1.5 }, tracking: { north_deg: 45 }, mounting: { preset: "pocket" } };
+    const ran = { steps: { min_amplitude: 1.5 }, tracking: { north_deg: 20.0, align_compass_to_start: true }, mounting: { preset: "matrix", matrix: [[1, 0, 0]] } };
+    expect(overridden(edits, ran)).toEqual([
+      { path: "tracking.north_deg", requested: 45, effective: 20 },
+      { path: "mounting.preset", requested: "pocket", effective: "matrix" },
+    ]);
+    expect(overridden({ tracking: { north_deg: 20 } }, ran)).toEqual([]);
+    expect(overridden({}, ran)).toEqual([]);
   });
 });
 

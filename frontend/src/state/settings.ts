@@ -207,6 +207,20 @@ function isGroup(v: unknown): v is SettingsTree {
   return Boolean(v) && typeof v === "object" && !Array.isArray(v);
 }
 
+export interface Overridden {
+  readonly path: string;
+  readonly requested: unknown;
+  readonly effective: unknown;
+}
+
+/** The edits a run did not use: where the settings it ran with (the analysis's
+ * ``settings``) hold another value, as when a map or a ground truth imposes its own. */
+export function overridden(edits: SettingsTree, effective: SettingsTree): Overridden[] {
+  return leaves(edits)
+    .map(([path, requested]) => ({ path, requested, effective: valueAt(effective, path) }))
+    .filter((o) => JSON.stringify(o.effective) !== JSON.stringify(o.requested));
+}
+
 /** The partial tree of values in ``edited`` that differ from ``base``. */
 export function changesOf(base: SettingsTree, edited: SettingsTree): SettingsTree {
   const out: Record<string, unknown> = {};

@@ -9,12 +9,14 @@ import { type AnalysisRequest, ApiError } from "../api/client";
 import type { Analysis, SettingsTree } from "../api/types";
 import type { Context } from "../context";
 import { trackFromSteps } from "../map/layers";
-import { checkValue, fieldProblems, leaves, metricDeltas, overlay, rangeText, type SettingField, settingsFields, valueAt, withoutValue, withValue } from "../state/settings";
+import { checkValue, fieldProblems, leaves, metricDeltas, type Overridden, overlay, overridden, rangeText, type SettingField, settingsFields, valueAt, withoutValue, withValue } from "../state/settings";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { legend, MapPane, mapPicker } from "./common";
 import { startOf } from "./replay";
 
 const RERUN_DELAY_MS = 350;
+/** What a georeferenced map imposes over the settings (backend/pdr/maps.py site_settings). */
+const SET_BY_MAP = new Set(["tracking.north_deg", "compass.declination_deg"]);
 
 export class TuningView {
   readonly element: HTMLElement;
@@ -26,6 +28,8 @@ export class TuningView {
   private edits: SettingsTree = {};
   private inputs = new Map<string, HTMLInputElement | HTMLSelectElement>();
   private errors = new Map<string, HTMLElement>();
+  /** Per field: why the last run did not use the operator's value. */
+  private notes = new Map<string, HTMLElement>();
   /** Fields whose text was refused (by the checks or the server), and why. */
   private invalid = new Map<string, string>();
   /** ... of which the server refused: the next run checks them again. */
@@ -186,6 +190,7 @@ export class TuningView {
   private renderForm(): void {
     this.inputs.clear();
     this.errors.clear();
+    this.notes.clear();
     this.invalid.clear();
     this.serverMarked.clear();
     const groups = new Map<string, SettingField[]>();
@@ -213,17 +218,19 @@ export class TuningView {
     else if (f.kind === "fixed") control = h("input", { id, type: "text", readonly: true, className: "fixed" });
     else control = h("input", { id, type: "text", inputmode: f.integer ? "numeric" : "decimal", size: 9, placeholder: f.kind === "optional-number" ? "auto" : "" });
     const error = h("small", { className: "error", id: `${id}-error` });
-    control.setAttribute("aria-describedby", `${id}-error`);
+    const note = h("small", { className: "muted imposed", id: `${id}-note` });
+    control.setAttribute("aria-describedby", `${id}-error ${id}-note`);
     control.addEventListener("change", () => this.changed(f));
     if (control instanceof HTMLInputElement && control.type === "text") control.addEventListener("input", () => this.changed(f, true));
     this.inputs.set(f.path, control);
     this.errors.set(f.path, error);
+    this.notes.set(f.path, note);
     const def = f.default === null ? "auto" : typeof f.default === "object" ? "(matrix)" : String(f.default);
     return h(
       "tr",
       {},
       h("th", { scope: "row" }, h("label", { for: id }, f.path)),
-      h("td", {}, control, error),
+      h("td", {}, control, error, note),
       h("td", {}, f.unit),
       h("td", {}, def),
       h("td", {}, rangeText(f)),
@@ -233,6 +240,7 @@ export class TuningView {
 
   private fillForm(): void {
     if (!this.baseline) return;
+    this.showOverridden([]);
     const tree = overlay(this.baseline.settings, this.edits);
     for (const f of this.fields) {
       const control = this.inputs.get(f.path);
@@ -261,6 +269,7 @@ export class TuningView {
     this.unmark(f.path);
     // what the server refused is checked again by the run this change starts
     this.unmarkServer();
+    this.notes.get(f.path)!.textContent = "";
     // back at the baseline's value is no edit: the next baseline's value holds there
     const same = JSON.stringify(valueAt(this.baseline.settings, f.path)) === JSON.stringify(checked.value);
     this.edits = same ? withoutValue(this.edits, f.path) : withValue(this.edits, f.path, checked.value);
@@ -301,18 +310,31 @@ export class TuningView {
     if (!id || !this.baseline || this.loading) return;
     const token = ++this.runToken;
     const changes = this.edits;
+    const request = this.tunedRequest();
     this.status.textContent = Object.keys(changes).length ? "Re-running the analysis…" : "Back at the baseline.";
     try {
-      const a = Object.keys(changes).length ? await this.ctx.analysis(id, this.tunedRequest()) : this.baseline;
+      const a = Object.keys(changes).length ? await this.ctx.analysis(id, request) : this.baseline;
       if (token !== this.runToken) return;
       this.tuned = a;
       this.draw(false);
       this.showDeltas();
-      this.status.textContent = Object.keys(changes).length ? `Re-run with ${describeChanges(changes)}.` : "Back at the baseline.";
+      // say only what took effect: the site's values hold over some edits
+      const ignored = overridden(changes, a.settings).map((o) => ({ ...o, by: imposedBy(o.path, request, a) }));
+      this.showOverridden(ignored);
+      this.status.textContent = Object.keys(changes).length ? runText(changes, ignored) : "Back at the baseline.";
     } catch (e) {
       if (token !== this.runToken) return;
+      this.showOverridden([]);
       this.status.textContent = `Refused: ${describe(e)}`;
       this.markRefusal(e);
+    }
+  }
+
+  private showOverridden(ignored: readonly Imposed[]): void {
+    for (const note of this.notes.values()) note.textContent = "";
+    for (const o of ignored) {
+      const note = this.notes.get(o.path);
+      if (note) note.textContent = imposedText(o);
     }
   }
 
@@ -364,6 +386,7 @@ export class TuningView {
   private reset(): void {
     if (!this.baseline) return;
     this.discardEdits();
+    this.showOverridden([]);
     clearTimeout(this.timer);
     // a re-run on its way is for the edits just dropped (a baseline on its way is kept)
     if (!this.loading) this.runToken++;
@@ -426,6 +449,29 @@ export class TuningView {
       notify(`The profile was not deleted: ${describe(e)}`, "error");
     }
   }
+}
+
+interface Imposed extends Overridden {
+  /** Who set the value used: "the map", "the ground truth". */
+  readonly by: string;
+}
+
+/** Who imposed a value over the operator's: the map its north and declination (laid last),
+ * else the recording's ground truth (its site and the device's mounting). */
+function imposedBy(path: string, request: AnalysisRequest, a: Analysis): string {
+  if (request.map && SET_BY_MAP.has(path)) return "the map";
+  return a.truth ? "the ground truth" : "the server";
+}
+
+function imposedText(o: Imposed): string {
+  return `set by ${o.by}: ${typeof o.effective === "string" ? o.effective : JSON.stringify(o.effective)}`;
+}
+
+/** The status after a re-run: the edits that took effect, and those the site overrode. */
+function runText(changes: SettingsTree, ignored: readonly Imposed[]): string {
+  const used = ignored.reduce((tree, o) => withoutValue(tree, o.path), changes);
+  const head = Object.keys(used).length ? `Re-run with ${describeChanges(used)}.` : "Re-run, but none of the changes took effect.";
+  return ignored.length ? `${head} Not used: ${ignored.map((o) => `${o.path} (${imposedText(o)})`).join(", ")}.` : head;
 }
 
 function describeChanges(changes: SettingsTree): string {
