@@ -195,3 +195,10 @@ def test_a_data_folder_that_cannot_be_used_is_a_clear_error(tmp_path: Path) -> N
     (blocked / "recordings").write_text("a file where a folder belongs")
     with pytest.raises(PdrError, match=r"data folder .*blocked cannot be used"):
         Store(blocked)
+
+
+def test_stored_names_keep_accented_letters_without_their_accents() -> None:
+    from pdr.server.store import safe_name
+
+    assert safe_name("Étage 2 — ouest.txt") == "Etage_2_ouest.txt"
+    assert safe_name("../../etc/passwd") == "passwd" and safe_name("...") == "file"

@@ -22,6 +22,7 @@ import shutil
 import sqlite3
 import threading
 import time
+import unicodedata
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -71,7 +72,10 @@ def is_id(text: str) -> bool:
 def safe_name(name: str, default: str = "file") -> str:
     """A file name made of ``[A-Za-z0-9._-]`` only, not hidden, at most 100 characters."""
     base = name.replace("\\", "/").rsplit("/", 1)[-1]
-    cleaned = _UNSAFE.sub("_", base).strip("._")[:100]
+    # accents come off (É → E) rather than taking their letter with them
+    plain = "".join(c for c in unicodedata.normalize("NFKD", base)
+                    if not unicodedata.combining(c))
+    cleaned = _UNSAFE.sub("_", plain).strip("._")[:100]
     return cleaned or default
 
 

@@ -22,6 +22,7 @@ describe("georeferencing", () => {
   it("names follow the map format's pattern", () => {
     expect(safeName("  Main door #1 ")).toBe("Main-door-1");
     expect(safeName("!!!")).toBe("item");
+    expect(safeName("Étage 2 — ouest")).toBe("Etage-2-ouest");
     expect(uniqueName("cp", ["cp", "cp-2"])).toBe("cp-3");
   });
 });

@@ -30,7 +30,9 @@ export function bearingDeg(a: Point, b: Point): number {
 
 /** A name the map format accepts (letters, digits, ``_.-``, starting with a letter or digit). */
 export function safeName(text: string, fallback = "item"): string {
-  const cleaned = text.trim().replace(/[^A-Za-z0-9_.-]+/g, "-").replace(/^[^A-Za-z0-9]+/, "").slice(0, 80);
+  // accents come off (É → E) rather than taking their letter with them
+  const plain = text.normalize("NFKD").replace(/[\u0300-\u036f]/g, "");
+  const cleaned = plain.trim().replace(/[^A-Za-z0-9_.-]+/g, "-").replace(/^[^A-Za-z0-9]+/, "").slice(0, 80);
   return cleaned || fallback;
 }
 
