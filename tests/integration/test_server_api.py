@@ -320,3 +320,103 @@ def test_a_simulated_walk_with_its_truth_and_a_map(client: TestClient, auth: dic
         assert odd.status_code == 201 and odd.json()["truth"] is True, odd.text
         kept = served.get(f"/api/recordings/{odd.json()['id']}/file")
         assert kept.content == walk_path.read_bytes(), name
+
+
+def test_a_profile_changed_while_its_analysis_waits_does_not_poison_the_cache(
+        client: TestClient, auth: dict[str, str], demo_id: str,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import pdr.server.analysis as analysis
+
+    def put_k(k: float) -> None:
+        client.put(f"/api/profiles/{profile}", headers=auth,
+                   json={"name": "p", "settings": {"step_length": {"k": k}}})
+
+    profile = client.post("/api/profiles", headers=auth, json={
+        "name": "p", "settings": {"step_length": {"k": 0.42}}}).json()["id"]
+    real = analysis.load_inputs
+
+    def edited_meanwhile(*args: Any) -> Any:
+        put_k(0.8)  # an operator saves the profile while the request waits for a slot
+        return real(*args)
+
+    monkeypatch.setattr(analysis, "load_inputs", edited_meanwhile)
+    first = client.post(f"/api/recordings/{demo_id}/analysis", json={"profile": profile})
+    assert first.json()["settings"]["step_length"]["k"] == 0.8
+    monkeypatch.setattr(analysis, "load_inputs", real)
+    put_k(0.42)  # and sets it back: the k = 0.8 result is not its answer
+    second = client.post(f"/api/recordings/{demo_id}/analysis", json={"profile": profile})
+    assert second.json()["settings"]["step_length"]["k"] == 0.42
+    assert second.headers["X-PDR-Cache"] == "miss"
+    again = client.post(f"/api/recordings/{demo_id}/analysis", json={"profile": profile})
+    assert again.headers["X-PDR-Cache"] == "hit"
+
+
+def test_a_cache_that_cannot_be_written_still_answers(
+        client: TestClient, demo_id: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    import sqlite3
+
+    from pdr.server.store import Store
+
+    def disk_full(*_: Any) -> None:
+        raise sqlite3.OperationalError("database or disk is full")
+
+    monkeypatch.setattr(Store, "cache_analysis", disk_full)
+    answer = client.post(f"/api/recordings/{demo_id}/analysis", json={})
+    assert answer.status_code == 200 and answer.json()["summary"]["steps"] > 50
+
+
+def test_the_cache_keeps_to_its_size_and_gives_the_space_back(tmp_path: Path,
+                                                              demo_path: Path) -> None:
+    from pdr.server.catalog import Catalog
+    from pdr.server.store import Store
+
+    store = Store(tmp_path / "data", cache_bytes=3000)
+    row = Catalog(store).import_file(demo_path, name="walk.csv", move=False)
+    for i in range(5):
+        store.cache_analysis(row.id, f"k{i}", "x" * 1000)
+    kept = [k for k in (f"k{i}" for i in range(5)) if store.cached_analysis(row.id, k)]
+    assert kept == ["k2", "k3", "k4"]  # the newest that fit in 3000 bytes
+    store.cache_analysis(row.id, "huge", "x" * 5000)  # larger than the budget: not kept
+    assert store.cached_analysis(row.id, "huge") is None and store.cached_analysis(row.id, "k4")
+    database = tmp_path / "data" / "pdr.sqlite3"
+    for i in range(40):
+        store.cache_analysis(row.id, f"big{i}", "y" * 2900)
+    store.delete_recording(row.id)
+    pages = store._db.execute("PRAGMA freelist_count").fetchone()[0]
+    assert pages == 0, "the deleted rows' pages went back to the disk"
+    assert database.stat().st_size < 200_000
+
+
+def test_analyses_waiting_for_a_slot_do_not_hold_up_the_other_routes(
+        live_server: Any, demo_id_live: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    import asyncio
+    import time
+
+    import httpx
+
+    import pdr.server.analysis as analysis
+
+    real = analysis.analysis_json
+
+    def slow(recording: Any, inputs: Any) -> Any:
+        time.sleep(1.0)
+        return real(recording, inputs)
+
+    monkeypatch.setattr(analysis, "analysis_json", slow)
+
+    async def scenario() -> None:
+        async with httpx.AsyncClient(base_url=live_server.http, timeout=60) as http:
+            burst = [asyncio.create_task(http.post(
+                f"/api/recordings/{demo_id_live}/analysis",
+                json={"settings": {"step_length": {"k": 0.40 + i / 1000}}}))
+                for i in range(48)]  # more than the server's thread pool (40)
+            await asyncio.sleep(0.5)
+            started = time.monotonic()
+            health = await http.get("/api/health")
+            waited = time.monotonic() - started
+            assert health.status_code == 200 and waited < 0.5, waited
+            for task in burst:
+                task.cancel()
+            await asyncio.gather(*burst, return_exceptions=True)
+
+    asyncio.run(scenario())

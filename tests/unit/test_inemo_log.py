@@ -15,6 +15,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -240,6 +241,44 @@ def test_a_crash_loses_at_most_the_pending_lines_and_never_cuts_one(tmp_path: Pa
     back = read_recording(path)
     assert 100 - len(back) <= 50  # at most the last second (50 samples at 50 Hz)
     np.testing.assert_array_equal(back.acc, rec.acc[:len(back)])
+
+
+def test_a_full_disk_loses_nothing_the_rows_wait_and_go_out_when_there_is_room(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import errno
+
+    rec = board_units(walk(duration_s=4.0, rate_hz=50.0).recording)
+    clock = Clock()
+    path = tmp_path / "full.tsv"
+    writer = InemoLogWriter(path, flush_interval_s=0.1, clock=clock)
+    real_write, disk = os.write, ["room"]
+
+    def write(fd: int, data: Any) -> int:
+        if fd != writer._fd or disk[0] == "room":
+            return real_write(fd, data)
+        if disk[0] == "filling":  # it fills up half-way through a line
+            disk[0] = "full"
+            return real_write(fd, bytes(data[:17]))
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "write", write)
+    writer.append(batch_of(rec, 0, 50))
+    clock.now += 0.2
+    disk[0] = "filling"
+    writer.append(batch_of(rec, 50, 100))  # 17 bytes of it go out, then the disk is full
+    assert writer.error is not None and "No space left" in writer.error
+    assert str(tmp_path) not in writer.error  # the log's name, not the server's folders
+    for start in range(100, 200, 10):
+        clock.now += 0.2
+        writer.append(batch_of(rec, start, start + 10))
+        assert writer.error is not None
+    disk[0] = "room"  # room again: the next flush writes everything, in order
+    clock.now += 0.2
+    writer.tick()
+    assert writer.error is None and writer.rows_dropped == 0
+    writer.close()
+    back = read_recording(path)
+    np.testing.assert_array_equal(back.acc, rec.acc[:200])
 
 
 def test_a_partial_last_line_is_tolerated(tmp_path: Path) -> None:

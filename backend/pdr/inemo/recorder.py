@@ -74,10 +74,18 @@ def log_file_name(when: datetime, prefix: str = "iNemo") -> str:
     return f"{prefix}_{when:%d%m%Y_%H%M%S}.tsv"
 
 
+#: Most a log keeps in memory while it cannot be written (a full disk), in bytes: some
+#: three hours at 50 Hz. Rows beyond it are dropped and counted.
+MAX_QUEUED_BYTES = 64 * 2**20
+
+
 class InemoLogWriter:
     """Append samples to a GUI log as they arrive; flushed at least every ``flush_interval_s``.
 
-    ``roles`` are the sensors written after the time column (acc first, always).
+    ``roles`` are the sensors written after the time column (acc first, always). A write
+    that fails (a full disk) loses nothing: what was not written stays queued, up to
+    :data:`MAX_QUEUED_BYTES`, and goes out at the next flush that can write it; ``error``
+    says why meanwhile (None once it is written), ``rows_dropped`` counts rows beyond it.
     """
 
     def __init__(self, path: str | Path, roles: Sequence[str] = ROLE_ORDER[1:], *,
@@ -91,8 +99,11 @@ class InemoLogWriter:
         self.roles = tuple(roles)
         self._interval, self._fsync, self._clock = flush_interval_s, fsync, clock
         self._pending: list[str] = []
+        self._queued_bytes = 0
         self._last_flush = clock()
         self.samples_written = 0
+        self.rows_dropped = 0
+        self.error: str | None = None
         self._fd = self._open()
 
     @classmethod
@@ -128,10 +139,15 @@ class InemoLogWriter:
     def append(self, batch: SampleBatch) -> None:
         """Queue a batch's rows; flushes when the last flush is ``flush_interval_s`` old."""
         if self.closed:
-            raise DeviceError(f"the log {self.path} is closed")
+            raise DeviceError(f"the log {self.path.name} is closed")
         if len(batch):
-            self._pending.append(format_rows(batch.t, self._sensors(batch)))
-            self.samples_written += len(batch)
+            if self._queued_bytes >= MAX_QUEUED_BYTES:
+                self.rows_dropped += len(batch)
+            else:
+                rows = format_rows(batch.t, self._sensors(batch))
+                self._pending.append(rows)
+                self._queued_bytes += len(rows)
+                self.samples_written += len(batch)
         self.tick()
 
     def tick(self) -> None:
@@ -140,24 +156,28 @@ class InemoLogWriter:
             self.flush()
 
     def flush(self) -> None:
-        """Hand every queued complete line to the operating system in one write."""
+        """Hand every queued line to the operating system in one write; what it does not
+        take (a full disk) stays queued, byte for byte, for the next flush."""
         self._last_flush = self._clock()
         if not self._pending or self.closed:
             return
         data = "".join(self._pending).encode("ascii")
-        self._pending.clear()
+        view = memoryview(data)
         try:
-            view = memoryview(data)
             while view:
                 view = view[os.write(self._fd, view):]
             if self._fsync:
                 os.fsync(self._fd)
         except OSError as exc:
-            raise DeviceError(f"cannot write the log {self.path} ({exc.strerror or exc})") \
-                from None
+            rest = bytes(view).decode("ascii")
+            self._pending, self._queued_bytes = [rest] if rest else [], len(rest)
+            self.error = f"cannot write the log {self.path.name} ({exc.strerror or exc})"
+            return
+        self._pending, self._queued_bytes = [], 0
+        self.error = None
 
     def close(self) -> None:
-        """Flush and close (idempotent)."""
+        """Flush and close (idempotent); DeviceError when rows could not be written."""
         if self.closed:
             return
         try:
@@ -165,6 +185,10 @@ class InemoLogWriter:
         finally:
             os.close(self._fd)
             self._fd = -1
+        if self.error is not None or self.rows_dropped:
+            lost = self.rows_dropped + sum(chunk.count("\n") for chunk in self._pending)
+            raise DeviceError(f"{self.error or 'the log was full'}: {lost} rows of "
+                              f"{self.path.name} were not written")
 
     def __enter__(self) -> InemoLogWriter:
         return self

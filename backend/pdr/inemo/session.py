@@ -110,6 +110,7 @@ class DeviceSession:
         self._timestamps = FrameClock()
         self._pending: list[tuple[p.Frame, float]] = []
         self._events: list[SourceEvent] = []
+        self._recording_error: str | None = None  # the recorder's, as last reported
         self._lock = threading.RLock()
         self._lost_since: float | None = None
         self._next_try = 0.0
@@ -203,6 +204,7 @@ class DeviceSession:
             self._flush_pending()
             if self.recorder is not None:
                 self.recorder.tick()
+                self._recording_state()
             events, self._events = self._events, []
             return events
 
@@ -218,6 +220,23 @@ class DeviceSession:
     def parser_stats(self) -> ParserStats:
         """Bytes, frames, discarded bytes and lost frames seen on this session's line(s)."""
         return self._parser.stats
+
+    def _recording_state(self) -> None:
+        """A problem when the log stops being written (a full disk) and when it resumes;
+        acquisition goes on either way, and the rows wait in memory."""
+        recorder = self.recorder
+        assert recorder is not None
+        if recorder.error == self._recording_error:
+            return
+        if recorder.error is not None:
+            self._events.append(Problem("recording_failed", f"{recorder.error}: the samples "
+                                        "wait in memory and are written when it can be",
+                                        t=self._timestamps.last_t))
+        else:
+            self._events.append(Problem("recording_resumed", f"the log {recorder.path.name} "
+                                        "is written again, nothing lost",
+                                        t=self._timestamps.last_t))
+        self._recording_error = recorder.error
 
     # --- internals: requests ------------------------------------------------------------
 

@@ -22,9 +22,12 @@ from the store.
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import json
-import threading
+import logging
+import sqlite3
+import weakref
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -41,12 +44,11 @@ from .problems import ApiError
 from .settings_input import parse_settings
 from .store import ID_PATTERN, MapRow, RecordingRow, Store
 
+log = logging.getLogger("pdr.server")
+
 Finite = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 #: A time on a recording's clock (s): some formats keep the Unix time.
 Time = Annotated[float, Field(allow_inf_nan=False, ge=-1e10, le=1e10)]
-#: Analyses computed at once (more wait): the pipeline is CPU-bound, and the web server's
-#: event loop shares the interpreter with the threads that run it.
-_RUNNING = threading.BoundedSemaphore(2)
 StoreId = Annotated[str, Field(pattern=ID_PATTERN)]
 
 
@@ -161,15 +163,51 @@ def load_inputs(catalog: Catalog, rec_id: str, body: AnalysisBody
     return row, recording, resolve(catalog.store, body, recording, truth)
 
 
-def cached_analysis(catalog: Catalog, rec_id: str, body: AnalysisBody) -> tuple[str, bool]:
-    """The analysis as JSON text, and whether it came from the cache."""
-    catalog.row(rec_id)
+async def cached_analysis(catalog: Catalog, rec_id: str, body: AnalysisBody
+                          ) -> tuple[str, bool]:
+    """The analysis as JSON text, and whether it came from the cache. A request waiting for
+    one of the :data:`RUNNING_AT_ONCE` slots waits on the event loop, holding no thread."""
+    hit = await asyncio.to_thread(_cached, catalog, rec_id, body)
+    if hit is not None:
+        return hit, True
+    async with analysis_slot():
+        return await asyncio.to_thread(_analyse, catalog, rec_id, body)
+
+
+def _cached(catalog: Catalog, rec_id: str, body: AnalysisBody) -> str | None:
+    catalog.row(rec_id)  # 404 for a recording that is not there
+    return catalog.store.cached_analysis(rec_id, request_key(catalog.store, body))
+
+
+def _analyse(catalog: Catalog, rec_id: str, body: AnalysisBody) -> tuple[str, bool]:
+    """Run the analysis (unless another request made it meanwhile) and keep it, under its
+    key only if no profile or map it names changed while it ran."""
     key = request_key(catalog.store, body)
     hit = catalog.store.cached_analysis(rec_id, key)
     if hit is not None:
         return hit, True
-    with _RUNNING:
-        _, recording, inputs = load_inputs(catalog, rec_id, body)
-        text = dumps(analysis_json(recording, inputs))
-    catalog.store.cache_analysis(rec_id, key, text)
+    _, recording, inputs = load_inputs(catalog, rec_id, body)
+    text = dumps(analysis_json(recording, inputs))
+    if request_key(catalog.store, body) == key:
+        try:
+            catalog.store.cache_analysis(rec_id, key, text)
+        except (sqlite3.Error, OSError) as error:  # a full disk: the answer still goes out
+            log.warning("analysis of %s not cached: %s", rec_id, error)
     return text, False
+
+
+#: Analyses computed at once (more wait): the pipeline is CPU-bound, and the web server's
+#: event loop shares the interpreter with the threads that run it.
+RUNNING_AT_ONCE = 2
+_SLOTS: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, asyncio.Semaphore] = \
+    weakref.WeakKeyDictionary()
+
+
+def analysis_slot() -> asyncio.Semaphore:
+    """The event loop's semaphore of :data:`RUNNING_AT_ONCE` analyses (one per loop: a
+    server, or a test's client, runs on its own)."""
+    loop = asyncio.get_running_loop()
+    slots = _SLOTS.get(loop)
+    if slots is None:
+        slots = _SLOTS[loop] = asyncio.Semaphore(RUNNING_AT_ONCE)
+    return slots

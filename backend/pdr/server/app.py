@@ -90,7 +90,8 @@ def create_app(config: ServerConfig | None = None, *, broker: Broker | None = No
 
 
 def _services(config: ServerConfig, broker: Broker | None) -> AppServices:
-    store = Store(config.data_dir, cache_entries=config.analysis_cache_entries)
+    store = Store(config.data_dir, cache_entries=config.analysis_cache_entries,
+                  cache_bytes=int(config.analysis_cache_mb * 2**20))
     hub = Hub(broker, queue_size=config.client_queue, stall_timeout_s=config.stall_timeout_s)
     return AppServices(config=config, store=store, catalog=Catalog(store), hub=hub,
                        live=LiveManager(hub, config))

@@ -77,6 +77,9 @@ class ServerConfig(BaseSettings):
         description="Regular expression a serial port's resolved path must match.")
     analysis_cache_entries: int = Field(default=500, ge=0, le=1_000_000,
                                         description="Analyses kept in the cache.")
+    analysis_cache_mb: float = Field(default=256.0, ge=0.0, le=1e6,
+                                     description="Most the analysis cache may hold (MB of "
+                                     "JSON); the oldest analyses go first.")
     seed_bundled: bool = Field(default=True, description="Load the bundled maps and demo "
                                "recordings on first start.")
     bundled_maps: Path | None = Field(default_factory=lambda: _bundled("maps"),

@@ -69,6 +69,10 @@ def is_id(text: str) -> bool:
     return bool(_ID.fullmatch(text))
 
 
+#: The write-ahead log is cut back to this after a checkpoint (bytes).
+JOURNAL_LIMIT_BYTES = 8 * 2**20
+
+
 def safe_name(name: str, default: str = "file") -> str:
     """A file name made of ``[A-Za-z0-9._-]`` only, not hidden, at most 100 characters."""
     base = name.replace("\\", "/").rsplit("/", 1)[-1]
@@ -117,11 +121,13 @@ class ProfileRow:
 class Store:
     """The database and the file folders under one data directory."""
 
-    def __init__(self, data_dir: Path, *, cache_entries: int = 500) -> None:
+    def __init__(self, data_dir: Path, *, cache_entries: int = 500,
+                 cache_bytes: int = 256 * 2**20) -> None:
         """Open (or create) the data folder; PdrError, saying what is wrong, when it
         cannot be used (a file where a folder belongs, a database that is not one)."""
         self.root = data_dir.resolve()
         self.cache_entries = cache_entries
+        self.cache_bytes = cache_bytes
         self._lock = threading.RLock()
         database = self.root / "pdr.sqlite3"
         try:
@@ -130,7 +136,11 @@ class Store:
             self._db = sqlite3.connect(database, check_same_thread=False,
                                        isolation_level=None)
             self._db.row_factory = sqlite3.Row
+            # pages the cache frees go back to the disk (a new database; an old one keeps
+            # its mode), and the write-ahead log is cut back after each checkpoint
+            self._db.execute("PRAGMA auto_vacuum=INCREMENTAL")
             self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute(f"PRAGMA journal_size_limit={JOURNAL_LIMIT_BYTES}")
             self._db.execute("PRAGMA foreign_keys=ON")
             self._db.executescript(_SCHEMA)
         except OSError as error:
@@ -221,6 +231,7 @@ class Store:
             gone = db.execute("DELETE FROM recordings WHERE id = ?", (rec_id,)).rowcount > 0
         if gone:
             shutil.rmtree(self.recording_dir(rec_id), ignore_errors=True)
+            self._reclaim()  # its cached analyses went with it
         return gone
 
     # --- analysis cache ---------------------------------------------------------------------
@@ -231,8 +242,9 @@ class Store:
         return str(rows[0]["result"]) if rows else None
 
     def cache_analysis(self, rec_id: str, key: str, result: str) -> None:
-        """Keep ``result``; beyond ``cache_entries`` the oldest entries go."""
-        if self.cache_entries <= 0:
+        """Keep ``result``; beyond ``cache_entries``, or ``cache_bytes`` in all, the oldest
+        entries go (one larger than the budget is not kept)."""
+        if self.cache_entries <= 0 or len(result) > self.cache_bytes:
             return
         with self._tx() as db:
             if db.execute("SELECT 1 FROM recordings WHERE id = ?", (rec_id,)).fetchone() is None:
@@ -241,6 +253,15 @@ class Store:
                        (rec_id, key, result, time.time()))
             db.execute("DELETE FROM analyses WHERE rowid NOT IN (SELECT rowid FROM analyses "
                        "ORDER BY created_at DESC LIMIT ?)", (self.cache_entries,))
+            db.execute("DELETE FROM analyses WHERE rowid IN (SELECT rowid FROM (SELECT rowid, "
+                       "SUM(length(result)) OVER (ORDER BY created_at DESC, rowid DESC) AS "
+                       "kept FROM analyses) WHERE kept > ?)", (self.cache_bytes,))
+        self._reclaim()
+
+    def _reclaim(self) -> None:
+        """Give the pages deleted rows left back to the disk (incremental auto-vacuum)."""
+        with self._lock:
+            self._db.execute("PRAGMA incremental_vacuum")
 
     # --- maps -------------------------------------------------------------------------------
 

@@ -28,7 +28,8 @@ from ..errors import PdrError
 from ..samples import FloatArray, Recording
 
 ProblemKind = Literal["lost_frames", "counter_jump", "discarded_bytes", "disconnected",
-                      "reconnected", "device_error", "source_error"]
+                      "reconnected", "device_error", "source_error", "recording_failed",
+                      "recording_resumed"]
 
 
 class SourceError(PdrError):

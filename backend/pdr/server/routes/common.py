@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 from typing import Annotated
 
@@ -33,14 +34,21 @@ def stored_file(path: Path, what: str) -> Path:
 
 
 async def save_upload(upload: UploadFile, target: Path, limit: int) -> int:
-    """Copy ``upload`` to ``target``; 413 beyond ``limit`` bytes, 422 when it is empty."""
+    """Copy ``upload`` to ``target``; 413 beyond ``limit`` bytes, 422 when it is empty,
+    507 when the server's disk is full."""
     size = 0
-    with target.open("wb") as out:
-        while block := await upload.read(_CHUNK):
-            size += len(block)
-            if size > limit:
-                raise ApiError(413, f"the upload is larger than the limit of {limit} bytes")
-            out.write(block)
+    try:
+        with target.open("wb") as out:
+            while block := await upload.read(_CHUNK):
+                size += len(block)
+                if size > limit:
+                    raise ApiError(413, f"the upload is larger than the limit of {limit} "
+                                   "bytes")
+                out.write(block)
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        raise ApiError(507, "the server's disk is full: the upload was not stored") from None
     if size == 0:
         raise ApiError(422, "the uploaded file is empty", field="file")
     return size

@@ -31,13 +31,21 @@ from ...maps import MapError
 from ...pipeline.mounting import MOUNTINGS, mounting_matrix
 from ...settings import Settings, with_changes
 from .. import live_logs
-from ..analysis import AnalysisBody, Finite, StoreId, live_inputs, map_of, resolve
+from ..analysis import (
+    AnalysisBody,
+    Finite,
+    StoreId,
+    analysis_slot,
+    live_inputs,
+    map_of,
+    resolve,
+)
 from ..auth import Operator
 from ..catalog import check_readable, dumps
 from ..handset import HandsetFacts, HandsetSetup
 from ..messages import HandsetState
 from ..problems import ApiError, responses
-from ..services import Services
+from ..services import AppServices, Services
 from ..settings_input import parse_settings
 from .recordings import RecordingOut
 
@@ -213,6 +221,9 @@ async def fix(services: Services, _: Operator, name: str, body: FixBody) -> Hand
             raise ApiError(422, f"the handset {name!r} has no map; name one with 'map'",
                            field="map")
         row = services.store.map(map_id)
+        if row is None and body.map is None:
+            raise ApiError(422, f"the map {map_id!r} the handset was connected with has been "
+                           "deleted; name another with 'map'", field="map")
         if row is None:
             raise ApiError(422, f"no map with id {map_id!r}", field="map")
         try:
@@ -226,22 +237,40 @@ async def fix(services: Services, _: Operator, name: str, body: FixBody) -> Hand
 
 @router.post("/{name}/rerun", summary="Re-run a handset's history from its recording",
              response_model=dict[str, Any], responses=responses(404, 409, 422))
-def rerun(services: Services, name: str,
-          body: Annotated[AnalysisBody | None, Body()] = None) -> Response:
+async def rerun(services: Services, name: str,
+                body: Annotated[AnalysisBody | None, Body()] = None) -> Response:
     """The analysis (as ``POST /api/recordings/{id}/analysis``) of what the handset has
     recorded so far (up to half a second behind), with the given settings (default: the
-    handset's current ones)."""
+    handset's current ones), its map and its position fixes. It waits for a slot as
+    analyses do."""
     facts = services.live.facts(name)
-    path = facts.log_path
-    if path is None:
+    fixes = services.live.fixes(name)
+    if facts.log_path is None:
         raise ApiError(409, f"the handset {name!r} is not being recorded")
-    recording = check_readable(Path(path), "auto", Path(path).name)
-    inputs = resolve(services.store, _as_handset(body or AnalysisBody(), facts,
-                                                 services.live.fixes(name)), recording)
+    async with analysis_slot():
+        text = await asyncio.to_thread(_rerun, services, body or AnalysisBody(), facts, fixes)
+    return Response(text, media_type="application/json")
+
+
+def _rerun(services: AppServices, body: AnalysisBody, facts: HandsetFacts,
+           fixes: list[tuple[float, float, float]]) -> str:
+    assert facts.log_path is not None
+    path = Path(facts.log_path)
+    recording = check_readable(path, "auto", path.name)
+    notes = []
+    if body.map is None and facts.map_id is not None and \
+            services.store.map(facts.map_id) is None:
+        notes.append(f"The map {facts.map_id!r} the handset was connected with has been "
+                     "deleted: re-run without it (no map matching), so the track may differ "
+                     "from the live one.")
+        facts = dataclasses.replace(facts, map_id=None)
+    inputs = resolve(services.store, _as_handset(body, facts, fixes), recording)
     if inputs.settings.mounting.preset == "auto":  # a GUI log declares no mounting
         inputs = dataclasses.replace(inputs, settings=with_changes(
             inputs.settings, {"mounting": {"preset": facts.mounting}}))
-    return Response(dumps(analysis_json(recording, inputs)), media_type="application/json")
+    data = analysis_json(recording, inputs)
+    data["summary"]["notes"].extend(notes)
+    return dumps(data)
 
 
 def _as_handset(request: AnalysisBody, facts: HandsetFacts,
