@@ -202,3 +202,30 @@ def test_stored_names_keep_accented_letters_without_their_accents() -> None:
 
     assert safe_name("Étage 2 — ouest.txt") == "Etage_2_ouest.txt"
     assert safe_name("../../etc/passwd") == "passwd" and safe_name("...") == "file"
+
+
+def test_controls_that_wait_for_the_end_of_a_replay_all_apply_in_order() -> None:
+    """Sent while the end is processed (the clock done, the last batches not), a settings
+    change and a seek both wait, and apply in the order they came."""
+    from pdr.analysis_inputs import Inputs
+    from pdr.server.messages import RecordingSummary, SeekControl, SettingsControl
+    from pdr.server.replay import ReplaySession
+    from pdr.synthetic import walk
+
+    rec = walk(duration_s=10.0).recording
+    summary = RecordingSummary(id="0123456789abcdef", name="w.csv", format="pdr-csv",
+                               t0=0.0, duration_s=rec.duration_s, sample_rate_hz=50.0,
+                               sensors=["acc", "gyro", "mag"], samples=len(rec))
+    session = ReplaySession(rec, summary, Inputs(preset("default"), (0.0, 0.0), None),
+                            ClientQueue(1000, 60.0))
+    done: list[str] = []
+    session._restart = lambda offset, settings, ended=False: done.append(  # type: ignore
+        f"restart {offset:g} {settings.step_length.k if settings else None}")
+    session._exhausted, session._ended = True, False  # the clock ended; the end is not in
+    session.control(SettingsControl(type="settings", settings={"step_length": {"k": 0.6}}))
+    session.control(SeekControl(type="seek", t=3.0))
+    assert done == [] and len(session._deferred) == 2
+    session._ended = True  # the end processed: what waited runs
+    for action in session._deferred:
+        action()
+    assert done == ["restart 0 0.6", "restart 3 None"]  # nothing was fed: from the start

@@ -133,7 +133,7 @@ class ReplaySession:
         self._pump: asyncio.Task[None] | None = None
         self._ended = False  # the end of the recording was processed
         self._exhausted = False  # the clock has yielded its EndOfStream
-        self._deferred: Callable[[], None] | None = None  # a control waiting for the end
+        self._deferred: list[Callable[[], None]] = []  # controls waiting for the end, in order
         self._catch_up_to = recording.t[0].item()
         self._fed = False  # a batch was fed since the run (re)started
         self.t = recording.t[0].item()  # time of the last sample fed
@@ -188,9 +188,10 @@ class ReplaySession:
         self._status(force=True)
 
     def _after_end(self, action: Callable[[], None]) -> bool:
-        """Whether the clock has ended; then ``action`` runs once the end is processed."""
+        """Whether the clock has ended; then ``action`` runs once the end is processed, after
+        the controls that came before it."""
         if self._exhausted and not self._ended:
-            self._deferred = action
+            self._deferred.append(action)
             return True
         return False
 
@@ -328,9 +329,10 @@ class ReplaySession:
             self._ended = True
             self._playing = False
             self._status(force=True)
-            deferred, self._deferred = self._deferred, None
-            if deferred is not None:
-                deferred()
+            deferred, self._deferred = self._deferred, []
+            for action in deferred:
+                action()
+            if deferred:
                 self._status(force=True)
 
     async def _feed(self, batch: SampleBatch) -> None:
