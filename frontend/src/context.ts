@@ -78,8 +78,10 @@ export class Context {
     return name ? (this.maps.find((m) => m.name === name && m.georeferenced)?.id ?? null) : null;
   }
 
-  /** A map to show where none is selected (the Monitor's live handsets). */
+  /** The map to show live handsets on: the chosen one (none, if so chosen), else the one
+   * selected, else the first georeferenced. */
   anyMap(): string | null {
+    if (this.mapChosen) return this.mapId;
     return this.mapId ?? this.maps.find((m) => m.georeferenced)?.id ?? null;
   }
 

@@ -162,3 +162,36 @@ def test_without_a_pointer_enter_clicks_at_the_centre_of_the_plan(
     server.api("PATCH", f"/api/maps/{campus['id']}", json={  # the bundled map as it was
         "checkpoints": [c for c in doc["checkpoints"] if c["name"] != "by-keyboard"]})
     assert page_errors == []
+
+
+def test_a_new_georeference_keeps_a_drawing_not_yet_saved(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    image = tmp_path / "plan.svg"
+    image.write_text(PLAN)
+    open_dashboard(page, server, "maps")
+    view = page.get_by_role("region", name="Maps")
+    view.get_by_label("Floor plan image", exact=True).set_input_files(str(image))
+    view.get_by_label("Map name", exact=True).fill("e2e-plan-drawn")
+    view.get_by_role("button", name="Upload map").click()
+    scale = view.get_by_label("Map scale", exact=True)
+    expect(scale).to_contain_text("800×400 px")
+    page.wait_for_timeout(300)
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill("door")
+    click_image_pixel(page, 300, 200)
+    expect(scale).to_contain_text("1 checkpoints")
+    view.get_by_role("radio", name="Scale: two points").check()
+    click_image_pixel(page, 100, 100)
+    click_image_pixel(page, 500, 100)
+    view.get_by_label("Distance between the points (m)", exact=True).fill("20")
+    view.get_by_role("button", name="Save georeference").click()
+    expect(page.get_by_role("status").filter(has_text="with the drawing")).to_be_visible()
+    entry = next(m for m in server.api("GET", "/api/maps") if m["name"] == "e2e-plan-drawn")
+    doc = server.api("GET", f"/api/maps/{entry['id']}")["map"]
+    (door,) = doc["checkpoints"]
+    # it stays on its pixel (300, 200) of the plan, now 0.05 m/px from the origin at (100, 100)
+    px = doc["origin_px"][0] + door["x"] / doc["metres_per_pixel"]
+    row = doc["origin_px"][1] - door["y"] / doc["metres_per_pixel"]
+    assert abs(px - 300) < 1.5 and abs(row - 200) < 1.5, (px, row)
+    expect(scale).to_contain_text("1 checkpoints")
+    assert page_errors == []

@@ -134,3 +134,38 @@ def test_the_operator_fixes_a_handsets_position_at_a_checkpoint_and_by_a_click(
     finally:
         server.api("DELETE", "/api/devices/guard")
     assert page_errors == []
+
+
+def test_the_handset_to_fix_stays_the_one_picked_while_another_is_followed(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    demo = server.recording_id("demo-synthetic-walk.csv")
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    expect(view.get_by_label("Live connection", exact=True)).to_have_text("live")
+    for name, start in (("alpha", [10.0, 8.0]), ("beta", [20.0, 8.0])):
+        server.api("POST", "/api/devices", json={"name": name, "emulate": demo, "start": start})
+    try:
+        handsets = view.get_by_role("list", name="Handsets")
+        for name in ("alpha", "beta"):
+            expect(handsets.locator(f'[data-handset="{name}"]')).to_contain_text(
+                re.compile(r"[1-9]\d* steps"), timeout=10_000)
+        handsets.get_by_role("button", name="Follow alpha").click()
+        panel = view.get_by_role("region", name="Position fix")
+        chosen = panel.get_by_label("Handset to fix", exact=True)
+        chosen.select_option("beta")
+        page.wait_for_timeout(1500)  # positions and steps keep coming meanwhile
+        assert chosen.input_value() == "beta"
+        panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
+        panel.get_by_role("button", name="Fix at checkpoint").click()
+        expect(handsets.locator('[data-handset="beta"]').get_by_label("beta last fix")
+               ).to_contain_text("fixed at A-lobby")
+        expect(handsets.locator('[data-handset="alpha"]').get_by_label("alpha last fix")
+               ).to_have_count(0)
+        # the picker names the map the handsets are shown on
+        shown = view.get_by_label("Map", exact=True).input_value()
+        assert shown and shown == next(m["id"] for m in server.api("GET", "/api/maps")
+                                       if m["name"] == "ascom-campus")
+    finally:
+        for name in ("alpha", "beta"):
+            server.api("DELETE", f"/api/devices/{name}")
+    assert page_errors == []

@@ -420,3 +420,20 @@ def test_analyses_waiting_for_a_slot_do_not_hold_up_the_other_routes(
             await asyncio.gather(*burst, return_exceptions=True)
 
     asyncio.run(scenario())
+
+
+def test_recordings_stored_by_an_older_version_get_their_site_map(tmp_path: Path) -> None:
+    from pdr.server.catalog import Catalog
+    from pdr.server.store import Store
+
+    root = Path(__file__).resolve().parents[2] / "recordings"
+    catalog = Catalog(Store(tmp_path / "data"))
+    row = catalog.import_file(root / "exp1-building-b.txt", name="exp1.txt", move=False,
+                              truth=root / "exp1-building-b.truth.json")
+    assert row.info["site_map"] == "ascom-campus"
+    old = {k: v for k, v in row.info.items() if k != "site_map"}  # as an older version kept it
+    with catalog.store._tx() as db:
+        db.execute("UPDATE recordings SET info = ? WHERE id = ?", (json.dumps(old), row.id))
+    assert catalog.backfill_site_maps() == 1
+    assert catalog.store.recording(row.id).info["site_map"] == "ascom-campus"  # type: ignore
+    assert catalog.backfill_site_maps() == 0

@@ -250,7 +250,19 @@ def test_a_position_fix_moves_the_handset_and_the_steps_after_it(
             for live in steps_of(seen, 1)[:-1]:
                 assert (live["x"], live["y"]) == pytest.approx(
                     (batch[live["index"]]["x"], batch[live["index"]]["y"]), abs=1e-6)
-            gone = await http.delete("/api/devices/guard", headers=auth)
-            assert gone.json()["fixes"] == [[fix["t"], 32.0, 8.0]]
+            gone = (await http.delete("/api/devices/guard", headers=auth)).json()
+            assert gone["fixes"] == [[fix["t"], 32.0, 8.0]]
+            # the kept recording carries the fix: its analysis is the live track again
+            stored = gone["recording"]
+            assert stored["fixes"] == 1
+            kept = (await http.post(f"/api/recordings/{stored['id']}/analysis", json={
+                "map": campus, "start": [10.0, 8.0], "heading_deg": 90.0})).json()
+            assert [f["index"] for f in kept["fixes"]] == [after["index"]]
+            assert (kept["steps"][after["index"]]["x"], kept["steps"][after["index"]]["y"]) \
+                == pytest.approx((after["x"], after["y"]), abs=1e-6)
+            without = (await http.post(f"/api/recordings/{stored['id']}/analysis", json={
+                "map": campus, "start": [10.0, 8.0], "heading_deg": 90.0,
+                "fixes": []})).json()
+            assert without["fixes"] == []
 
     asyncio.run(scenario())

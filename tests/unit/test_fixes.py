@@ -50,6 +50,19 @@ def test_the_latest_of_several_fixes_before_a_step_wins_and_later_ones_wait():
     assert [(f.index, f.x) for f in fixed.fixes] == [(10, 9.0), (30, 0.0)]
 
 
+def test_of_two_fixes_at_the_same_time_the_one_told_last_wins_live_and_in_the_analysis():
+    rec = straight_walk()
+    t = analyze(rec, DEFAULT, heading_deg=0.0).steps[10].t_start
+    told = [(t, 50.0, 0.0), (t, 10.0, 0.0)]  # a correction of the first
+    assert [(f.x, f.y) for f in analyze(rec, DEFAULT, heading_deg=0.0, fixes=told).fixes] \
+        == [(10.0, 0.0)]
+    tracker = make_tracker(rec, DEFAULT, heading_deg=0.0)
+    for fix in told:
+        tracker.fix(*fix)
+    events = tracker.feed(rec.t, rec.acc, rec.gyro, rec.mag) + tracker.finish()
+    assert [(e.x, e.y) for e in events if isinstance(e, FixEvent)] == [(10.0, 0.0)]
+
+
 def test_a_fix_told_live_equals_the_same_fix_given_to_the_analysis():
     rec = straight_walk()
     tracker = make_tracker(rec, DEFAULT, heading_deg=10.0)

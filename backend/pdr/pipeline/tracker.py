@@ -297,8 +297,9 @@ class _StepStage:
 
     def fix(self, t: float, x: float, y: float) -> None:
         """Hold ``(x, y)`` as the position at time ``t``, from the first step ending after
-        ``t`` (a later fix before that step wins)."""
-        insort(self._fixes, (t, x, y))
+        ``t`` (a later fix before that step wins; of two at the same time, the one told
+        last)."""
+        insort(self._fixes, (t, x, y), key=lambda fix: fix[0])
 
     def _take_fix(self, t_end: float) -> FixEvent | None:
         """The latest pending fix before ``t_end``, made the start of this step (a step that

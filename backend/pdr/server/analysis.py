@@ -69,10 +69,11 @@ class AnalysisBody(BaseModel):
                                 "walls apply.")
     truth: bool = Field(default=True, description="Use the recording's ground truth (site, "
                         "mounting, start; a score) when it has one.")
-    fixes: list[tuple[Time, Finite, Finite]] = Field(
-        default_factory=list, max_length=10000,
+    fixes: list[tuple[Time, Finite, Finite]] | None = Field(
+        default=None, max_length=10000,
         description="Known positions [t, x, y] (s on the recording's clock, metres): the "
-        "first step ending after t starts at x, y (beacons crossed, an operator's word).")
+        "first step ending after t starts at x, y (beacons crossed, an operator's word). "
+        "Default: the recording's own (a live session's fixes); [] for none.")
 
 
 def base_settings(store: Store, body: AnalysisBody) -> Settings:
@@ -95,7 +96,7 @@ def resolve(store: Store, body: AnalysisBody, recording: Recording,
     floor = _floor(store, body)
     return resolve_inputs(base_settings(store, body), recording, start=body.start,
                           heading_deg=body.heading_deg, floor=floor,
-                          truth=truth if body.truth else None, fixes=body.fixes)
+                          truth=truth if body.truth else None, fixes=body.fixes or ())
 
 
 def _floor(store: Store, body: AnalysisBody) -> maps.Map | None:
@@ -160,6 +161,8 @@ def load_inputs(catalog: Catalog, rec_id: str, body: AnalysisBody
     """The recording (parsed) and the resolved inputs of a request over it."""
     row, recording = catalog.load(rec_id)
     truth = truth_of(catalog.store.recording_path(row))
+    if body.fixes is None:  # the recording's own: the fixes of the live session it was
+        body = body.model_copy(update={"fixes": [tuple(f) for f in row.info.get("fixes", [])]})
     return row, recording, resolve(catalog.store, body, recording, truth)
 
 

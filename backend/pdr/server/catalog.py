@@ -88,6 +88,15 @@ def check_readable(path: Path, format: str, shown_as: str) -> Recording:
     return recording
 
 
+def _as_stored(row: RecordingRow, recording: Recording) -> Recording:
+    """The recording as the store knows it: named as stored, and worn as its live session
+    said (a GUI log does not say how the board was worn)."""
+    meta = recording.meta
+    if "mounting" in row.info:
+        meta = {**meta, "mounting": row.info["mounting"]}
+    return dataclasses.replace(recording, source=row.name, meta=meta)
+
+
 def check_truth(path: Path) -> str:
     """A simulator ground truth that can be read (the name of its site's map); 422 saying
     why otherwise."""
@@ -113,21 +122,39 @@ class Catalog:
             raise ApiError.not_found("recording", rec_id)
         return row
 
+    def backfill_site_maps(self) -> int:
+        """Recordings stored by an older version, which did not note the map a simulated
+        walk was made on, get it from their ground truth; returns how many."""
+        done = 0
+        for row in self.store.recordings():
+            if "site_map" in row.info or not row.info.get("truth"):
+                continue
+            try:
+                site: str | None = load_truth(truth_path(self.store.recording_path(row))).site.map
+            except (TruthError, OSError):
+                site = None
+            self.store.update_recording_info(row.id, {"site_map": site})
+            done += 1
+        return done
+
     def import_file(self, path: Path, *, name: str, format: str = "auto",
                     origin: str = "upload", move: bool = True,
-                    truth: Path | None = None) -> RecordingRow:
+                    truth: Path | None = None,
+                    extra: dict[str, Any] | None = None) -> RecordingRow:
         """Validate the file at ``path`` (and its simulator ``truth``, if given) and keep
-        them; a bad file is a 422 (and nothing is kept)."""
+        them, with ``extra`` facts (a live session's mounting and fixes) in the row's info;
+        a bad file is a 422 (and nothing is kept)."""
         shown = safe_name(name, "recording")
         recording = check_readable(path, format, shown)
         site_map = check_truth(truth) if truth is not None else None
-        info = {**recording_info(recording), "truth": truth is not None, "site_map": site_map}
+        info = {**recording_info(recording), "truth": truth is not None, "site_map": site_map,
+                **(extra or {})}
         row = self.store.add_recording(path, name=shown, file_name=shown,
                                        format=recording.format, sha256=sha256_of(path),
                                        origin=origin, info=info, move=move)
         if truth is not None:
             shutil.copyfile(truth, truth_path(self.store.recording_path(row)))
-        self._remember(row.id, dataclasses.replace(recording, source=row.name))
+        self._remember(row.id, _as_stored(row, recording))
         return row
 
     def load(self, rec_id: str) -> tuple[RecordingRow, Recording]:
@@ -138,8 +165,8 @@ class Catalog:
             if cached is not None:
                 self._loaded.move_to_end(rec_id)
                 return row, cached
-        recording = check_readable(self.store.recording_path(row), row.format, row.name)
-        recording = dataclasses.replace(recording, source=row.name)
+        recording = _as_stored(row, check_readable(self.store.recording_path(row), row.format,
+                                                   row.name))
         self._remember(rec_id, recording)
         return row, recording
 

@@ -30,6 +30,7 @@ from ..pipeline.tracker import Event, HeadingSeries, StepEvent, Tracker
 from ..settings import Settings
 from ..sources.base import Problem, SampleBatch, concat_batches
 from ..sources.live import LiveSource
+from . import fix_log
 from .events import track_messages
 from .hub import Envelope
 from .messages import FixMessage, PositionMessage, ProblemMessage
@@ -117,6 +118,8 @@ class Handset:
             moved = math.hypot(facts.x - x, facts.y - y)
             self._pending_fixes.append((t, x, y))
             facts.x, facts.y = x, y
+        if facts.log_path is not None:
+            fix_log.append(facts.log_path, (t, x, y))
         fixed = FixMessage(handset=self.name, run=facts.run, t=t, x=x, y=y, moved_m=moved,
                            checkpoint=checkpoint)
         position = PositionMessage(handset=self.name, run=facts.run, t=t, x=x, y=y,

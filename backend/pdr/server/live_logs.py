@@ -4,7 +4,8 @@ A handset records into ``<data>/live/<name>/`` while it is connected. When it is
 disconnected, by an operator or because the server stops, its log is imported as a
 recording (origin ``live``) and leaves that folder; a log that cannot be read as one (too
 short to hold a sample) is left where it is. Whatever a server that died could not import
-is imported at the next start (:func:`recover`), so no session is lost to a restart.
+is imported at the next start (:func:`recover`), so no session is lost to a restart. The
+handset's position fixes (:mod:`.fix_log`) become the recording's own.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from . import fix_log
 from .catalog import Catalog
 from .handset import HandsetFacts
 from .problems import ApiError
@@ -21,11 +23,12 @@ log = logging.getLogger("pdr.server.live")
 
 
 def keep(catalog: Catalog, facts: HandsetFacts) -> RecordingRow | None:
-    """The handset's log as a stored recording, or None when it has none worth keeping."""
+    """The handset's log as a stored recording (with the mounting its board was worn in,
+    which a GUI log does not say), or None when it has none worth keeping."""
     path = facts.log_path
     if path is None or not Path(path).is_file():
         return None
-    return _import(catalog, Path(path), facts.name)
+    return _import(catalog, Path(path), facts.name, {"mounting": facts.mounting})
 
 
 def recover(catalog: Catalog, live_dir: Path) -> list[str]:
@@ -33,17 +36,27 @@ def recover(catalog: Catalog, live_dir: Path) -> list[str]:
     if not live_dir.is_dir():
         return []
     kept = []
-    for path in sorted(p for p in live_dir.glob("*/*") if p.is_file()):
+    for path in sorted(p for p in live_dir.glob("*/*")
+                       if p.is_file() and not p.name.endswith(fix_log.SUFFIX)):
         row = _import(catalog, path, path.parent.name)
         if row is not None:
             kept.append(row.name)
     return kept
 
 
-def _import(catalog: Catalog, path: Path, handset: str) -> RecordingRow | None:
-    """The log of ``handset`` at ``path``, stored as ``<handset>-<log file name>``."""
+def _import(catalog: Catalog, path: Path, handset: str,
+            info: dict[str, object] | None = None) -> RecordingRow | None:
+    """The log of ``handset`` at ``path``, stored as ``<handset>-<log file name>``, with
+    ``info`` and its position fixes."""
+    extra = dict(info or {})
+    fixes = fix_log.read(path)
+    if fixes:
+        extra["fixes"] = [list(f) for f in fixes]
     try:
-        return catalog.import_file(path, name=f"{handset}-{path.name}", origin="live")
+        row = catalog.import_file(path, name=f"{handset}-{path.name}", origin="live",
+                                  extra=extra)
     except ApiError as error:  # too short to be a recording: nothing worth keeping
         log.info("the live log %s is not kept: %s", path, error.problem.detail)
         return None
+    fix_log.path_for(path).unlink(missing_ok=True)
+    return row

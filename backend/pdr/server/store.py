@@ -226,6 +226,18 @@ class Store:
         rows = self._rows("SELECT * FROM recordings WHERE id = ?", rec_id)
         return _recording(rows[0]) if rows else None
 
+    def update_recording_info(self, rec_id: str, changes: dict[str, Any]) -> RecordingRow:
+        """The recording with ``changes`` laid over its info (KeyError when it is gone)."""
+        with self._tx() as db:
+            found = db.execute("SELECT info FROM recordings WHERE id = ?", (rec_id,)).fetchone()
+            if found is None:
+                raise KeyError(rec_id)
+            info = {**json.loads(found["info"]), **changes}
+            db.execute("UPDATE recordings SET info = ? WHERE id = ?", (json.dumps(info), rec_id))
+        row = self.recording(rec_id)
+        assert row is not None
+        return row
+
     def delete_recording(self, rec_id: str) -> bool:
         with self._tx() as db:
             gone = db.execute("DELETE FROM recordings WHERE id = ?", (rec_id,)).rowcount > 0

@@ -104,10 +104,11 @@ function origin(r: RecordingRow): string {
 }
 
 /** A select of the maps (with "no map"); changes call ``onChange``. */
-export function mapPicker(ctx: Context, onChange: (id: string | null) => void): HTMLElement {
+/** The map picker; ``shown`` is the map the view shows (default: the one selected). */
+export function mapPicker(ctx: Context, onChange: (id: string | null) => void, shown: () => string | null = () => ctx.mapId): HTMLElement {
   const select = h("select", {});
   const render = (): void =>
-    options(select, [{ value: "", label: "(no floor plan)" }, ...ctx.maps.map((m) => ({ value: m.id, label: mapLabel(m) }))], ctx.mapId ?? "");
+    options(select, [{ value: "", label: "(no floor plan)" }, ...ctx.maps.map((m) => ({ value: m.id, label: mapLabel(m) }))], shown() ?? "");
   select.addEventListener("change", () => onChange(select.value || null));
   ctx.on("maps", render);
   ctx.on("selection", render);

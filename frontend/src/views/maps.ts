@@ -75,6 +75,7 @@ export class MapsView {
       uploadError.textContent = "";
       const file = image.files?.[0];
       if (!file) return void (uploadError.textContent = "Choose an image file first.");
+      if (!this.mayDiscard()) return;  // the new map opens in the editor
       const mapName = safeName(name.value || file.name.replace(/\.[^.]+$/, ""), "plan");
       progress.hidden = false;
       try {
@@ -329,9 +330,12 @@ export class MapsView {
     const body: Georeference = { points_px: [this.a, this.b], distance_m: distance, north_deg: north, revision: entry.revision };
     if (this.origin) body.origin_px = this.origin;
     try {
-      // the server moves what is drawn with the new scale and origin: it stays on its pixels
+      // a drawing not yet saved is saved first: the server then moves everything drawn with
+      // the new scale and origin, so it stays on its pixels
+      const drawing = this.dirty;
+      if (drawing) body.revision = (await this.ctx.client.editMap(entry.id, { checkpoints: doc.checkpoints ?? [], disturbance_zones: doc.disturbance_zones ?? [] }, entry.revision)).revision;
       const saved = await this.ctx.client.georeference(entry.id, body);
-      notify(`Georeferenced ${saved.name}: ${fmt(saved.doc?.metres_per_pixel ?? mpp, 4)} m per pixel`);
+      notify(`Georeferenced ${saved.name}${drawing ? ", with the drawing" : ""}: ${fmt(saved.doc?.metres_per_pixel ?? mpp, 4)} m per pixel`);
       await this.ctx.refreshMaps();
       await this.open(entry.id);
     } catch (e) {

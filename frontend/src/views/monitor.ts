@@ -27,6 +27,7 @@ export class MonitorView {
   private fixHandset = h("select", {});
   private fixCheckpoint = h("select", {});
   private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
+  private fixNames = "";
   /** The handset the next click on the map places, if any. */
   private placing: string | null = null;
   private pruneTimer = 0;
@@ -54,7 +55,7 @@ export class MonitorView {
       try {
         const body = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
         // the handset's map: the chosen one, else the emulated walk's own, else the one shown
-        const map = ctx.mapId ?? (emulate.value ? ctx.siteMap(emulate.value) : null) ?? ctx.anyMap();
+        const map = ctx.mapChosen ? ctx.mapId : ((emulate.value ? ctx.siteMap(emulate.value) : null) ?? ctx.anyMap());
         await ctx.client.connect(map ? { ...body, map } : body);
         notify(`Connected ${body.name}`);
       } catch (e) {
@@ -93,7 +94,7 @@ export class MonitorView {
       h("section", { className: "panel" }, h("h2", {}, "Handsets ", this.connection), this.list),
       h("section", { className: "panel" }, h("h2", {}, "Alarms"), this.alarms),
       fixPanel,
-      h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id)), labelled("Trail (minutes)", this.trail)),
+      h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id), () => ctx.anyMap()), labelled("Trail (minutes)", this.trail)),
       form,
     );
     this.element = h("section", { className: "view two-col", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
@@ -129,6 +130,17 @@ export class MonitorView {
     await this.pane.setMap(this.ctx.anyMap());
     const checkpoints = this.pane.plan.doc?.checkpoints ?? [];
     options(this.fixCheckpoint, checkpoints.length ? checkpoints.map((c) => ({ value: c.name, label: `${c.name} (${fmt(c.x, 1)}, ${fmt(c.y, 1)}) m` })) : [{ value: "", label: "(the map has no checkpoints)" }]);
+  }
+
+  /** The handsets to fix, rebuilt only when they change (a render comes with every
+   * position); the operator's pick stays, else the followed handset is offered. */
+  private fillFixHandsets(names: string[], followed: string | null): void {
+    const key = names.join("\n");
+    if (key !== this.fixNames) {
+      this.fixNames = key;
+      options(this.fixHandset, names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }]);
+    }
+    if (!names.includes(this.fixHandset.value) && followed && names.includes(followed)) this.fixHandset.value = followed;
   }
 
   private startPlacing(): void {
@@ -239,7 +251,7 @@ export class MonitorView {
       }),
     );
     if (!names.length) this.list.append(h("li", { className: "muted" }, "No handset connected."));
-    options(this.fixHandset, names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }], s.followed ?? undefined);
+    this.fillFixHandsets(names, s.followed);
     const open = s.alarms.filter((a) => a.active);
     this.alarms.replaceChildren(
       ...open.map((a) =>

@@ -80,7 +80,7 @@ class ConnectBody(AnalysisBody):
     def _one_source(self) -> ConnectBody:
         if (self.port is None) == (self.emulate is None):
             raise ValueError("give exactly one of 'port' and 'emulate'")
-        if self.fixes:
+        if self.fixes is not None:
             raise ValueError("a handset's position is fixed with POST /api/devices/{name}/fix")
         if self.mounting not in MOUNTINGS:
             raise ValueError(f"mounting must be one of {', '.join(sorted(MOUNTINGS))}")
@@ -285,6 +285,6 @@ def _as_handset(request: AnalysisBody, facts: HandsetFacts,
         changes["heading_deg"] = facts.heading0_deg
     if request.map is None:  # its walls matched the live track
         changes["map"] = facts.map_id
-    if not request.fixes:
+    if request.fixes is None:
         changes["fixes"] = fixes
     return request.model_copy(update=changes)

@@ -41,6 +41,8 @@ class RecordingOut(BaseModel):
     truth: bool = Field(description="Whether a simulator ground truth is kept with it.")
     site_map: str | None = Field(default=None, description="The name of the map the "
                                  "recording was made on, if its ground truth says.")
+    fixes: int = Field(default=0, description="Position fixes it carries (a live session's), "
+                       "which its analyses take unless told otherwise.")
 
     @classmethod
     def of(cls, row: RecordingRow) -> RecordingOut:
@@ -51,7 +53,7 @@ class RecordingOut(BaseModel):
                    sample_rate_hz=info["sample_rate_hz"], sensors=info["sensors"],
                    samples=info["samples"], notes=info["notes"], declared=info["declared"],
                    waypoints=info["waypoints"], truth=info.get("truth", False),
-                   site_map=info.get("site_map"))
+                   site_map=info.get("site_map"), fixes=len(info.get("fixes", [])))
 
 
 FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
