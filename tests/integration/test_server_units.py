@@ -229,3 +229,26 @@ def test_controls_that_wait_for_the_end_of_a_replay_all_apply_in_order() -> None
     for action in session._deferred:
         action()
     assert done == ["restart 0 0.6", "restart 3 None"]  # nothing was fed: from the start
+
+
+def test_a_replay_takes_the_recordings_fixes_as_its_analysis_does() -> None:
+    from pdr.analysis_inputs import Inputs
+    from pdr.pipeline.analyze import analyze
+    from pdr.pipeline.tracker import StepEvent
+    from pdr.server.messages import RecordingSummary
+    from pdr.server.replay import ReplaySession
+    from pdr.synthetic import walk
+
+    rec = walk(duration_s=20.0).recording
+    fixes = ((8.0, 40.0, -3.0),)
+    summary = RecordingSummary(id="0123456789abcdef", name="w.csv", format="pdr-csv",
+                               t0=0.0, duration_s=rec.duration_s, sample_rate_hz=50.0,
+                               sensors=["acc", "gyro", "mag"], samples=len(rec))
+    inputs = Inputs(preset("default"), (0.0, 0.0), None, fixes=fixes)
+    session = ReplaySession(rec, summary, inputs, ClientQueue(1000, 60.0))
+    tracker = session._tracker(inputs.settings)
+    replayed = [e for e in tracker.feed(rec.t, rec.acc, rec.gyro, rec.mag) + tracker.finish()
+                if isinstance(e, StepEvent)]
+    batch = analyze(rec, inputs.settings, fixes=fixes)
+    assert len(batch.fixes) == 1
+    assert [(s.x, s.y) for s in replayed] == [(s.x, s.y) for s in batch.steps]

@@ -287,8 +287,12 @@ class ReplaySession:
         self._send(RewindMessage(run=self.run.number, t=self._catch_up_to), droppable=False)
 
     def _tracker(self, settings: Settings) -> Tracker:
-        return make_tracker(self.recording, settings, start=self.start,
-                            heading_deg=self.inputs.heading_deg, walls=self.inputs.walls)
+        """A tracker for a run: as the analysis makes it, with the recording's fixes."""
+        tracker = make_tracker(self.recording, settings, start=self.start,
+                               heading_deg=self.inputs.heading_deg, walls=self.inputs.walls)
+        for fix in self.inputs.fixes:
+            tracker.fix(*fix)
+        return tracker
 
     # --- events -----------------------------------------------------------------------------
 
