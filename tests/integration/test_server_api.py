@@ -437,3 +437,21 @@ def test_recordings_stored_by_an_older_version_get_their_site_map(tmp_path: Path
     assert catalog.backfill_site_maps() == 1
     assert catalog.store.recording(row.id).info["site_map"] == "ascom-campus"  # type: ignore
     assert catalog.backfill_site_maps() == 0
+
+
+def test_an_upload_names_the_folder_it_came_from_for_the_placement(
+        client: TestClient, auth: dict[str, str]) -> None:
+    walk = Path(__file__).resolve().parents[2].parent / "shared" / "datasets" / \
+        "oxford-step-counter" / "data" / "Pixel_Jamie_Hard_FrontPocket_1" / "accelerometer.csv"
+    if not walk.is_file():
+        pytest.skip("the shared data sets are not beside the repository")
+    content = walk.read_bytes()
+    named = client.post("/api/recordings", headers=auth, data={"folder": walk.parent.name},
+                        files={"file": ("accelerometer.csv", content, "text/csv")})
+    assert named.status_code == 201, named.text
+    assert any("Placement 'front-pocket' from the folder name 'Pixel_Jamie_Hard_FrontPocket_1'"
+               in note for note in named.json()["notes"]), named.json()["notes"]
+    unnamed = client.post("/api/recordings", headers=auth,
+                          files={"file": ("accelerometer.csv", content, "text/csv")})
+    assert any("Placement unknown: the folder name 'upload' names none" in note
+               for note in unnamed.json()["notes"]), unnamed.json()["notes"]

@@ -23,3 +23,10 @@ def placement_from_name(name: str) -> str:
 def name_tokens(name: str) -> list[str]:
     """The ``_``-separated parts of a name, e.g. ``["Jakob", "Nexus5", "Dist", ...]``."""
     return [token for token in name.split("_") if token]
+
+
+def placement_note(placement: str, folder: str) -> str:
+    """What a note says of a placement read from a folder name."""
+    if placement == "unknown":
+        return f"Placement unknown: the folder name {folder!r} names none"
+    return f"Placement {placement!r} from the folder name {folder!r}"

@@ -19,7 +19,7 @@ from typing import Any
 
 from ..errors import FormatError
 from ..samples import Recording
-from .naming import placement_from_name
+from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe, is_number
 from .textio import numbered_lines, parse_table, read_text
 from .validate import make_recording
@@ -43,8 +43,8 @@ def read(path: Path) -> Recording:
         "shifted to zero).",
         "Accelerometer: columns x, y, z in m/s² (with gravity); the accuracy column is "
         "ignored. No gyroscope or magnetometer in this format.",
-        f"Placement {meta['placement']!r} from the folder name {folder!r}; the phone's "
-        "orientation is unknown (mounting 'unknown').",
+        f"{placement_note(meta['placement'], folder)}; the phone's orientation is unknown "
+        "(mounting 'unknown').",
     ]
     values = table.values
     return make_recording(fmt=NAME, source=source, t=values[:, 0] / 1e9, acc=values[:, 2:5],

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
-from .naming import name_tokens, placement_from_name
+from .naming import name_tokens, placement_from_name, placement_note
 from .spec import FormatSpec, Probe, is_number
 from .textio import Table, numbered_lines, parse_table, read_text
 from .validate import align_stream, clean_stream, make_recording
@@ -142,7 +142,7 @@ def _meta(folder: Path, notes: list[str]) -> dict[str, Any]:
         meta["magnetic_disturbance"] = "Dist" in tokens
     meta.update(name=folder.name, placement=placement_from_name(folder.name),
                 mounting="unknown")
-    notes.append(f"Placement {meta['placement']!r} from the folder name; the phone's "
+    notes.append(f"{placement_note(meta['placement'], folder.name)}; the phone's "
                  "orientation on the body is unknown (mounting 'unknown').")
     return meta
 

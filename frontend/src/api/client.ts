@@ -184,6 +184,10 @@ export class Client {
   uploadRecording(file: File, onProgress?: UploadProgress): Promise<RecordingRow> {
     const form = new FormData();
     form.append("file", file, file.name);
+    // a file picked with its folder (a folder drop, a directory picker) names it: the
+    // Oxford and Tyrex readers take the placement from the folder's name
+    const folder = file.webkitRelativePath.split("/").slice(-2, -1)[0];
+    if (folder) form.append("folder", folder);
     return this.upload("/api/recordings", form, file.name, onProgress);
   }
 

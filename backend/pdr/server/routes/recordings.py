@@ -58,6 +58,9 @@ class RecordingOut(BaseModel):
 
 FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
                                  max_length=40)]
+FolderName = Annotated[str | None, Form(
+    description="The name of the folder the file came from: formats that read the "
+    "placement or the walk's name from it (Oxford, Tyrex) see it.", max_length=100)]
 
 
 @router.get("", summary="List the recordings")
@@ -70,27 +73,31 @@ def list_recordings(services: Services) -> list[RecordingOut]:
 async def upload_recording(services: Services, _: Operator,
                            file: Annotated[UploadFile, File(description="The recording.")],
                            format: FormatName = "auto",
+                           folder: FolderName = None,
                            truth: Annotated[UploadFile | None, File(
                                description="Optional simulator ground truth (.truth.json)."
                            )] = None) -> RecordingOut:
     """Store a recording after reading it fully: a file that cannot be read is refused
     with 422 and a message saying what is wrong and where (line, column)."""
     name = safe_name(file.filename or "", "recording")
-    folder = staging_dir(services.store)
+    staging = staging_dir(services.store)
     try:
-        target = folder / name
+        # in a folder of the name it came from (a reader may take the placement from it)
+        place = staging / safe_name(folder or "", "upload")
+        place.mkdir()
+        target = place / name
         limit = services.config.max_upload_bytes
         await save_upload(file, target, limit)
         truth_file = None
         if truth is not None:
             # a hidden folder: safe_name never makes a recording's name start with a dot
-            truth_file = folder / ".truth" / "upload.truth.json"
+            truth_file = staging / ".truth" / "upload.truth.json"
             truth_file.parent.mkdir()
             await save_upload(truth, truth_file, limit)
         row = await asyncio.to_thread(services.catalog.import_file, target, name=name,
                                       format=format, truth=truth_file)
     finally:
-        discard(folder)
+        discard(staging)
     return RecordingOut.of(row)
 
 
