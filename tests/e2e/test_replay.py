@@ -101,7 +101,14 @@ def test_an_uploaded_recording_is_drawn_with_the_step_count_of_pdr_analyze(
     assert rows[1].split(",")[3:5] == [str(v) for v in line[0]]
     with page.expect_download() as png:
         view.get_by_role("button", name="Export PNG").click()
-    assert Path(png.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = Path(png.value.path()).read_bytes()
+    assert image[:8] == b"\x89PNG\r\n\x1a\n"
+    # the map and the three plots, with a title, captions and legends around them
+    height = int.from_bytes(image[20:24], "big")
+    drawn = page.evaluate("""() => [document.querySelector('canvas[aria-label="Track map"]'),
+        ...document.querySelectorAll('[aria-label="Replay and analysis"] figure canvas')]
+        .filter(Boolean).reduce((sum, c) => sum + c.height, 0)""")
+    assert height >= drawn + 34 + 7 * 22, (height, drawn)
     assert page_errors == []
 
 

@@ -61,21 +61,55 @@ export function download(name: string, data: Blob | string, type = "text/plain")
   setTimeout(() => URL.revokeObjectURL(url), 5000);
 }
 
-/** The given canvases stacked vertically into one PNG. */
-export async function composePng(canvases: HTMLCanvasElement[]): Promise<Blob> {
-  const visible = canvases.filter((c) => c.width > 0 && c.height > 0);
-  const width = Math.max(1, ...visible.map((c) => c.width));
-  const height = Math.max(1, visible.reduce((s, c) => s + c.height, 0));
+/** One part of an exported view: a canvas, the caption above it, the legend below. */
+export interface PngPart {
+  readonly canvas: HTMLCanvasElement;
+  readonly caption?: string;
+  readonly legend?: readonly { readonly label: string; readonly colour: string }[];
+}
+
+const TITLE_PX = 34;
+const LINE_PX = 22;
+
+/** The parts stacked into one PNG under ``title`` (what the view shows: the recording,
+ * the map, when), each with its caption and legend, so the picture stands on its own. */
+export async function composePng(title: string, parts: readonly PngPart[]): Promise<Blob> {
+  const visible = parts.filter((p) => p.canvas.width > 0 && p.canvas.height > 0);
+  const lines = (p: PngPart): number => (p.caption ? 1 : 0) + (p.legend?.length ? 1 : 0);
+  const width = Math.max(1, ...visible.map((p) => p.canvas.width));
+  const height = TITLE_PX + visible.reduce((s, p) => s + p.canvas.height + lines(p) * LINE_PX, 0);
   const out = document.createElement("canvas");
   out.width = width;
   out.height = height;
   const ctx = out.getContext("2d")!;
   ctx.fillStyle = "#ffffff";
   ctx.fillRect(0, 0, width, height);
-  let y = 0;
-  for (const c of visible) {
-    ctx.drawImage(c, 0, y);
-    y += c.height;
+  ctx.textBaseline = "middle";
+  ctx.fillStyle = "#111827";
+  ctx.font = "bold 16px system-ui, sans-serif";
+  ctx.fillText(title, 10, TITLE_PX / 2);
+  let y = TITLE_PX;
+  for (const p of visible) {
+    if (p.caption) {
+      ctx.fillStyle = "#111827";
+      ctx.font = "600 13px system-ui, sans-serif";
+      ctx.fillText(p.caption, 10, y + LINE_PX / 2);
+      y += LINE_PX;
+    }
+    ctx.drawImage(p.canvas, 0, y);
+    y += p.canvas.height;
+    if (p.legend?.length) {
+      let x = 10;
+      ctx.font = "12px system-ui, sans-serif";
+      for (const entry of p.legend) {
+        ctx.fillStyle = entry.colour;
+        ctx.fillRect(x, y + LINE_PX / 2 - 5, 10, 10);
+        ctx.fillStyle = "#374151";
+        ctx.fillText(entry.label, x + 14, y + LINE_PX / 2);
+        x += 24 + ctx.measureText(entry.label).width;
+      }
+      y += LINE_PX;
+    }
   }
   return new Promise((resolve, reject) => out.toBlob((b) => (b ? resolve(b) : reject(new Error("the view cannot be made into a PNG"))), "image/png"));
 }

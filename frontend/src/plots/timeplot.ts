@@ -47,6 +47,11 @@ export class TimePlot {
   private resizeObserver: ResizeObserver;
   private body: HTMLElement;
 
+  /** The plot's title and its series' colours, for an exported picture. */
+  get legend(): { title: string; entries: { label: string; colour: string }[] } {
+    return { title: this.spec.title, entries: this.spec.series.map((x) => ({ label: x.label, colour: x.stroke })) };
+  }
+
   constructor(
     host: HTMLElement,
     private readonly spec: PlotSpec,

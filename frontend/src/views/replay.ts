@@ -8,8 +8,8 @@ import { LocalReplay, summaryOf } from "../api/local";
 import { SocketStream, type Stream } from "../api/stream";
 import type { Analysis, Table42Row } from "../api/types";
 import type { Context } from "../context";
-import { baseName, composePng, download, trackCsv, trackGeoJson } from "../export/export";
-import { type Track, trackFromSteps } from "../map/layers";
+import { baseName, composePng, download, type PngPart, trackCsv, trackGeoJson } from "../export/export";
+import { LEVEL_COLOURS, type Track, trackFromSteps } from "../map/layers";
 import { joinSeries, TimePlot } from "../plots/timeplot";
 import { initialReplay, positionAt, reduceReplay, type ReplayState, SPEEDS, speedLabel, stepSpeed } from "../state/replay";
 import { Store } from "../state/store";
@@ -17,6 +17,8 @@ import { button, describe, fmt, h, labelled, notify, options, typing } from "../
 import { legend, MapPane, mapPicker, recordingsPanel } from "./common";
 
 const SERVER_REPLAY_TIMEOUT_MS = 4000;
+/** The track's colours, as the map's legend names them. */
+const LEVEL_LEGEND = (["low", "medium", "high"] as const).map((l, i) => ({ label: `disturbance ${l}`, colour: LEVEL_COLOURS[i]! }));
 
 export class ReplayView {
   readonly element: HTMLElement;
@@ -527,9 +529,16 @@ export class ReplayView {
 
   private async exportPng(): Promise<void> {
     this.pane.view.commit();
-    const canvases = [this.pane.view.canvas, ...this.plots.map((p) => p.figure.querySelector("canvas")).filter((c): c is HTMLCanvasElement => Boolean(c))];
+    const a = this.analysis;
+    const map = this.ctx.maps.find((m) => m.id === this.ctx.mapId);
+    const title = `${a?.recording.source ?? "recording"} · ${map ? `map ${map.name}` : "no map"} · ${a ? `${a.summary.steps} steps, ${fmt(a.summary.distance_m, 1, "m")}` : ""} · ${new Date().toLocaleString()}`;
+    const parts: PngPart[] = [{ canvas: this.pane.view.canvas, caption: "Track", legend: LEVEL_LEGEND }];
+    for (const plot of this.plots) {
+      const canvas = plot.figure.querySelector("canvas");
+      if (canvas) parts.push({ canvas, caption: plot.legend.title, legend: plot.legend.entries });
+    }
     try {
-      download(this.exportName("png"), await composePng(canvases));
+      download(this.exportName("png"), await composePng(title, parts));
     } catch (e) {
       notify(describe(e), "error");
     }
