@@ -149,10 +149,13 @@ def test_the_handset_to_fix_stays_the_one_picked_while_another_is_followed(
         for name in ("alpha", "beta"):
             expect(handsets.locator(f'[data-handset="{name}"]')).to_contain_text(
                 re.compile(r"[1-9]\d* steps"), timeout=10_000)
-        handsets.get_by_role("button", name="Follow alpha").click()
         panel = view.get_by_role("region", name="Position fix")
         chosen = panel.get_by_label("Handset to fix", exact=True)
-        chosen.select_option("beta")
+        handsets.get_by_role("button", name="Follow beta").click()
+        expect(chosen).to_have_value("beta")  # nothing picked: the followed one is offered
+        handsets.get_by_role("button", name="Follow alpha").click()
+        expect(chosen).to_have_value("alpha")
+        chosen.select_option("beta")  # the operator's pick stays, though alpha is followed
         page.wait_for_timeout(1500)  # positions and steps keep coming meanwhile
         assert chosen.input_value() == "beta"
         panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")

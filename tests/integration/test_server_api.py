@@ -378,13 +378,17 @@ def test_the_cache_keeps_to_its_size_and_gives_the_space_back(tmp_path: Path,
     assert kept == ["k2", "k3", "k4"]  # the newest that fit in 3000 bytes
     store.cache_analysis(row.id, "huge", "x" * 5000)  # larger than the budget: not kept
     assert store.cached_analysis(row.id, "huge") is None and store.cached_analysis(row.id, "k4")
-    database = tmp_path / "data" / "pdr.sqlite3"
-    for i in range(40):
-        store.cache_analysis(row.id, f"big{i}", "y" * 2900)
+    store.cache_bytes = 2_000_000  # room for all: the delete below frees them at once
+    for i in range(100):
+        store.cache_analysis(row.id, f"big{i}", "y" * 15_000)
+
+    def pages(kind: str) -> int:
+        return int(store._db.execute(f"PRAGMA {kind}").fetchone()[0])
+
+    assert pages("page_count") > 300  # 1.5 MB in 4 kB pages (in the write-ahead log)
     store.delete_recording(row.id)
-    pages = store._db.execute("PRAGMA freelist_count").fetchone()[0]
-    assert pages == 0, "the deleted rows' pages went back to the disk"
-    assert database.stat().st_size < 200_000
+    assert pages("freelist_count") == 0, "the deleted rows' pages went back to the disk"
+    assert pages("page_count") < 20
 
 
 def test_analyses_waiting_for_a_slot_do_not_hold_up_the_other_routes(
@@ -455,3 +459,50 @@ def test_an_upload_names_the_folder_it_came_from_for_the_placement(
                           files={"file": ("accelerometer.csv", content, "text/csv")})
     assert any("Placement unknown: the folder name 'upload' names none" in note
                for note in unnamed.json()["notes"]), unnamed.json()["notes"]
+
+
+def test_a_recording_that_cannot_be_stored_is_left_where_it_was(
+        tmp_path: Path, demo_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import sqlite3
+
+    from pdr.server import live_logs
+    from pdr.server.catalog import Catalog
+    from pdr.server.handset import HandsetFacts
+    from pdr.server.store import Store
+
+    store = Store(tmp_path / "data")
+    log = tmp_path / "data" / "live" / "h3" / "iNemo_01012026_000000.tsv"
+    log.parent.mkdir(parents=True)
+    shutil.copyfile(Path(__file__).resolve().parents[2] / "recordings" / "exp1-building-b.txt",
+                    log)
+
+    def disk_full(*_: Any) -> Any:
+        raise sqlite3.OperationalError("database or disk is full")
+
+    monkeypatch.setattr(Store, "_tx", disk_full)
+    facts = HandsetFacts(name="h3", port="/dev/pts/9", connected_at=0.0, log_path=str(log))
+    assert live_logs.keep(Catalog(store), facts) is None  # not stored now ...
+    assert log.is_file() and not any((tmp_path / "data" / "recordings").iterdir())
+    monkeypatch.undo()
+    assert live_logs.recover(Catalog(store), tmp_path / "data" / "live") == \
+        ["h3-iNemo_01012026_000000.tsv"]  # ... but at the next start
+
+
+def test_a_log_recovered_after_a_crash_keeps_its_mounting_and_fixes(tmp_path: Path) -> None:
+    from pdr.server import fix_log, live_logs
+    from pdr.server.catalog import Catalog
+    from pdr.server.store import Store
+
+    log = tmp_path / "data" / "live" / "h2" / "iNemo_01012026_000000.tsv"
+    log.parent.mkdir(parents=True)
+    shutil.copyfile(Path(__file__).resolve().parents[2] / "recordings" / "exp1-building-b.txt",
+                    log)
+    fix_log.write_session(log, "flu")  # as the handset wrote them before the server died
+    fix_log.append(log, (12.0, 30.0, 8.0))
+    catalog = Catalog(Store(tmp_path / "data"))
+    assert live_logs.recover(catalog, tmp_path / "data" / "live") == [
+        "h2-iNemo_01012026_000000.tsv"]
+    (row,) = catalog.store.recordings()
+    assert row.info["mounting"] == "flu" and row.info["fixes"] == [[12.0, 30.0, 8.0]]
+    assert catalog.load(row.id)[1].meta["mounting"] == "flu"
+    assert list(log.parent.iterdir()) == []  # nothing is left beside the log

@@ -229,6 +229,16 @@ def test_controls_that_wait_for_the_end_of_a_replay_all_apply_in_order() -> None
     for action in session._deferred:
         action()
     assert done == ["restart 0 0.6", "restart 3 None"]  # nothing was fed: from the start
+    # a play and then a pause, while the end is processed: the pause has the last word
+    from pdr.server.messages import PauseControl, PlayControl
+
+    session._deferred, session._ended, session._playing = [], False, False
+    session.control(PlayControl(type="play"))
+    session.control(PauseControl(type="pause"))
+    session._ended = True
+    for action in session._deferred:
+        action()
+    assert session._playing is False
 
 
 def test_a_replay_takes_the_recordings_fixes_as_its_analysis_does() -> None:

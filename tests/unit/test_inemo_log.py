@@ -28,7 +28,7 @@ from pdr.formats import detect_format, read_recording
 from pdr.formats.inemo_log import write_inemo_log
 from pdr.inemo.errors import DeviceError
 from pdr.inemo.logcolumns import Column, map_header_field
-from pdr.inemo.recorder import WRITE_SCALES, InemoLogWriter, log_file_name
+from pdr.inemo.recorder import RETRY_S, WRITE_SCALES, InemoLogWriter, log_file_name
 from pdr.samples import STANDARD_GRAVITY, Recording
 from pdr.sources.base import SampleBatch
 from pdr.synthetic import walk
@@ -268,12 +268,16 @@ def test_a_full_disk_loses_nothing_the_rows_wait_and_go_out_when_there_is_room(
     writer.append(batch_of(rec, 50, 100))  # 17 bytes of it go out, then the disk is full
     assert writer.error is not None and "No space left" in writer.error
     assert str(tmp_path) not in writer.error  # the log's name, not the server's folders
+    assert path.read_text().endswith("\n")  # the line it took part of is cut back off
     for start in range(100, 200, 10):
         clock.now += 0.2
         writer.append(batch_of(rec, start, start + 10))
         assert writer.error is not None
-    disk[0] = "room"  # room again: the next flush writes everything, in order
+    disk[0] = "room"  # room again: the next retry writes everything, in order
     clock.now += 0.2
+    writer.tick()
+    assert writer.error is not None  # retries wait RETRY_S, not every flush
+    clock.now += RETRY_S
     writer.tick()
     assert writer.error is None and writer.rows_dropped == 0
     writer.close()

@@ -19,6 +19,7 @@ also reaches the disk (surviving a power cut), at a cost a thousand boards may n
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -77,6 +78,8 @@ def log_file_name(when: datetime, prefix: str = "iNemo") -> str:
 #: Most a log keeps in memory while it cannot be written (a full disk), in bytes: some
 #: three hours at 50 Hz. Rows beyond it are dropped and counted.
 MAX_QUEUED_BYTES = 64 * 2**20
+#: While writes fail, how often they are tried again (s).
+RETRY_S = 5.0
 
 
 class InemoLogWriter:
@@ -99,6 +102,8 @@ class InemoLogWriter:
         self.roles = tuple(roles)
         self._interval, self._fsync, self._clock = flush_interval_s, fsync, clock
         self._pending: list[str] = []
+        self._unwritten = b""  # what a failed write left, from a line's start
+        self._retry_at = 0.0
         self._queued_bytes = 0
         self._last_flush = clock()
         self.samples_written = 0
@@ -155,25 +160,37 @@ class InemoLogWriter:
         if self._clock() - self._last_flush >= self._interval:
             self.flush()
 
-    def flush(self) -> None:
-        """Hand every queued line to the operating system in one write; what it does not
-        take (a full disk) stays queued, byte for byte, for the next flush."""
-        self._last_flush = self._clock()
-        if not self._pending or self.closed:
+    def flush(self, *, force: bool = False) -> None:
+        """Hand every queued line to the operating system in one write. What it does not
+        take (a full disk) stays queued, and a line it took only part of is cut back off
+        the file, so the log never holds a cut line; while writes fail, they are tried
+        again every :data:`RETRY_S` (or when ``force``), not at every flush."""
+        now = self._clock()
+        self._last_flush = now
+        if self.closed or not (self._unwritten or self._pending):
             return
-        data = "".join(self._pending).encode("ascii")
-        view = memoryview(data)
+        if self.error is not None and now < self._retry_at and not force:
+            return
+        data = self._unwritten + "".join(self._pending).encode("ascii")
+        self._pending = []
+        written = 0
         try:
-            while view:
-                view = view[os.write(self._fd, view):]
+            start = os.fstat(self._fd).st_size
+            while written < len(data):
+                written += os.write(self._fd, data[written:])
             if self._fsync:
                 os.fsync(self._fd)
         except OSError as exc:
-            rest = bytes(view).decode("ascii")
-            self._pending, self._queued_bytes = [rest] if rest else [], len(rest)
+            whole = data.rfind(b"\n", 0, written) + 1  # the complete lines that went out
+            if whole < written:
+                with contextlib.suppress(OSError):
+                    os.ftruncate(self._fd, start + whole)
+            self._unwritten = data[whole:]
+            self._queued_bytes = len(self._unwritten)
             self.error = f"cannot write the log {self.path.name} ({exc.strerror or exc})"
+            self._retry_at = now + RETRY_S
             return
-        self._pending, self._queued_bytes = [], 0
+        self._unwritten, self._queued_bytes = b"", 0
         self.error = None
 
     def close(self) -> None:
@@ -181,12 +198,13 @@ class InemoLogWriter:
         if self.closed:
             return
         try:
-            self.flush()
+            self.flush(force=True)
         finally:
             os.close(self._fd)
             self._fd = -1
         if self.error is not None or self.rows_dropped:
-            lost = self.rows_dropped + sum(chunk.count("\n") for chunk in self._pending)
+            lost = self.rows_dropped + self._unwritten.count(b"\n") + \
+                sum(chunk.count("\n") for chunk in self._pending)
             raise DeviceError(f"{self.error or 'the log was full'}: {lost} rows of "
                               f"{self.path.name} were not written")
 

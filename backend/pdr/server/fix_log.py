@@ -1,9 +1,10 @@
-"""A live handset's position fixes, kept beside its log as they are given.
+"""What a live handset's log does not say, kept beside it: the session and its fixes.
 
-One JSON line ``[t, x, y]`` per fix in ``<log stem>.fixes.jsonl``, appended at once, so the
-fixes outlive the handset's session (and the server): when the log becomes a stored
-recording (:mod:`.live_logs`) they become the recording's own, which its analyses and
-replays take, and the live track and the analysis of its recording stay one.
+``<log stem>.session.json`` holds how the board is worn (its mounting), written when the
+handset connects; ``<log stem>.fixes.jsonl`` one JSON line ``[t, x, y]`` per position fix,
+appended as it is given. Both outlive the session (and the server): when the log becomes a
+stored recording (:mod:`.live_logs`) they become the recording's own, which its analyses
+and replays take, so the live track and the analysis of its recording stay one.
 """
 
 from __future__ import annotations
@@ -15,12 +16,47 @@ from pathlib import Path
 log = logging.getLogger("pdr.server.live")
 
 SUFFIX = ".fixes.jsonl"
+SESSION_SUFFIX = ".session.json"
 
 
 def path_for(log_path: str | Path) -> Path:
     """Where the fixes of the log at ``log_path`` are kept."""
     path = Path(log_path)
     return path.with_name(path.stem + SUFFIX)
+
+
+def _session_path(log_path: str | Path) -> Path:
+    path = Path(log_path)
+    return path.with_name(path.stem + SESSION_SUFFIX)
+
+
+def is_beside(path: Path) -> bool:
+    """Whether ``path`` is one of the files kept beside a log (not a log)."""
+    return path.name.endswith((SUFFIX, SESSION_SUFFIX))
+
+
+def write_session(log_path: str | Path, mounting: str) -> None:
+    """Note how the board of the log at ``log_path`` is worn (a failure is logged)."""
+    try:
+        _session_path(log_path).write_text(json.dumps({"mounting": mounting}),
+                                           encoding="utf-8")
+    except OSError as error:
+        log.warning("the session of %s was not noted: %s", Path(log_path).name, error)
+
+
+def read_session(log_path: str | Path) -> dict[str, object]:
+    """What was noted of the log's session ({} when nothing was)."""
+    try:
+        data = json.loads(_session_path(log_path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return {k: v for k, v in data.items() if k == "mounting"} if isinstance(data, dict) else {}
+
+
+def forget(log_path: str | Path) -> None:
+    """Remove what was kept beside a log that is now stored."""
+    path_for(log_path).unlink(missing_ok=True)
+    _session_path(log_path).unlink(missing_ok=True)
 
 
 def append(log_path: str | Path, fix: tuple[float, float, float]) -> None:

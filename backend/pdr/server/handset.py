@@ -101,6 +101,8 @@ class Handset:
             log_path=None if log is None else str(log),
             settings=setup.settings.model_dump(mode="json"), mounting=setup.mounting,
             start=setup.start, heading0_deg=setup.heading_deg, map_id=setup.map_id)
+        if log is not None:
+            fix_log.write_session(log, setup.mounting)
 
     def apply_settings(self, settings: Settings) -> None:
         """Use ``settings`` from the next batch on."""

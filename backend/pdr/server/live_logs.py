@@ -4,13 +4,15 @@ A handset records into ``<data>/live/<name>/`` while it is connected. When it is
 disconnected, by an operator or because the server stops, its log is imported as a
 recording (origin ``live``) and leaves that folder; a log that cannot be read as one (too
 short to hold a sample) is left where it is. Whatever a server that died could not import
-is imported at the next start (:func:`recover`), so no session is lost to a restart. The
-handset's position fixes (:mod:`.fix_log`) become the recording's own.
+is imported at the next start (:func:`recover`), so no session is lost to a restart; so is
+one that could not be stored (a full disk). The handset's position fixes
+(:mod:`.fix_log`) become the recording's own.
 """
 
 from __future__ import annotations
 
 import logging
+import sqlite3
 from pathlib import Path
 
 from . import fix_log
@@ -22,13 +24,15 @@ from .store import RecordingRow
 log = logging.getLogger("pdr.server.live")
 
 
-def keep(catalog: Catalog, facts: HandsetFacts) -> RecordingRow | None:
+def keep(catalog: Catalog, facts: HandsetFacts,
+         fixes: list[tuple[float, float, float]] | None = None) -> RecordingRow | None:
     """The handset's log as a stored recording (with the mounting its board was worn in,
-    which a GUI log does not say), or None when it has none worth keeping."""
+    which a GUI log does not say, and its ``fixes``: by default those kept beside the log),
+    or None when it has none worth keeping or it cannot be stored now."""
     path = facts.log_path
     if path is None or not Path(path).is_file():
         return None
-    return _import(catalog, Path(path), facts.name, {"mounting": facts.mounting})
+    return _import(catalog, Path(path), facts.name, {"mounting": facts.mounting}, fixes)
 
 
 def recover(catalog: Catalog, live_dir: Path) -> list[str]:
@@ -37,7 +41,7 @@ def recover(catalog: Catalog, live_dir: Path) -> list[str]:
         return []
     kept = []
     for path in sorted(p for p in live_dir.glob("*/*")
-                       if p.is_file() and not p.name.endswith(fix_log.SUFFIX)):
+                       if p.is_file() and not fix_log.is_beside(p)):
         row = _import(catalog, path, path.parent.name)
         if row is not None:
             kept.append(row.name)
@@ -45,11 +49,13 @@ def recover(catalog: Catalog, live_dir: Path) -> list[str]:
 
 
 def _import(catalog: Catalog, path: Path, handset: str,
-            info: dict[str, object] | None = None) -> RecordingRow | None:
+            info: dict[str, object] | None = None,
+            fixes: list[tuple[float, float, float]] | None = None) -> RecordingRow | None:
     """The log of ``handset`` at ``path``, stored as ``<handset>-<log file name>``, with
-    ``info`` and its position fixes."""
-    extra = dict(info or {})
-    fixes = fix_log.read(path)
+    ``info`` (else what the session file beside it says) and its position fixes (else those
+    kept beside it)."""
+    extra = dict(info if info is not None else fix_log.read_session(path))
+    fixes = fixes if fixes is not None else fix_log.read(path)
     if fixes:
         extra["fixes"] = [list(f) for f in fixes]
     try:
@@ -58,5 +64,9 @@ def _import(catalog: Catalog, path: Path, handset: str,
     except ApiError as error:  # too short to be a recording: nothing worth keeping
         log.info("the live log %s is not kept: %s", path, error.problem.detail)
         return None
-    fix_log.path_for(path).unlink(missing_ok=True)
+    except (sqlite3.Error, OSError) as error:  # a full disk: it stays, for the next start
+        log.warning("the live log %s could not be stored (%s); it stays in the live "
+                    "folder and is stored at the next start", path, error)
+        return None
+    fix_log.forget(path)
     return row

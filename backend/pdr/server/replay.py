@@ -205,6 +205,8 @@ class ReplaySession:
             self._replay.resume()
 
     def _pause(self) -> None:
+        if self._deferred and self._after_end(self._pause):
+            return  # after the controls that wait for the end (a play among them)
         self._playing = False
         if self._replay is not None:
             self._replay.pause()

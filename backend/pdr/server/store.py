@@ -128,6 +128,7 @@ class Store:
         self.root = data_dir.resolve()
         self.cache_entries = cache_entries
         self.cache_bytes = cache_bytes
+        self._cache_size: tuple[int, int] | None = None  # entries and bytes, once counted
         self._lock = threading.RLock()
         database = self.root / "pdr.sqlite3"
         try:
@@ -201,21 +202,29 @@ class Store:
     def add_recording(self, source: Path, *, name: str, file_name: str, format: str,
                       sha256: str, origin: str, info: dict[str, Any], move: bool = True
                       ) -> RecordingRow:
-        """Store the file at ``source`` (moved, or copied) as a new recording."""
+        """Store the file at ``source`` (moved, or copied) as a new recording. When the row
+        cannot be written (a full disk), a moved file goes back where it was and the error
+        is raised: nothing is left half stored."""
         rec_id = new_id()
         folder = self.recording_dir(rec_id)
         folder.mkdir(parents=True)
         target = folder / safe_name(file_name, "recording")
-        if move:
-            shutil.move(str(source), target)
-        else:
-            shutil.copyfile(source, target)
-        row = RecordingRow(rec_id, name, target.name, format, target.stat().st_size, sha256,
-                           time.time(), origin, info)
-        with self._tx() as db:
-            db.execute("INSERT INTO recordings VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                       (row.id, row.name, row.file_name, row.format, row.size_bytes,
-                        row.sha256, row.created_at, row.origin, json.dumps(row.info)))
+        try:
+            if move:
+                shutil.move(str(source), target)
+            else:
+                shutil.copyfile(source, target)
+            row = RecordingRow(rec_id, name, target.name, format, target.stat().st_size,
+                               sha256, time.time(), origin, info)
+            with self._tx() as db:
+                db.execute("INSERT INTO recordings VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                           (row.id, row.name, row.file_name, row.format, row.size_bytes,
+                            row.sha256, row.created_at, row.origin, json.dumps(row.info)))
+        except BaseException:
+            if move and target.exists() and not source.exists():
+                shutil.move(str(target), source)
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
         return row
 
     def recordings(self) -> list[RecordingRow]:
@@ -243,7 +252,8 @@ class Store:
             gone = db.execute("DELETE FROM recordings WHERE id = ?", (rec_id,)).rowcount > 0
         if gone:
             shutil.rmtree(self.recording_dir(rec_id), ignore_errors=True)
-            self._reclaim()  # its cached analyses went with it
+            self._cache_size = None  # its cached analyses went with it: counted again
+            self._reclaim()
         return gone
 
     # --- analysis cache ---------------------------------------------------------------------
@@ -255,25 +265,40 @@ class Store:
 
     def cache_analysis(self, rec_id: str, key: str, result: str) -> None:
         """Keep ``result``; beyond ``cache_entries``, or ``cache_bytes`` in all, the oldest
-        entries go (one larger than the budget is not kept)."""
+        entries go (one larger than the budget is not kept). The total is counted once and
+        then kept up to date, so an insert reads only the rows it removes."""
         if self.cache_entries <= 0 or len(result) > self.cache_bytes:
             return
         with self._tx() as db:
             if db.execute("SELECT 1 FROM recordings WHERE id = ?", (rec_id,)).fetchone() is None:
                 return  # deleted meanwhile
+            if self._cache_size is None:
+                self._cache_size = tuple(db.execute(
+                    "SELECT COUNT(*), COALESCE(SUM(length(result)), 0) FROM analyses"
+                ).fetchone())
+            count, total = self._cache_size
+            replaced = db.execute("SELECT length(result) FROM analyses WHERE recording_id = ? "
+                                  "AND key = ?", (rec_id, key)).fetchone()
+            if replaced is not None:
+                count, total = count - 1, total - replaced[0]
             db.execute("INSERT OR REPLACE INTO analyses VALUES (?, ?, ?, ?)",
                        (rec_id, key, result, time.time()))
-            db.execute("DELETE FROM analyses WHERE rowid NOT IN (SELECT rowid FROM analyses "
-                       "ORDER BY created_at DESC LIMIT ?)", (self.cache_entries,))
-            db.execute("DELETE FROM analyses WHERE rowid IN (SELECT rowid FROM (SELECT rowid, "
-                       "SUM(length(result)) OVER (ORDER BY created_at DESC, rowid DESC) AS "
-                       "kept FROM analyses) WHERE kept > ?)", (self.cache_bytes,))
+            count, total = count + 1, total + len(result)
+            while count > self.cache_entries or total > self.cache_bytes:
+                # the oldest by insertion: the table's own order, no scan of the results
+                oldest = db.execute("SELECT rowid, length(result) FROM analyses "
+                                    "ORDER BY rowid LIMIT 1").fetchone()
+                db.execute("DELETE FROM analyses WHERE rowid = ?", (oldest[0],))
+                count, total = count - 1, total - oldest[1]
+            self._cache_size = (count, total)
         self._reclaim()
 
     def _reclaim(self) -> None:
-        """Give the pages deleted rows left back to the disk (incremental auto-vacuum)."""
+        """Give the pages deleted rows left back to the disk (incremental auto-vacuum; as a
+        script, which runs it to its end: a statement frees one page a step, and Python's
+        sqlite3 takes only the first)."""
         with self._lock:
-            self._db.execute("PRAGMA incremental_vacuum")
+            self._db.executescript("PRAGMA incremental_vacuum;")
 
     # --- maps -------------------------------------------------------------------------------
 

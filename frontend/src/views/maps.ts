@@ -333,7 +333,15 @@ export class MapsView {
       // a drawing not yet saved is saved first: the server then moves everything drawn with
       // the new scale and origin, so it stays on its pixels
       const drawing = this.dirty;
-      if (drawing) body.revision = (await this.ctx.client.editMap(entry.id, { checkpoints: doc.checkpoints ?? [], disturbance_zones: doc.disturbance_zones ?? [] }, entry.revision)).revision;
+      if (drawing) {
+        const stored = await this.ctx.client.editMap(entry.id, { checkpoints: doc.checkpoints ?? [], disturbance_zones: doc.disturbance_zones ?? [] }, entry.revision);
+        // the drawing is saved whatever becomes of the georeference: the editor knows it
+        this.entry = stored;
+        this.drawn = [];
+        this.dirty = false;
+        this.saveButton.disabled = true;
+        body.revision = stored.revision;
+      }
       const saved = await this.ctx.client.georeference(entry.id, body);
       notify(`Georeferenced ${saved.name}${drawing ? ", with the drawing" : ""}: ${fmt(saved.doc?.metres_per_pixel ?? mpp, 4)} m per pixel`);
       await this.ctx.refreshMaps();

@@ -28,6 +28,8 @@ export class MonitorView {
   private fixCheckpoint = h("select", {});
   private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
   private fixNames = "";
+  /** The handset the view offered (not the operator's pick): it gives way to the followed. */
+  private offered = "";
   /** The handset the next click on the map places, if any. */
   private placing: string | null = null;
   private pruneTimer = 0;
@@ -133,14 +135,18 @@ export class MonitorView {
   }
 
   /** The handsets to fix, rebuilt only when they change (a render comes with every
-   * position); the operator's pick stays, else the followed handset is offered. */
+   * position). The operator's own pick stays; otherwise the followed handset is offered. */
   private fillFixHandsets(names: string[], followed: string | null): void {
+    const picked = this.fixHandset.value;
     const key = names.join("\n");
     if (key !== this.fixNames) {
       this.fixNames = key;
       options(this.fixHandset, names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }]);
     }
-    if (!names.includes(this.fixHandset.value) && followed && names.includes(followed)) this.fixHandset.value = followed;
+    const operatorsPick = picked !== "" && names.includes(picked) && picked !== this.offered;
+    if (operatorsPick) return;
+    if (followed && names.includes(followed)) this.fixHandset.value = followed;
+    this.offered = this.fixHandset.value;
   }
 
   private startPlacing(): void {
