@@ -455,6 +455,11 @@ def test_an_upload_names_the_folder_it_came_from_for_the_placement(
     assert named.status_code == 201, named.text
     assert any("Placement 'front-pocket' from the folder name 'Pixel_Jamie_Hard_FrontPocket_1'"
                in note for note in named.json()["notes"]), named.json()["notes"]
+    # read again (as after a restart), it is still the walk it was uploaded as
+    stored = named.json()["id"]
+    client.app.state.services.catalog._loaded.clear()  # type: ignore[attr-defined]
+    again = client.post(f"/api/recordings/{stored}/analysis", json={}).json()
+    assert any("'front-pocket'" in note for note in again["summary"]["notes"])
     unnamed = client.post("/api/recordings", headers=auth,
                           files={"file": ("accelerometer.csv", content, "text/csv")})
     assert any("Placement unknown: the folder name 'upload' names none" in note
@@ -481,11 +486,13 @@ def test_a_recording_that_cannot_be_stored_is_left_where_it_was(
 
     monkeypatch.setattr(Store, "_tx", disk_full)
     facts = HandsetFacts(name="h3", port="/dev/pts/9", connected_at=0.0, log_path=str(log))
-    assert live_logs.keep(Catalog(store), facts) is None  # not stored now ...
+    row, why = live_logs.keep(Catalog(store), facts, [(12.0, 30.0, 8.0)])
+    assert row is None and "stored at the next start" in (why or "")  # not stored now ...
     assert log.is_file() and not any((tmp_path / "data" / "recordings").iterdir())
     monkeypatch.undo()
     assert live_logs.recover(Catalog(store), tmp_path / "data" / "live") == \
-        ["h3-iNemo_01012026_000000.tsv"]  # ... but at the next start
+        ["h3-iNemo_01012026_000000.tsv"]  # ... but at the next start, with the fixes
+    assert store.recordings()[0].info["fixes"] == [[12.0, 30.0, 8.0]]
 
 
 def test_a_log_recovered_after_a_crash_keeps_its_mounting_and_fixes(tmp_path: Path) -> None:
@@ -506,3 +513,12 @@ def test_a_log_recovered_after_a_crash_keeps_its_mounting_and_fixes(tmp_path: Pa
     assert row.info["mounting"] == "flu" and row.info["fixes"] == [[12.0, 30.0, 8.0]]
     assert catalog.load(row.id)[1].meta["mounting"] == "flu"
     assert list(log.parent.iterdir()) == []  # nothing is left beside the log
+
+
+def test_a_fix_line_a_full_disk_cut_short_costs_only_itself(tmp_path: Path) -> None:
+    from pdr.server import fix_log
+
+    log = tmp_path / "iNemo_01012026_000000.tsv"
+    fix_log.path_for(log).write_text("[12.5, 3")  # the disk filled up in the middle
+    fix_log.append(log, (20.0, 40.0, 9.0))
+    assert fix_log.read(log) == [(20.0, 40.0, 9.0)]

@@ -285,6 +285,41 @@ def test_a_full_disk_loses_nothing_the_rows_wait_and_go_out_when_there_is_room(
     np.testing.assert_array_equal(back.acc, rec.acc[:200])
 
 
+def test_a_cut_line_that_cannot_be_cut_back_is_finished_not_written_twice(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import errno
+
+    rec = board_units(walk(duration_s=2.0, rate_hz=50.0).recording)
+    clock = Clock()
+    path = tmp_path / "cut.tsv"
+    writer = InemoLogWriter(path, flush_interval_s=0.1, clock=clock)
+    real_write, disk = os.write, ["filling"]
+
+    def write(fd: int, data: Any) -> int:
+        if fd != writer._fd or disk[0] == "room":
+            return real_write(fd, data)
+        if disk[0] == "filling":
+            disk[0] = "full"
+            return real_write(fd, bytes(data[:17]))
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    def no_truncate(fd: int, size: int) -> None:
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(os, "write", write)
+    monkeypatch.setattr(os, "ftruncate", no_truncate)
+    writer.append(batch_of(rec, 0, 50))
+    clock.now += 0.2
+    writer.tick()
+    assert writer.error is not None
+    disk[0] = "room"
+    clock.now += RETRY_S
+    writer.tick()
+    writer.close()
+    back = read_recording(path)
+    np.testing.assert_array_equal(back.acc, rec.acc[:50])
+
+
 def test_a_partial_last_line_is_tolerated(tmp_path: Path) -> None:
     rec = board_units(walk(duration_s=2.0, rate_hz=50.0).recording)
     path = tmp_path / "cut.tsv"

@@ -19,7 +19,6 @@ also reaches the disk (surviving a power cut), at a cost a thousand boards may n
 
 from __future__ import annotations
 
-import contextlib
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -182,10 +181,13 @@ class InemoLogWriter:
                 os.fsync(self._fd)
         except OSError as exc:
             whole = data.rfind(b"\n", 0, written) + 1  # the complete lines that went out
+            keep = whole
             if whole < written:
-                with contextlib.suppress(OSError):
+                try:
                     os.ftruncate(self._fd, start + whole)
-            self._unwritten = data[whole:]
+                except OSError:  # the cut line stays: the rest of it goes next, to end it
+                    keep = written
+            self._unwritten = data[keep:]
             self._queued_bytes = len(self._unwritten)
             self.error = f"cannot write the log {self.path.name} ({exc.strerror or exc})"
             self._retry_at = now + RETRY_S

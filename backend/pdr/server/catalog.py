@@ -89,12 +89,14 @@ def check_readable(path: Path, format: str, shown_as: str) -> Recording:
 
 
 def _as_stored(row: RecordingRow, recording: Recording) -> Recording:
-    """The recording as the store knows it: named as stored, and worn as its live session
-    said (a GUI log does not say how the board was worn)."""
-    meta = recording.meta
+    """The recording as the store knows it: named as stored; what its reader found when it
+    was stored (a name or placement from the folder it came from: the store's own folder
+    says nothing), and worn as its live session said (a GUI log does not say how)."""
+    meta = {**recording.meta, **row.info.get("declared", {})}
     if "mounting" in row.info:
-        meta = {**meta, "mounting": row.info["mounting"]}
-    return dataclasses.replace(recording, source=row.name, meta=meta)
+        meta["mounting"] = row.info["mounting"]
+    notes = tuple(row.info.get("notes", recording.notes))
+    return dataclasses.replace(recording, source=row.name, meta=meta, notes=notes)
 
 
 def check_truth(path: Path) -> str:

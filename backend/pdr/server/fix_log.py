@@ -60,12 +60,29 @@ def forget(log_path: str | Path) -> None:
 
 
 def append(log_path: str | Path, fix: tuple[float, float, float]) -> None:
-    """Keep one more fix (a failure is logged: the live fix itself still holds)."""
+    """Keep one more fix (a failure is logged: the live fix itself still holds, and the
+    server passes its own list when the session ends)."""
+    path = path_for(log_path)
     try:
-        with path_for(log_path).open("a", encoding="utf-8") as out:
-            out.write(json.dumps(list(fix)) + "\n")
+        with path.open("a+b") as out:  # appends go to the end, wherever it has read
+            size = out.seek(0, 2)
+            cut = False
+            if size:
+                out.seek(size - 1)
+                cut = out.read(1) != b"\n"
+            # a line a full disk cut short stays alone on its line, where read skips it
+            out.write((b"\n" if cut else b"") + json.dumps(list(fix)).encode() + b"\n")
     except OSError as error:
         log.warning("the fix %s of %s was not kept: %s", fix, Path(log_path).name, error)
+
+
+def rewrite(log_path: str | Path, fixes: list[tuple[float, float, float]]) -> None:
+    """Keep exactly ``fixes`` (best effort, as :func:`append`)."""
+    try:
+        path_for(log_path).write_text("".join(json.dumps(list(f)) + "\n" for f in fixes),
+                                      encoding="utf-8")
+    except OSError as error:
+        log.warning("the fixes of %s were not kept: %s", Path(log_path).name, error)
 
 
 def read(log_path: str | Path) -> list[tuple[float, float, float]]:

@@ -25,13 +25,14 @@ log = logging.getLogger("pdr.server.live")
 
 
 def keep(catalog: Catalog, facts: HandsetFacts,
-         fixes: list[tuple[float, float, float]] | None = None) -> RecordingRow | None:
+         fixes: list[tuple[float, float, float]] | None = None
+         ) -> tuple[RecordingRow | None, str | None]:
     """The handset's log as a stored recording (with the mounting its board was worn in,
     which a GUI log does not say, and its ``fixes``: by default those kept beside the log),
-    or None when it has none worth keeping or it cannot be stored now."""
+    or None and why not (too short to keep, or it cannot be stored now)."""
     path = facts.log_path
     if path is None or not Path(path).is_file():
-        return None
+        return None, None
     return _import(catalog, Path(path), facts.name, {"mounting": facts.mounting}, fixes)
 
 
@@ -42,7 +43,7 @@ def recover(catalog: Catalog, live_dir: Path) -> list[str]:
     kept = []
     for path in sorted(p for p in live_dir.glob("*/*")
                        if p.is_file() and not fix_log.is_beside(p)):
-        row = _import(catalog, path, path.parent.name)
+        row, _ = _import(catalog, path, path.parent.name)
         if row is not None:
             kept.append(row.name)
     return kept
@@ -50,12 +51,16 @@ def recover(catalog: Catalog, live_dir: Path) -> list[str]:
 
 def _import(catalog: Catalog, path: Path, handset: str,
             info: dict[str, object] | None = None,
-            fixes: list[tuple[float, float, float]] | None = None) -> RecordingRow | None:
+            fixes: list[tuple[float, float, float]] | None = None
+            ) -> tuple[RecordingRow | None, str | None]:
     """The log of ``handset`` at ``path``, stored as ``<handset>-<log file name>``, with
     ``info`` (else what the session file beside it says) and its position fixes (else those
-    kept beside it)."""
+    kept beside it); or None and why not."""
     extra = dict(info if info is not None else fix_log.read_session(path))
-    fixes = fixes if fixes is not None else fix_log.read(path)
+    if fixes is not None:  # the server's own list: beside the log too, should it stay
+        fix_log.rewrite(path, fixes)
+    else:
+        fixes = fix_log.read(path)
     if fixes:
         extra["fixes"] = [list(f) for f in fixes]
     try:
@@ -63,10 +68,12 @@ def _import(catalog: Catalog, path: Path, handset: str,
                                   extra=extra)
     except ApiError as error:  # too short to be a recording: nothing worth keeping
         log.info("the live log %s is not kept: %s", path, error.problem.detail)
-        return None
+        fix_log.forget(path)
+        return None, f"the session's log was not kept: {error.problem.detail}"
     except (sqlite3.Error, OSError) as error:  # a full disk: it stays, for the next start
         log.warning("the live log %s could not be stored (%s); it stays in the live "
                     "folder and is stored at the next start", path, error)
-        return None
+        return None, ("the session's log could not be stored now (the server's disk may be "
+                      "full); it stays in the live folder and is stored at the next start")
     fix_log.forget(path)
-    return row
+    return row, None

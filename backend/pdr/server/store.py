@@ -15,7 +15,9 @@ lock; SQLite runs in WAL mode so readers are not blocked by the cache's writes.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import re
 import secrets
 import shutil
@@ -68,6 +70,8 @@ def new_id() -> str:
 def is_id(text: str) -> bool:
     return bool(_ID.fullmatch(text))
 
+
+log = logging.getLogger("pdr.server")
 
 #: The write-ahead log is cut back to this after a checkpoint (bytes).
 JOURNAL_LIMIT_BYTES = 8 * 2**20
@@ -163,7 +167,13 @@ class Store:
             except BaseException:
                 self._db.execute("ROLLBACK")
                 raise
-            self._db.execute("COMMIT")
+            try:
+                self._db.execute("COMMIT")
+            except sqlite3.Error:  # a full disk: SQLite may leave the transaction open
+                if self._db.in_transaction:
+                    with contextlib.suppress(sqlite3.Error):
+                        self._db.execute("ROLLBACK")
+                raise
 
     def _rows(self, sql: str, *args: object) -> list[sqlite3.Row]:
         with self._lock:
@@ -250,9 +260,10 @@ class Store:
     def delete_recording(self, rec_id: str) -> bool:
         with self._tx() as db:
             gone = db.execute("DELETE FROM recordings WHERE id = ?", (rec_id,)).rowcount > 0
+            if gone:
+                self._cache_size = None  # its cached analyses went with it: counted again
         if gone:
             shutil.rmtree(self.recording_dir(rec_id), ignore_errors=True)
-            self._cache_size = None  # its cached analyses went with it: counted again
             self._reclaim()
         return gone
 
@@ -269,36 +280,43 @@ class Store:
         then kept up to date, so an insert reads only the rows it removes."""
         if self.cache_entries <= 0 or len(result) > self.cache_bytes:
             return
-        with self._tx() as db:
-            if db.execute("SELECT 1 FROM recordings WHERE id = ?", (rec_id,)).fetchone() is None:
-                return  # deleted meanwhile
-            if self._cache_size is None:
-                self._cache_size = tuple(db.execute(
-                    "SELECT COUNT(*), COALESCE(SUM(length(result)), 0) FROM analyses"
-                ).fetchone())
-            count, total = self._cache_size
-            replaced = db.execute("SELECT length(result) FROM analyses WHERE recording_id = ? "
-                                  "AND key = ?", (rec_id, key)).fetchone()
-            if replaced is not None:
-                count, total = count - 1, total - replaced[0]
-            db.execute("INSERT OR REPLACE INTO analyses VALUES (?, ?, ?, ?)",
-                       (rec_id, key, result, time.time()))
-            count, total = count + 1, total + len(result)
-            while count > self.cache_entries or total > self.cache_bytes:
-                # the oldest by insertion: the table's own order, no scan of the results
-                oldest = db.execute("SELECT rowid, length(result) FROM analyses "
-                                    "ORDER BY rowid LIMIT 1").fetchone()
-                db.execute("DELETE FROM analyses WHERE rowid = ?", (oldest[0],))
-                count, total = count - 1, total - oldest[1]
+        with self._lock:  # the total and the table change together, or the total is unknown
+            with self._tx() as db:
+                if db.execute("SELECT 1 FROM recordings WHERE id = ?",
+                              (rec_id,)).fetchone() is None:
+                    return  # deleted meanwhile
+                if self._cache_size is None:
+                    self._cache_size = tuple(db.execute(
+                        "SELECT COUNT(*), COALESCE(SUM(length(result)), 0) FROM analyses"
+                    ).fetchone())
+                count, total = self._cache_size
+                replaced = db.execute("SELECT length(result) FROM analyses WHERE "
+                                      "recording_id = ? AND key = ?", (rec_id, key)).fetchone()
+                if replaced is not None:
+                    count, total = count - 1, total - replaced[0]
+                db.execute("INSERT OR REPLACE INTO analyses VALUES (?, ?, ?, ?)",
+                           (rec_id, key, result, time.time()))
+                count, total = count + 1, total + len(result)
+                while count > self.cache_entries or total > self.cache_bytes:
+                    # the oldest by insertion: the table's own order, no scan of the results
+                    oldest = db.execute("SELECT rowid, length(result) FROM analyses "
+                                        "ORDER BY rowid LIMIT 1").fetchone()
+                    db.execute("DELETE FROM analyses WHERE rowid = ?", (oldest[0],))
+                    count, total = count - 1, total - oldest[1]
+                self._cache_size = None  # should the commit fail: counted again
             self._cache_size = (count, total)
         self._reclaim()
 
     def _reclaim(self) -> None:
         """Give the pages deleted rows left back to the disk (incremental auto-vacuum; as a
         script, which runs it to its end: a statement frees one page a step, and Python's
-        sqlite3 takes only the first)."""
+        sqlite3 takes only the first). Best effort: on a disk too full for its log, the
+        pages stay free inside the file and are used again."""
         with self._lock:
-            self._db.executescript("PRAGMA incremental_vacuum;")
+            try:
+                self._db.executescript("PRAGMA incremental_vacuum;")
+            except sqlite3.Error as error:
+                log.warning("the database's free pages were not given back: %s", error)
 
     # --- maps -------------------------------------------------------------------------------
 

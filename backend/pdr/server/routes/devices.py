@@ -100,7 +100,7 @@ class DisconnectOut(BaseModel):
         default_factory=list, description="The session's position fixes [t, x, y], to "
         "analyse the recording with (its clock).")
     note: str | None = Field(default=None, description="Why there is no recording, when "
-                             "there is a log that could not be stored yet.")
+                             "there was a log.")
 
 
 class FixBody(BaseModel):
@@ -193,11 +193,7 @@ def _start_emulator(services: Services, rec_id: str) -> Emulator:
 async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOut:
     fixes = services.live.fixes(name)
     state, facts = await services.live.disconnect(name)
-    row = await asyncio.to_thread(live_logs.keep, services.catalog, facts, fixes)
-    note = None
-    if row is None and facts.log_path is not None and Path(facts.log_path).is_file():
-        note = ("the session's log could not be stored now (the server's disk may be full); "
-                "it stays in the live folder and is stored at the next start")
+    row, note = await asyncio.to_thread(live_logs.keep, services.catalog, facts, fixes)
     return DisconnectOut(handset=state, recording=None if row is None else RecordingOut.of(row),
                          fixes=fixes, note=note)
 
