@@ -27,17 +27,23 @@ def click_image_pixel(page: Any, px: float, py: float) -> None:
     canvas.click(position={"x": x, "y": y})
 
 
-def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, shot: Any,
-                                                     tmp_path: Path,
-                                                     page_errors: list[str]) -> None:
+def upload_plan(page: Any, server: Server, tmp_path: Path, name: str) -> Any:
+    """Open Maps and upload ``PLAN`` as ``name``; returns the Maps view."""
     image = tmp_path / "plan.svg"
     image.write_text(PLAN)
     open_dashboard(page, server, "maps")
     view = page.get_by_role("region", name="Maps")
     view.get_by_label("Floor plan image", exact=True).set_input_files(str(image))
-    view.get_by_label("Map name", exact=True).fill("e2e-plan")
+    view.get_by_label("Map name", exact=True).fill(name)
     view.get_by_role("button", name="Upload map").click()
     expect(view.get_by_label("Map scale", exact=True)).to_contain_text("800×400 px")
+    return view
+
+
+def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, shot: Any,
+                                                     tmp_path: Path,
+                                                     page_errors: list[str]) -> None:
+    view = upload_plan(page, server, tmp_path, "e2e-plan")
     expect(view.get_by_label("Map scale", exact=True)).to_contain_text("not georeferenced")
     page.wait_for_timeout(300)
     # the scale tool is chosen after an upload: click A and B, 400 px apart, 20 m apart
@@ -166,15 +172,8 @@ def test_without_a_pointer_enter_clicks_at_the_centre_of_the_plan(
 
 def test_a_new_georeference_keeps_a_drawing_not_yet_saved(
         page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
-    image = tmp_path / "plan.svg"
-    image.write_text(PLAN)
-    open_dashboard(page, server, "maps")
-    view = page.get_by_role("region", name="Maps")
-    view.get_by_label("Floor plan image", exact=True).set_input_files(str(image))
-    view.get_by_label("Map name", exact=True).fill("e2e-plan-drawn")
-    view.get_by_role("button", name="Upload map").click()
+    view = upload_plan(page, server, tmp_path, "e2e-plan-drawn")
     scale = view.get_by_label("Map scale", exact=True)
-    expect(scale).to_contain_text("800×400 px")
     page.wait_for_timeout(300)
     view.get_by_role("radio", name="Checkpoint").check()
     view.get_by_label("Checkpoint name", exact=True).fill("door")

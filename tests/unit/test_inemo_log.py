@@ -243,15 +243,14 @@ def test_a_crash_loses_at_most_the_pending_lines_and_never_cuts_one(tmp_path: Pa
     np.testing.assert_array_equal(back.acc, rec.acc[:len(back)])
 
 
-def test_a_full_disk_loses_nothing_the_rows_wait_and_go_out_when_there_is_room(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def filling_disk(monkeypatch: pytest.MonkeyPatch, writer: InemoLogWriter,
+                 state: str) -> list[str]:
+    """``os.write`` on the writer's log as a disk in ``state``: "room"; "filling", which takes
+    17 bytes of the next write and then is "full"; "full" (ENOSPC). Returns the state, to
+    change."""
     import errno
 
-    rec = board_units(walk(duration_s=4.0, rate_hz=50.0).recording)
-    clock = Clock()
-    path = tmp_path / "full.tsv"
-    writer = InemoLogWriter(path, flush_interval_s=0.1, clock=clock)
-    real_write, disk = os.write, ["room"]
+    real_write, disk = os.write, [state]
 
     def write(fd: int, data: Any) -> int:
         if fd != writer._fd or disk[0] == "room":
@@ -262,6 +261,17 @@ def test_a_full_disk_loses_nothing_the_rows_wait_and_go_out_when_there_is_room(
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(os, "write", write)
+    return disk
+
+
+def test_a_full_disk_loses_nothing_the_rows_wait_and_go_out_when_there_is_room(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+
+    rec = board_units(walk(duration_s=4.0, rate_hz=50.0).recording)
+    clock = Clock()
+    path = tmp_path / "full.tsv"
+    writer = InemoLogWriter(path, flush_interval_s=0.1, clock=clock)
+    disk = filling_disk(monkeypatch, writer, "room")
     writer.append(batch_of(rec, 0, 50))
     clock.now += 0.2
     disk[0] = "filling"
@@ -293,20 +303,11 @@ def test_a_cut_line_that_cannot_be_cut_back_is_finished_not_written_twice(
     clock = Clock()
     path = tmp_path / "cut.tsv"
     writer = InemoLogWriter(path, flush_interval_s=0.1, clock=clock)
-    real_write, disk = os.write, ["filling"]
-
-    def write(fd: int, data: Any) -> int:
-        if fd != writer._fd or disk[0] == "room":
-            return real_write(fd, data)
-        if disk[0] == "filling":
-            disk[0] = "full"
-            return real_write(fd, bytes(data[:17]))
-        raise OSError(errno.ENOSPC, "No space left on device")
+    disk = filling_disk(monkeypatch, writer, "filling")
 
     def no_truncate(fd: int, size: int) -> None:
         raise OSError(errno.EIO, "Input/output error")
 
-    monkeypatch.setattr(os, "write", write)
     monkeypatch.setattr(os, "ftruncate", no_truncate)
     writer.append(batch_of(rec, 0, 50))
     clock.now += 0.2
