@@ -107,12 +107,14 @@ def test_the_operator_fixes_a_handsets_position_at_a_checkpoint_and_by_a_click(
     open_dashboard(page, server, "monitor")
     view = page.get_by_role("region", name="Monitor")
     expect(view.get_by_label("Live connection", exact=True)).to_have_text("live")
+    panel = view.get_by_role("region", name="Position fix")
+    expect(panel.get_by_label("Handset to fix", exact=True)).to_have_value("")
+    expect(panel.get_by_label("Handset to fix", exact=True)).to_contain_text("(no handset)")
     server.api("POST", "/api/devices", json={"name": "guard", "emulate": demo,
                                              "start": [10.0, 8.0]})
     try:
         guard = view.get_by_role("list", name="Handsets").locator('[data-handset="guard"]')
         expect(guard).to_contain_text(re.compile(r"[1-9]\d* steps"), timeout=10_000)
-        panel = view.get_by_role("region", name="Position fix")
         panel.get_by_label("Handset to fix", exact=True).select_option("guard")
         panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
         panel.get_by_role("button", name="Fix at checkpoint").click()

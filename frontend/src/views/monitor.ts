@@ -27,7 +27,7 @@ export class MonitorView {
   private fixHandset = h("select", {});
   private fixCheckpoint = h("select", {});
   private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
-  private fixNames = "";
+  private fixNames: string | null = null;  // the names the picker was built for
   /** The handset the view offered (not the operator's pick): it gives way to the followed. */
   private offered = "";
   /** The handset the next click on the map places, if any. */
