@@ -532,7 +532,8 @@ export class ReplayView {
     const a = this.analysis;
     const map = this.ctx.maps.find((m) => m.id === this.ctx.mapId);
     const title = `${a?.recording.source ?? "recording"} · ${map ? `map ${map.name}` : "no map"} · ${a ? `${a.summary.steps} steps, ${fmt(a.summary.distance_m, 1, "m")}` : ""} · ${new Date().toLocaleString()}`;
-    const parts: PngPart[] = [{ canvas: this.pane.view.canvas, caption: "Track", legend: LEVEL_LEGEND }];
+    const smoothed = a?.smoothed_track?.length ? [{ label: "map-matched with hindsight (dashed)", colour: SMOOTHED_COLOUR }] : [];
+    const parts: PngPart[] = [{ canvas: this.pane.view.canvas, caption: "Track", legend: [...LEVEL_LEGEND, ...smoothed] }];
     for (const plot of this.plots) {
       const canvas = plot.figure.querySelector("canvas");
       if (canvas) parts.push({ canvas, caption: plot.legend.title, legend: plot.legend.entries });

@@ -231,9 +231,9 @@ export class TuningView {
       {},
       h("th", { scope: "row" }, h("label", { for: id }, f.path)),
       h("td", {}, control, error, note),
-      h("td", {}, f.unit),
-      h("td", {}, def),
-      h("td", {}, rangeText(f)),
+      h("td", { className: "unit" }, f.unit),
+      h("td", { className: "default" }, def),
+      h("td", { className: "range" }, rangeText(f)),
       h("td", { className: "meaning" }, f.description),
     );
   }
