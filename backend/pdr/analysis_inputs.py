@@ -65,9 +65,8 @@ def resolve(settings: Settings, recording: Recording, *, start: tuple[float, flo
     if floor is not None:
         settings = with_changes(settings, maps.site_settings(floor))
         walls = maps.wall_segments(floor) if floor.walls else None
-    # in time order; of two at the same time, the later one given stays later (it wins)
-    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth,
-                  tuple(sorted(fixes, key=lambda fix: fix[0])))
+    # as given: the tracker orders them by time (of two at one time, the later given wins)
+    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth, tuple(fixes))
 
 
 def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:

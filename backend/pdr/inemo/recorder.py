@@ -174,7 +174,6 @@ class InemoLogWriter:
         self._pending = []
         written = 0
         try:
-            start = os.fstat(self._fd).st_size
             while written < len(data):
                 written += os.write(self._fd, data[written:])
             if self._fsync:
@@ -183,8 +182,8 @@ class InemoLogWriter:
             whole = data.rfind(b"\n", 0, written) + 1  # the complete lines that went out
             keep = whole
             if whole < written:
-                try:
-                    os.ftruncate(self._fd, start + whole)
+                try:  # the file ends with what this write took (appends only)
+                    os.ftruncate(self._fd, os.fstat(self._fd).st_size - (written - whole))
                 except OSError:  # the cut line stays: the rest of it goes next, to end it
                     keep = written
             self._unwritten = data[keep:]

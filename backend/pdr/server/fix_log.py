@@ -19,15 +19,18 @@ SUFFIX = ".fixes.jsonl"
 SESSION_SUFFIX = ".session.json"
 
 
+def _beside(log_path: str | Path, suffix: str) -> Path:
+    path = Path(log_path)
+    return path.with_name(path.stem + suffix)
+
+
 def path_for(log_path: str | Path) -> Path:
     """Where the fixes of the log at ``log_path`` are kept."""
-    path = Path(log_path)
-    return path.with_name(path.stem + SUFFIX)
+    return _beside(log_path, SUFFIX)
 
 
 def _session_path(log_path: str | Path) -> Path:
-    path = Path(log_path)
-    return path.with_name(path.stem + SESSION_SUFFIX)
+    return _beside(log_path, SESSION_SUFFIX)
 
 
 def is_beside(path: Path) -> bool:

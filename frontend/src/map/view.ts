@@ -3,6 +3,7 @@
 // until something changes: invalidate() sets a dirty flag and asks for one animation
 // frame, whose commit redraws every layer once.
 import { button } from "../ui/dom";
+import { drawCross } from "./layers";
 import { type Bounds, type Viewport, fitBounds, fromCss, panBy, pinch, viewport, zoomAt } from "./scale";
 
 export interface Layer {
@@ -234,18 +235,10 @@ export class CanvasView {
   /** The centre, where Enter clicks: a crosshair in the accent colour. */
   private drawCrosshair(): void {
     const { ctx, vp } = this;
-    const x = (vp.width / 2) * vp.dpr;
-    const y = (vp.height / 2) * vp.dpr;
-    const r = 10 * vp.dpr;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.strokeStyle = "#f59e0b";
     ctx.lineWidth = 2 * vp.dpr;
-    ctx.beginPath();
-    ctx.moveTo(x - r, y);
-    ctx.lineTo(x + r, y);
-    ctx.moveTo(x, y - r);
-    ctx.lineTo(x, y + r);
-    ctx.stroke();
+    drawCross(ctx, (vp.width / 2) * vp.dpr, (vp.height / 2) * vp.dpr, 10 * vp.dpr);
   }
 
   private twoFingers(): { mid: [number, number]; dist: number } {

@@ -216,25 +216,31 @@ async def fix(services: Services, _: Operator, name: str, body: FixBody) -> Hand
     sample: the handset is there at once, and its next step starts there. Re-runs of its
     recording take the fixes too."""
     facts = services.live.facts(name)
-    x, y = body.x, body.y
-    if body.checkpoint is not None:
-        map_id = body.map or facts.map_id
-        if map_id is None:
-            raise ApiError(422, f"the handset {name!r} has no map; name one with 'map'",
-                           field="map")
-        row = services.store.map(map_id)
-        if row is None and body.map is None:
-            raise ApiError(422, f"the map {map_id!r} the handset was connected with has been "
-                           "deleted; name another with 'map'", field="map")
-        if row is None:
-            raise ApiError(422, f"no map with id {map_id!r}", field="map")
-        try:
-            point = map_of(row).checkpoint(body.checkpoint)
-        except MapError as error:
-            raise ApiError(422, str(error), field="checkpoint") from None
-        x, y = point.x, point.y
+    x, y = (body.x, body.y) if body.checkpoint is None else \
+        _checkpoint(services, facts, body.checkpoint, body.map)
     assert x is not None and y is not None
     return await services.live.fix(name, x, y, body.checkpoint)
+
+
+def _checkpoint(services: AppServices, facts: HandsetFacts, name: str,
+                map_id: str | None) -> tuple[float, float]:
+    """Where checkpoint ``name`` of ``map_id`` (default: the handset's map) is; 422 when
+    there is no such map or checkpoint."""
+    chosen = map_id or facts.map_id
+    if chosen is None:
+        raise ApiError(422, f"the handset {facts.name!r} has no map; name one with 'map'",
+                       field="map")
+    row = services.store.map(chosen)
+    if row is None:
+        detail = f"no map with id {chosen!r}" if map_id else \
+            f"the map {chosen!r} the handset was connected with has been deleted; name " \
+            "another with 'map'"
+        raise ApiError(422, detail, field="map")
+    try:
+        point = map_of(row).checkpoint(name)
+    except MapError as error:
+        raise ApiError(422, str(error), field="checkpoint") from None
+    return point.x, point.y
 
 
 @router.post("/{name}/rerun", summary="Re-run a handset's history from its recording",
