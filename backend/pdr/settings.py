@@ -159,7 +159,7 @@ class Tilt(_Frozen):
         description="With mode 'gyro': time constant of the accelerometer's correction (s).",
     )
     gyro_bias_tau_s: float = Field(
-        default=0.0,
+        default=10.0,
         ge=0.0,
         le=600.0,
         description="With mode 'gyro': time constant of the gyro-bias estimate (s); 0: none. "
@@ -229,7 +229,7 @@ class Disturbance(_Frozen):
     """Magnetic disturbance detectors (eq. 2.17 and the m2 detector of section 3.3)."""
 
     rate_threshold_dps: float = Field(
-        default=30.0,
+        default=20.0,
         gt=0.0,
         le=1000.0,
         description="Compass-vs-gyro angular-rate difference that flags a step (deg/s).",
@@ -385,7 +385,7 @@ _THESIS_OVERRIDES: dict[str, Any] = {
     "smoothing": {"signal": "body_z", "window_s": 0.16},
     "tilt": {"mode": "initial", "method": "caruso"},
     "continuity": {"method": "thesis"},
-    "disturbance": {"gate": "rate"},
+    "disturbance": {"gate": "rate", "rate_threshold_dps": 30.0},
     "gyro": {"yaw": "body_z"},
     "map_matching": {"enabled": False},
 }

@@ -506,7 +506,7 @@ export class ReplayView {
     headings.setData([hd.t.slice(), (hd.compass_deg ?? hd.t.map(() => null)).slice(), (hd.gyro_deg ?? hd.t.map(() => null)).slice(), hd.heading_deg.slice()]);
     dist.setData([steps.map((s) => s.t), steps.map((s) => s.rate_difference_dps), steps.map((s) => s.m2_deviation_uT)]);
     dist.thresholds = [
-      { scale: "dps", value: Number(set.disturbance?.rate_threshold_dps ?? 30), colour: "#1f6fb2", label: "rate threshold" },
+      { scale: "dps", value: Number(set.disturbance?.rate_threshold_dps ?? 20), colour: "#1f6fb2", label: "rate threshold" },
       { scale: "uT", value: Number(set.disturbance?.m2_medium_uT ?? 5), colour: "#e69a00", label: "m2 medium" },
       { scale: "uT", value: Number(set.disturbance?.m2_high_uT ?? 10), colour: "#d1293d", label: "m2 high" },
     ];
