@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +65,24 @@ def test_only_undroppable_messages_overflow_instead_of_vanishing() -> None:
     for i in range(4):
         queue.put(Envelope(f"alarm {i}", droppable=False))
     assert len(queue) == 4 and queue.stats.dropped == 0  # the endpoint cuts the client off
+
+
+def test_a_full_queue_costs_the_same_however_long_its_client_lags() -> None:
+    # a slow client (a message now and then, so never stalled) behind a busy stream, and a
+    # client flooding messages that may not be dropped: every put scanned all that had been
+    # dropped (or all that waited), which froze the event loop for seconds
+    slow, flooded = ClientQueue(1024, 5.0), ClientQueue(1024, 5.0)
+    began = time.perf_counter()
+    for i in range(40_000):
+        slow.put(Envelope(f"step {i}"))
+        if i % 4000 == 0:
+            slow.take()
+    for i in range(20_000):
+        flooded.put(Envelope(f"problem {i}", droppable=False))
+    assert time.perf_counter() - began < 1.0
+    assert len(slow._items) <= 2 * slow.maxsize  # what was dropped does not pile up
+    assert drain(slow) == [f"step {i}" for i in range(40_000 - 1024, 40_000)]
+    assert len(flooded) == 20_000 and flooded.stats.dropped == 0
 
 
 def test_a_client_that_takes_nothing_is_stalled() -> None:

@@ -104,6 +104,8 @@ class ClientQueue:
         self.stats = QueueStats()
         self._clock = clock
         self._items: deque[_Slot] = deque()
+        self._droppable: deque[_Slot] = deque()  # the waiting droppable ones, oldest first
+        self._dropped = 0  # dropped slots still in _items (take() skips them)
         self._keyed: dict[str, _Slot] = {}
         self._live = 0
         self._ready = asyncio.Event()
@@ -131,6 +133,8 @@ class ClientQueue:
             self._progress = self._clock()  # the stall clock starts when something waits
         slot = _Slot(envelope.text, envelope.key, envelope.droppable)
         self._items.append(slot)
+        if slot.droppable:
+            self._droppable.append(slot)
         if slot.key is not None:
             self._keyed[slot.key] = slot
         self._live += 1
@@ -139,11 +143,17 @@ class ClientQueue:
             self._room.clear()
 
     def _drop_oldest(self) -> None:
-        for slot in self._items:
-            if not slot.dead and slot.droppable:
-                self._kill(slot)
-                self.stats.dropped += 1
-                return
+        """Drop the oldest droppable message, in constant time however long the queue (a
+        slow client's, a flooding one's): its slot leaves the line at the next take, or
+        when the dropped ones outnumber the queue's size."""
+        if not self._droppable:
+            return
+        self._kill(self._droppable.popleft())
+        self.stats.dropped += 1
+        self._dropped += 1
+        if self._dropped > self.maxsize:
+            self._items = deque(slot for slot in self._items if not slot.dead)
+            self._dropped = 0
 
     def _kill(self, slot: _Slot) -> None:
         slot.dead = True
@@ -156,7 +166,10 @@ class ClientQueue:
         while self._items:
             slot = self._items.popleft()
             if slot.dead:
+                self._dropped -= 1
                 continue
+            if slot.droppable:
+                self._droppable.popleft()  # the oldest waiting: older ones were dropped
             self._kill(slot)
             if self._live <= self.maxsize // 2:
                 self._room.set()
