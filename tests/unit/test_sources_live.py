@@ -4,9 +4,12 @@ joined batches, the end when the port does not come back, and close."""
 from __future__ import annotations
 
 import asyncio
+from pathlib import Path
 
+import pytest
 from test_inemo_session import Line, acquiring
 
+from pdr.inemo.errors import DeviceError
 from pdr.sources.base import EndOfStream, Problem, SampleBatch, SourceEvent
 from pdr.sources.live import LiveSource, _joined
 
@@ -49,6 +52,18 @@ def test_live_source_ends_when_the_port_does_not_come_back() -> None:
     problems = [e.kind for e in events if isinstance(e, Problem)]
     assert problems == ["disconnected", "device_error"]
     assert isinstance(events[-1], EndOfStream) and events[-1].reason == "device lost"
+
+
+def test_a_board_that_cannot_be_opened_leaves_no_log(tmp_path: Path) -> None:
+    # each failed connect left a log with a header only, which every server start then
+    # tried (and failed) to keep as a recording, for ever
+    def opener(path: str) -> object:
+        raise OSError(2, "No such file or directory")
+
+    for _ in range(2):
+        with pytest.raises(DeviceError, match="cannot open the serial port"):
+            LiveSource.open("/dev/ttyACM9", record_to=tmp_path / "live", opener=opener)
+    assert list((tmp_path / "live").iterdir()) == []
 
 
 def test_batches_of_one_poll_are_joined() -> None:

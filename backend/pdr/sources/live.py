@@ -43,7 +43,8 @@ class LiveSource:
     def open(cls, port: str, mode: OutputMode | None = None, *,
              record_to: str | Path | None = RECORDINGS, **session_options: object) -> LiveSource:
         """Open a session on ``port``, record it to a new log in ``record_to`` (None: do not
-        record), start acquisition."""
+        record), start acquisition. A board that cannot be opened leaves no log behind
+        (unless samples came before it failed)."""
         mode = mode or OutputMode()
         recorder = None
         if record_to is not None:
@@ -54,7 +55,11 @@ class LiveSource:
             session.open()
             session.start()
         except BaseException:
-            session.close()
+            try:
+                session.close()
+            finally:
+                if recorder is not None and not recorder.samples_written:
+                    recorder.path.unlink(missing_ok=True)
             raise
         return cls(session)
 
