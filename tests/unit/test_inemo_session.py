@@ -175,6 +175,26 @@ def test_acquisition_gives_every_frame_in_order_with_values_and_times(rate: int)
     assert not line.board.state.acquiring
 
 
+def test_a_board_a_dead_host_left_acquiring_is_taken_over(tmp_path: Path) -> None:
+    # a server (or its live worker) that died left the board streaming: the next session
+    # read its frames during the handshake, stamped them before any acquisition of its own
+    # (a ValueError, which also left the log open), and the board refused the output mode
+    # (NACK 3) until it was power-cycled
+    line = Line()
+    collect(acquiring(line), 1.0, line)  # never closed: its host died
+    line.now += 0.5
+    recorder = InemoLogWriter.create(tmp_path, ("acc", "gyro", "mag", "pressure",
+                                                "temperature"))
+    session = acquiring(line, recorder=recorder)
+    events = collect(session, 1.0, line)
+    batch = batches(events)
+    assert len(batch) >= 45 and batch.channels["counter"][0] == 1 and batch.t[0] == 0.0
+    np.testing.assert_array_equal(batch.channels["counter"], np.arange(1, len(batch) + 1))
+    assert session.stale_frames > 0  # the old acquisition's, dropped
+    session.close()
+    assert recorder.closed and not line.board.state.acquiring
+
+
 def test_lost_frames_are_reported_and_time_keeps_the_gap() -> None:
     line = Line()
     line.drop = {10, 11, 12, 40}

@@ -1,7 +1,8 @@
 """A device session with an iNEMO V2 board over pyserial (formats §1).
 
-``open()`` opens the port, sends Connect, reads the versions, MCU id and libraries, and sets
-the output mode (read back with Get output mode: AHRS forces 50 Hz). ``start()`` and
+``open()`` opens the port, sends Connect and Stop acquisition (a host that died may have
+left the board acquiring; its frames are dropped), reads the versions, MCU id and libraries,
+and sets the output mode (read back with Get output mode: AHRS forces 50 Hz). ``start()`` and
 ``stop()`` send Start and Stop acquisition. ``poll()`` reads what has arrived and returns
 source events (:mod:`pdr.sources.base`): :class:`SampleBatch` in SI units with session time
 stamps (:mod:`.timestamps`) and arrival times, and :class:`Problem` for lost frames
@@ -123,6 +124,7 @@ class DeviceSession:
         self.samples_received = 0
         self.reconnections = 0
         self.stale_answers = 0
+        self.stale_frames = 0  # data frames of an acquisition not this session's (dropped)
         self._other_board: str | None = None  # the MCU id of another board found at the path
 
     # --- life cycle ---------------------------------------------------------------------
@@ -242,6 +244,10 @@ class DeviceSession:
 
     def _handshake(self) -> None:
         self._request(p.connect())
+        # a host that died (a crashed server) may have left the board acquiring: it would
+        # refuse the output mode (NACK 3) until stopped
+        with contextlib.suppress(NackError, DeviceTimeout):
+            self._request(p.stop_acquisition())
         self.info = DeviceInfo(
             firmware=self._optional(p.get_firmware_version(), p.decode_string),
             hardware=self._optional(p.get_hardware_version(), p.decode_string),
@@ -352,6 +358,9 @@ class DeviceSession:
         self.stale_answers += len(self._pending) - len(data)
         self._pending = []
         self._report_discarded()
+        if data and not self._timestamps.started:  # an acquisition a dead host left running
+            self.stale_frames += len(data)
+            data = []
         if not data:
             return
         batch, jumps = self._batch(data)

@@ -49,6 +49,11 @@ class FrameClock:
         self._acq = None
         self._rate = float(rate_hz)
 
+    @property
+    def started(self) -> bool:
+        """Whether an acquisition was started (frames before any cannot be stamped)."""
+        return self._rate > 0
+
     def gap_before_next(self, host_now: float) -> float | None:
         """How long since the last sample (for a reconnection message), if known."""
         if self._origin is None or self.last_t is None:
