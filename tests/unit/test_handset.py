@@ -4,6 +4,7 @@ cannot use, and a fault of the pipeline, leave the acquisition and the recording
 from __future__ import annotations
 
 import json
+import multiprocessing
 from typing import Any
 
 import pytest
@@ -11,6 +12,7 @@ from test_inemo_session import Line, acquiring
 
 from pdr import settings as settings_mod
 from pdr.server.handset import Handset, HandsetSetup
+from pdr.server.live_worker import Worker, WorkerOptions
 from pdr.sources.live import LiveSource
 
 
@@ -66,3 +68,33 @@ def test_a_fault_of_the_pipeline_is_a_problem_not_the_end(monkeypatch: pytest.Mo
     assert failed and "ValueError: cannot convert float NaN to integer" in failed[0]["message"]
     assert handset.facts.samples > 0 and not handset.facts.closed
     assert handset.session.state == "acquiring"
+
+
+def test_a_handset_that_fails_in_the_worker_is_closed(monkeypatch: pytest.MonkeyPatch,
+                                                      tmp_path: Any) -> None:
+    # the worker marked it closed, and Handset.close() then took it for closed already:
+    # the port (and its exclusive lock) stayed open, the board acquiring, the log unflushed
+    from pdr.inemo.recorder import InemoLogWriter
+
+    line = Line()
+    recorder = InemoLogWriter.create(tmp_path, ("acc", "gyro", "mag", "pressure",
+                                                "temperature"))
+    handset = Handset(LiveSource(acquiring(line, recorder=recorder), name="h1"),
+                      HandsetSetup(name="h1", settings=settings_mod.preset("default")))
+    mine, theirs = multiprocessing.Pipe()
+    worker = Worker(theirs, WorkerOptions())
+    worker.handsets["h1"] = handset
+
+    def broken() -> list[Any]:
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(handset, "pump", broken)
+    worker._cycle()
+    worker._pool.shutdown(wait=True)
+    assert "h1" not in worker.handsets and handset.facts.error
+    told = []
+    while mine.poll(0.2):
+        told.append(mine.recv()[0])
+    assert "gone" in told
+    assert handset.session.state == "closed" and not line.board.state.acquiring
+    assert recorder.closed

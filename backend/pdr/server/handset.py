@@ -94,6 +94,7 @@ class Handset:
         self._pending_fixes: list[tuple[float, float, float]] = []
         self._lock = threading.Lock()
         self._last_position = -math.inf
+        self._closed = False  # facts.closed also says the port gave up, or the worker did
         log = source.log_path
         self.facts = HandsetFacts(
             name=setup.name, port=self.session.path, connected_at=time.time(),
@@ -135,9 +136,9 @@ class Handset:
 
     def close(self) -> None:
         """Stop the board, close the port and the recording (idempotent)."""
-        if self.facts.closed:
+        if self._closed:
             return
-        self.facts.closed = True
+        self._closed = self.facts.closed = True
         try:
             self.session.close()
         except (PdrError, OSError) as exc:
