@@ -335,6 +335,24 @@ def test_unplug_keeps_frames_reports_gap_and_resumes_into_the_same_log(tmp_path:
     assert any("gap" in note.lower() for note in log.notes)
 
 
+def test_a_board_still_acquiring_after_a_glitch_is_resumed() -> None:
+    # a USB glitch that did not cut the board's power: the port comes back with the board
+    # still acquiring, which refuses Set output mode (NACK 3) until stopped
+    line = Line()
+    session = acquiring(line, reconnect_interval_s=0.2, reconnect_timeout_s=3.0)
+    before = collect(session, 1.0, line)
+    line.plugged = False
+    collect(session, 0.5, line)
+    assert line.board.state.acquiring
+    line.plugged, line.parser, line.out = True, FrameParser("device"), bytearray()
+    after = collect(session, 1.0, line)
+    assert session.state == "acquiring" and len(problems(after, "reconnected")) == 1
+    second = batches(after)
+    assert len(second) >= 30 and second.t[0] > batches(before).t[-1]
+    np.testing.assert_array_equal(np.diff(second.t) > 0, True)
+    session.close()
+
+
 def test_port_that_does_not_come_back_ends_the_session() -> None:
     line = Line()
     session = acquiring(line, reconnect_timeout_s=1.0)

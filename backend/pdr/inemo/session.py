@@ -244,10 +244,7 @@ class DeviceSession:
 
     def _handshake(self) -> None:
         self._request(p.connect())
-        # a host that died (a crashed server) may have left the board acquiring: it would
-        # refuse the output mode (NACK 3) until stopped
-        with contextlib.suppress(NackError, DeviceTimeout):
-            self._request(p.stop_acquisition())
+        self._stop_leftover_acquisition()
         self.info = DeviceInfo(
             firmware=self._optional(p.get_firmware_version(), p.decode_string),
             hardware=self._optional(p.get_hardware_version(), p.decode_string),
@@ -488,6 +485,7 @@ class DeviceSession:
             if not self._same_board():
                 self._drop_port()
                 return False
+            self._stop_leftover_acquisition()
             self._request(p.set_output_mode(self.mode))
             if self._acquire_after_reconnect:
                 self._begin_acquisition()
@@ -506,6 +504,14 @@ class DeviceSession:
                                     f"{self.path}: the port is back after {since:.2f} s",
                                     t=self._timestamps.last_t, gap_s=gap))
         return True
+
+    def _stop_leftover_acquisition(self) -> None:
+        """Stop an acquisition the board kept running: one a host that died left (a crashed
+        server), or one a USB glitch that did not cut the board's power interrupted. A
+        board acquiring refuses Set output mode (NACK 3); a NACK or no answer here means
+        it was not acquiring."""
+        with contextlib.suppress(NackError, DeviceTimeout):
+            self._request(p.stop_acquisition())
 
     def _same_board(self) -> bool:
         """Whether the board that answered at the path is the one that was lost (by its
