@@ -281,3 +281,34 @@ def test_a_replay_takes_the_recordings_fixes_as_its_analysis_does() -> None:
     batch = analyze(rec, inputs.settings, fixes=fixes)
     assert len(batch.fixes) == 1
     assert [(s.x, s.y) for s in replayed] == [(s.x, s.y) for s in batch.steps]
+
+
+# --- the live manager ---------------------------------------------------------------------
+
+
+class SilentLink:
+    """A live worker that never answers (stuck, or its reply lost)."""
+
+    async def request(self, kind: str, *args: Any) -> Any:
+        raise TimeoutError(f"the live worker did not answer {kind!r} in time")
+
+
+@pytest.mark.parametrize("call", ["disconnect", "apply_settings", "fix"])
+def test_a_live_worker_that_does_not_answer_is_a_504_and_keeps_the_handset(
+        tmp_path: Path, call: str) -> None:
+    # its TimeoutError escaped the routes as a 500 (a disconnect: after 30 s of waiting)
+    from conftest import make_config
+
+    from pdr.server.handset import HandsetFacts
+    from pdr.server.live import LiveManager, _Watch
+    from pdr.server.problems import ApiError
+
+    manager = LiveManager(Hub(LocalBroker(), queue_size=8), make_config(tmp_path))
+    manager._watched["h1"] = _Watch(HandsetFacts(name="h1", port="/dev/x", connected_at=0.0))
+    manager._link_of["h1"] = SilentLink()  # type: ignore[assignment]
+    args = {"disconnect": (), "apply_settings": ({},), "fix": (1.0, 2.0, None)}[call]
+    with pytest.raises(ApiError) as raised:
+        asyncio.run(getattr(manager, call)("h1", *args))
+    assert raised.value.status == 504 and "did not answer" in str(raised.value)
+    assert manager.facts("h1").name == "h1"  # still listed: a retry can reach it
+    assert "h1" not in manager._leaving

@@ -98,3 +98,67 @@ def test_a_handset_that_fails_in_the_worker_is_closed(monkeypatch: pytest.Monkey
     assert "gone" in told
     assert handset.session.state == "closed" and not line.board.state.acquiring
     assert recorder.closed
+
+
+def replies(conn: Any) -> list[tuple[Any, ...]]:
+    """The worker's ``reply`` messages that have arrived on the server's end of the pipe."""
+    told = []
+    while conn.poll(0.2):
+        message = conn.recv()
+        if message[0] == "reply":
+            told.append(message)
+    return told
+
+
+def test_a_disconnect_after_a_failed_reconnect_attempt_closes_and_answers(
+        tmp_path: Any) -> None:
+    # a background reconnect attempt of the handset had failed: its exception skipped the
+    # close and the reply, and the server waited 30 s for an answer that never came
+    from concurrent.futures import Future
+
+    from pdr.inemo.recorder import InemoLogWriter
+
+    line = Line()
+    recorder = InemoLogWriter.create(tmp_path, ("acc", "gyro", "mag", "pressure",
+                                                "temperature"))
+    handset = Handset(LiveSource(acquiring(line, recorder=recorder), name="h1"),
+                      HandsetSetup(name="h1", settings=settings_mod.preset("default")))
+    mine, theirs = multiprocessing.Pipe()
+    worker = Worker(theirs, WorkerOptions())
+    worker.handsets["h1"] = handset
+    failed: Future[None] = Future()
+    failed.set_exception(RuntimeError("a bug in the attempt"))
+    worker._busy["h1"] = failed
+    worker._disconnect(7, "h1")
+    worker._pool.shutdown(wait=True)
+    told = replies(mine)
+    assert [m[1] for m in told] == [7] and told[0][2] is None
+    assert handset.session.state == "closed" and recorder.closed
+
+
+def test_a_connect_whose_handset_cannot_be_built_closes_the_board(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # the source was open (its port locked, the board acquiring) when building the handset
+    # raised: nothing closed it, and an unexpected error left the request unanswered
+    import pdr.server.live_worker as live_worker
+
+    line = Line()
+    opened: list[LiveSource] = []
+
+    def open_source(*args: Any, **kwargs: Any) -> LiveSource:
+        opened.append(LiveSource(acquiring(line), name="h1"))
+        return opened[-1]
+
+    def broken(*args: Any, **kwargs: Any) -> Handset:
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(live_worker.LiveSource, "open", open_source)
+    monkeypatch.setattr(live_worker, "Handset", broken)
+    mine, theirs = multiprocessing.Pipe()
+    worker = Worker(theirs, WorkerOptions())
+    worker._connect(3, "h1", "/dev/null", 50,
+                    {"settings": settings_mod.preset("default").model_dump(mode="json")}, None)
+    told = replies(mine)
+    assert [m[1] for m in told] == [3] and "a bug" in told[0][2]
+    assert "h1" not in worker.handsets
+    assert opened[0].session.state == "closed" and not line.board.state.acquiring

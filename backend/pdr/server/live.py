@@ -25,6 +25,7 @@ import itertools
 import multiprocessing
 import threading
 import time
+from collections.abc import Coroutine
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -132,6 +133,9 @@ class WorkerLink:
             raise WorkerError("the live worker has stopped; try again") from None
         try:
             return await asyncio.wait_for(future, REPLY_TIMEOUT_S)
+        except TimeoutError:
+            raise TimeoutError(f"the live worker did not answer {kind!r} within "
+                               f"{REPLY_TIMEOUT_S:g} s") from None
         finally:
             self._replies.pop(req, None)
 
@@ -195,6 +199,16 @@ class _Watch:
     alarms: dict[AlarmKind, float] = dataclasses.field(default_factory=dict)
     emulator: Emulator | None = None
     fixes: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
+
+
+async def _answered(reply: Coroutine[Any, Any, Any]) -> Any:
+    """The worker's reply to a request about a handset; a worker that does not answer in
+    time (stuck, or gone in a way the pipe did not tell) is a 504, the handset kept, so
+    that the operator can try again."""
+    try:
+        return await reply
+    except TimeoutError as error:
+        raise ApiError(504, f"{error}; try again") from None
 
 
 class LiveManager:
@@ -310,8 +324,8 @@ class LiveManager:
         self._leaving.add(name)
         try:
             with contextlib.suppress(WorkerError):  # gone meanwhile: close what is left
-                watch.facts = HandsetFacts(**await self._link(name).request("disconnect",
-                                                                            name))
+                watch.facts = HandsetFacts(**await _answered(
+                    self._link(name).request("disconnect", name)))
             self._forget(name)
         finally:
             self._leaving.discard(name)
@@ -321,7 +335,7 @@ class LiveManager:
         """New settings for a handset from now on; returns the new run's number."""
         self.facts(name)
         try:
-            run: int = await self._link(name).request("settings", name, settings)
+            run: int = await _answered(self._link(name).request("settings", name, settings))
         except WorkerError as error:
             raise ApiError(404, str(error)) from None
         self._watched[name].facts.settings = settings
@@ -331,7 +345,7 @@ class LiveManager:
         """The handset is at ``(x, y)`` now; its track goes on from there."""
         self.facts(name)
         try:
-            reply = await self._link(name).request("fix", name, x, y, checkpoint)
+            reply = await _answered(self._link(name).request("fix", name, x, y, checkpoint))
         except WorkerError as error:
             raise ApiError(404, str(error)) from None
         watch = self._watched.get(name)

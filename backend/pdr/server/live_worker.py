@@ -28,6 +28,7 @@ import dataclasses
 import logging
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -126,14 +127,21 @@ class Worker:
 
     def _connect(self, req: int, name: str, port: str, rate_hz: int, setup: dict[str, Any],
                  record_dir: str | None) -> None:
-        """On the pool: open the board (the handshake waits for answers), then pump it."""
+        """On the pool: open the board (the handshake waits for answers), then pump it.
+        Every request is answered; a board opened for a handset that could not be made is
+        closed again (its port and the board's acquisition are not left behind)."""
+        source: LiveSource | None = None
         try:
             source = LiveSource.open(port, OutputMode(rate_hz=rate_hz),
                                      record_to=None if record_dir is None else Path(record_dir),
                                      reconnect_timeout_s=self.options.reconnect_timeout_s)
             handset = Handset(source, _setup(name, setup, self.options))
-        except (PdrError, OSError, ValueError) as exc:
-            self._reply(req, str(exc))
+        except Exception as exc:  # the server waits for this answer, whatever went wrong
+            if not isinstance(exc, (PdrError, OSError, ValueError)):
+                log.exception("connecting %s failed", name)
+            if source is not None:
+                _close_quietly(source.session.close, name)
+            self._reply(req, str(exc) or repr(exc))
             return
         with self._lock:
             self.handsets[name] = handset
@@ -148,9 +156,9 @@ class Worker:
 
         def close() -> None:
             pending = self._busy.pop(name, None)
-            if pending is not None:
-                pending.result()
-            handset.close()
+            if pending is not None:  # a reconnect attempt running: let it end first
+                _close_quietly(pending.result, name)
+            _close_quietly(handset.close, name)
             self._reply(req, None, _wire(handset.facts))
 
         self._pool.submit(close)
@@ -246,3 +254,11 @@ def _setup(name: str, data: dict[str, Any], options: WorkerOptions) -> HandsetSe
                         position_interval_s=options.position_interval_s,
                         map_id=data.get("map_id"))
 
+
+def _close_quietly(close: Callable[[], object], name: str) -> None:
+    """Run one step of closing handset ``name``; a failure is logged, not raised, so the
+    rest of the closing (and the answer the server waits for) still happens."""
+    try:
+        close()
+    except Exception:  # a bug here must not leave the request unanswered
+        log.exception("closing %s failed", name)
