@@ -260,6 +260,34 @@ def test_an_hour_as_fast_as_possible_streams_at_500x(hour_server: Any) -> None:
     assert factor >= 500
 
 
+def test_a_flooding_client_is_cut_off_and_the_others_go_on(live_server: Any) -> None:
+    # every message costs its parsing and a bad one a reply that may not be dropped: a
+    # client sending hundreds of thousands held the event loop (health: 3-7 s) until its
+    # queue overflowed
+    from websockets.exceptions import ConnectionClosed
+
+    async def scenario() -> None:
+        async with connect(f"{live_server.ws}/ws/live") as other, \
+                connect(f"{live_server.ws}/ws/live") as flooder:
+            await receive(other)
+
+            async def flood() -> None:
+                for _ in range(20_000):
+                    await flooder.send("not json")
+                async for _ in flooder:
+                    pass
+
+            with pytest.raises(ConnectionClosed):
+                await asyncio.wait_for(flood(), 20.0)
+            assert flooder.close_code == 4429 and "flooding" in (flooder.close_reason or "")
+            async with httpx.AsyncClient(base_url=live_server.http, timeout=5) as http:
+                health = (await http.get("/api/health")).json()
+            assert health["disconnected"]["flooding"] == 1
+            await other.ping()  # the other viewer is still served
+
+    run(scenario())
+
+
 def stalled_client(port: int, path: str) -> socket.socket:
     """A WebSocket client that completes the handshake and then never reads."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)

@@ -312,3 +312,15 @@ def test_a_live_worker_that_does_not_answer_is_a_504_and_keeps_the_handset(
     assert raised.value.status == 504 and "did not answer" in str(raised.value)
     assert manager.facts("h1").name == "h1"  # still listed: a retry can reach it
     assert "h1" not in manager._leaving
+
+
+def test_the_message_budget_allows_a_burst_then_its_rate() -> None:
+    from pdr.server.ws import MessageBudget
+
+    clock = Clock()
+    budget = MessageBudget(3, 2.0, clock=clock)
+    assert [budget.take() for _ in range(4)] == [True, True, True, False]
+    clock.now += 0.5  # one message's worth
+    assert [budget.take() for _ in range(2)] == [True, False]
+    clock.now += 100.0  # refilled to the burst, not beyond
+    assert sum(budget.take() for _ in range(10)) == 3

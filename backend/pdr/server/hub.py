@@ -223,8 +223,8 @@ class Hub:
         self.stall_timeout_s = stall_timeout_s
         self._topics: dict[str, _Topic] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
-        #: Clients disconnected because they stalled or overflowed, by reason.
-        self.disconnected: dict[str, int] = {"stalled": 0, "overflow": 0}
+        #: Clients disconnected because they stalled, overflowed or flooded, by reason.
+        self.disconnected: dict[str, int] = {"stalled": 0, "overflow": 0, "flooding": 0}
 
     def bind(self, loop: asyncio.AbstractEventLoop) -> None:
         """The event loop that owns the queues (for :meth:`publish_threadsafe`)."""

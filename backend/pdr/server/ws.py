@@ -5,8 +5,9 @@ Each connection runs four tasks: the *sender* takes messages from the client's
 messages; the *producer* (a replay session; none for the live stream, which the hub feeds)
 fills the queue; the *watchdog* tells the client what was dropped (``stream`` messages) and
 ends the connection of a stalled client (close code 4408) or of one whose queue overflows
-with messages that may not be dropped (4409): a close frame, then, half a second later,
-the TCP connection is aborted. When one task ends, the others are cancelled.
+with messages that may not be dropped (4409); the receiver ends that of a client that
+sends more than :data:`MESSAGES_PER_S` messages a second (4429): a close frame, then, half
+a second later, the TCP connection is aborted. When one task ends, the others are cancelled.
 
 A replay of a recording that does not exist, or with inputs that are not valid, is
 answered with a ``problem`` message and close code 4404 or 4422. A browser page from an
@@ -18,6 +19,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import time
 from collections.abc import Awaitable, Callable
 from typing import Annotated
 from urllib.parse import urlsplit
@@ -46,6 +48,10 @@ router = APIRouter()
 #: How often the watchdog looks at a client (s).
 WATCH_S = 0.5
 CLOSE_STALLED, CLOSE_OVERFLOW, CLOSE_NOT_FOUND, CLOSE_INVALID = 4408, 4409, 4404, 4422
+CLOSE_FLOODING = 4429
+#: What a client may send: a burst of this many messages, then this many a second (a
+#: dashboard sends a few a second; dragging a slider, a few dozen).
+MESSAGE_BURST, MESSAGES_PER_S = 500, 200.0
 CLOSE_FORBIDDEN = 4403
 ORIGIN_REFUSED = "this page's origin may not open the stream (PDR_CORS_ORIGINS)"
 #: Time a cut-off client has to take the close frame before its connection is aborted (s).
@@ -184,8 +190,8 @@ async def _serve(websocket: WebSocket, queue: ClientQueue, producer: Awaitable[N
                  on_text: Callable[[str], None], disconnected: dict[str, int],
                  on_end: Callable[[], None] | None = None) -> None:
     watchdog = asyncio.ensure_future(_watch(queue))
-    tasks = [asyncio.ensure_future(_send(websocket, queue)),
-             asyncio.ensure_future(_receive(websocket, queue, on_text)), watchdog]
+    receiver = asyncio.ensure_future(_receive(websocket, queue, on_text))
+    tasks = [asyncio.ensure_future(_send(websocket, queue)), receiver, watchdog]
     if producer is not None:
         tasks.append(asyncio.ensure_future(producer))
     try:
@@ -204,7 +210,9 @@ async def _serve(websocket: WebSocket, queue: ClientQueue, producer: Awaitable[N
         for task in tasks:
             with contextlib.suppress(BaseException):
                 await task
-    verdict = watchdog.result() if watchdog.done() and not watchdog.cancelled() else None
+    verdict = next((task.result() for task in (watchdog, receiver) if task.done()
+                    and not task.cancelled() and task.exception() is None
+                    and task.result() is not None), None)
     if verdict is not None:
         disconnected[verdict[0]] += 1
         await _cut_off(websocket, *verdict[1:])
@@ -220,12 +228,39 @@ async def _send(websocket: WebSocket, queue: ClientQueue) -> None:
         queue.sent()
 
 
+class MessageBudget:
+    """A token bucket of the messages a client may send: ``burst`` at once, refilled at
+    ``per_s`` a second. Each message (valid or not) costs the server its parsing, and a bad
+    one a reply; a client that sends faster than this is flooding."""
+
+    def __init__(self, burst: int, per_s: float,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self._burst, self._per_s, self._clock = float(burst), per_s, clock
+        self._tokens, self._at = float(burst), clock()
+
+    def take(self) -> bool:
+        """Spend one message; False when none is left."""
+        now = self._clock()
+        self._tokens = min(self._burst, self._tokens + (now - self._at) * self._per_s)
+        self._at = now
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
+
+
 async def _receive(websocket: WebSocket, queue: ClientQueue,
-                   on_text: Callable[[str], None]) -> None:
+                   on_text: Callable[[str], None]) -> tuple[str, int, str] | None:
+    """Hand the client's messages to ``on_text`` until it goes (None) or floods (the verdict
+    to cut it off with)."""
+    budget = MessageBudget(MESSAGE_BURST, MESSAGES_PER_S)
     while True:
         message = await websocket.receive()
         if message["type"] == "websocket.disconnect":
-            return
+            return None
+        if not budget.take():
+            return ("flooding", CLOSE_FLOODING,
+                    f"flooding: more than {MESSAGES_PER_S:g} messages a second")
         text = message.get("text")
         if text is None:
             queue.put(Envelope.of(ProblemMessage(kind="bad_message", message="send JSON text "
