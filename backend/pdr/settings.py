@@ -423,7 +423,7 @@ def _describe(error: ValidationError) -> str:
 def from_dict(data: dict[str, Any], *, preset: str | None = None) -> Settings:
     """Settings from a (partial) dict laid over a preset (its own ``preset`` key, or ``preset``)."""
     name = preset or data.get("preset") or "default"
-    if name not in PRESETS:
+    if not isinstance(name, str) or name not in PRESETS:
         raise SettingsError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
     base = Settings().model_dump(mode="json")
     merged = merge(merge(base, PRESETS[name]), data)

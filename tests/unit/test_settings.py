@@ -79,3 +79,11 @@ def test_bad_json_says_where(tmp_path):
     path.write_text('{"kalman": ')
     with pytest.raises(SettingsError, match="line 1"):
         settings.load(path)
+
+
+@pytest.mark.parametrize("name", [["thesis"], {"name": "thesis"}, 3])
+def test_a_preset_that_is_not_a_name_is_refused(tmp_path, name):
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"preset": name}))
+    with pytest.raises(SettingsError, match="unknown preset"):
+        settings.load(path)
