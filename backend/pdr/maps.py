@@ -293,6 +293,8 @@ def load_map(path: str | Path, *, check_image: bool = True) -> Map:
     except json.JSONDecodeError as error:
         raise MapError(f"{source}: not JSON: {error.msg} at line {error.lineno}, "
                        f"column {error.colno}") from None
+    except ValueError as error:  # an integer too long to convert
+        raise MapError(f"{source}: not JSON: {error}") from None
     except RecursionError:
         raise MapError(f"{source}: the JSON is nested too deeply") from None
     map_ = parse_map(data, source=source)

@@ -463,6 +463,8 @@ def load_tree(path: str | Path) -> dict[str, Any]:
         raise SettingsError(
             f"{path}: not JSON: {error.msg} at line {error.lineno}, column {error.colno}"
         ) from None
+    except ValueError as error:  # an integer too long to convert
+        raise SettingsError(f"{path}: not JSON: {error}") from None
     except RecursionError:
         raise SettingsError(f"{path}: the JSON is nested too deeply") from None
     if not isinstance(data, dict):

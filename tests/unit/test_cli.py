@@ -257,3 +257,23 @@ def test_calibrate_keeps_a_partial_profile_partial(tmp_path, capsys):
     assert main(["calibrate", str(DEMO), "--distance", "100", "--profile", str(profile),
                  "--preset", "thesis"]) == 2
     assert "lies over preset 'default', not 'thesis'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option", ["--settings", "--map", "--truth"])
+def test_a_json_number_too_long_to_convert_is_a_clear_error(tmp_path, capsys, option):
+    """Python refuses to convert integers of more than 4300 digits (a ValueError that is
+    not a JSONDecodeError); every JSON file the command line reads says so in one line."""
+    path = tmp_path / "long.json"
+    path.write_text('{"format": ' + "1" * 5000 + "}")
+    assert main(["analyze", str(DEMO), option, str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pdr: error:") and str(path) in err and "digits" in err
+
+
+def test_a_person_file_with_a_number_too_long_is_a_clear_error(tmp_path, capsys):
+    path = tmp_path / "long.json"
+    path.write_text('{"height_m": ' + "1" * 5000 + "}")
+    assert main(["simulate", "--map", "ascom-campus", "--route", "straight-40m", "--out",
+                 str(tmp_path / "walk.txt"), "--person", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pdr: error:") and str(path) in err and "digits" in err

@@ -110,7 +110,7 @@ def load_person(spec: str) -> Person:
                           "give a JSON file of person parameters")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+    except (OSError, ValueError) as error:  # undecodable, not JSON, an integer too long
         raise PersonError(f"{spec}: cannot read the person: {error}") from None
     try:
         return Person.model_validate(data)

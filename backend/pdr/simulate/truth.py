@@ -162,7 +162,7 @@ def load_truth(path: str | Path) -> GroundTruth:
     """Read and validate a ground-truth file (TruthError with the reason otherwise)."""
     try:
         data: Any = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+    except (OSError, ValueError) as error:  # undecodable, not JSON, an integer too long
         raise TruthError(f"{path}: cannot read the ground truth: {error}") from None
     except RecursionError:
         raise TruthError(f"{path}: cannot read the ground truth: nested too deeply") from None
