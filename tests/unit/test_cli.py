@@ -277,3 +277,12 @@ def test_a_person_file_with_a_number_too_long_is_a_clear_error(tmp_path, capsys)
                  str(tmp_path / "walk.txt"), "--person", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("pdr: error:") and str(path) in err and "digits" in err
+
+
+def test_a_person_file_nested_too_deeply_is_a_clear_error(tmp_path, capsys):
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    assert main(["simulate", "--map", "ascom-campus", "--route", "straight-40m", "--out",
+                 str(tmp_path / "walk.txt"), "--person", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pdr: error:") and str(path) in err and "nested too deeply" in err

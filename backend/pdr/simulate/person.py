@@ -112,6 +112,8 @@ def load_person(spec: str) -> Person:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as error:  # undecodable, not JSON, an integer too long
         raise PersonError(f"{spec}: cannot read the person: {error}") from None
+    except RecursionError:
+        raise PersonError(f"{spec}: cannot read the person: nested too deeply") from None
     try:
         return Person.model_validate(data)
     except ValidationError as error:
