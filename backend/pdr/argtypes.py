@@ -4,7 +4,6 @@ message saying what was expected (never NaN, never a traceback)."""
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Callable
 
 
@@ -36,14 +35,21 @@ def whole_number(low: int, high: int, what: str = "a whole number") -> Callable[
     return parse
 
 
+#: Bounds of a position (m) and of a time on a recording's clock (s; some formats keep the
+#: Unix time): the server's, beyond which distances to the track overflow.
+MAX_METRES = 1e6
+MAX_SECONDS = 1e10
+
+
 def point(text: str) -> tuple[float, float]:
     """``X,Y`` in metres."""
     try:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}")
+    if not _within(x, MAX_METRES) or not _within(y, MAX_METRES):
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres from {-MAX_METRES:g} to "
+                                         f"{MAX_METRES:g}, got {text!r}")
     return x, y
 
 
@@ -54,6 +60,13 @@ def fix(text: str) -> tuple[float, float, float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected T,X,Y (seconds, metres), got {text!r}") \
             from None
-    if not all(math.isfinite(v) for v in (t, x, y)):
-        raise argparse.ArgumentTypeError(f"expected T,X,Y (seconds, metres), got {text!r}")
+    if not (_within(t, MAX_SECONDS) and _within(x, MAX_METRES) and _within(y, MAX_METRES)):
+        raise argparse.ArgumentTypeError(
+            f"expected T,X,Y (seconds from {-MAX_SECONDS:g} to {MAX_SECONDS:g}, metres from "
+            f"{-MAX_METRES:g} to {MAX_METRES:g}), got {text!r}")
     return t, x, y
+
+
+def _within(value: float, bound: float) -> bool:
+    """Whether ``value`` lies in ``[-bound, bound]`` (never for NaN)."""
+    return -bound <= value <= bound

@@ -286,3 +286,12 @@ def test_a_person_file_nested_too_deeply_is_a_clear_error(tmp_path, capsys):
                  str(tmp_path / "walk.txt"), "--person", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("pdr: error:") and str(path) in err and "nested too deeply" in err
+
+
+@pytest.mark.parametrize("args", [("--start", "1.7e308,1.7e308"), ("--fix", "5,-1.7e308,1.7e308")])
+def test_positions_given_on_the_command_line_must_be_within_the_servers_bounds(args):
+    """A finite but huge start or fix overflowed the scoring against the truth (a traceback);
+    the server refuses such positions (|x|, |y| over 1e6 m), so does the command line."""
+    result = run("analyze", str(ROOT / "recordings" / "exp1-building-b.txt"), "--json", *args)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "expected" in result.stderr and "1e+06" in result.stderr
