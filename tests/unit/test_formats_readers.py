@@ -308,6 +308,19 @@ def test_pdr_csv_round_trip(tmp_path: Path) -> None:
     assert back.meta == expected
 
 
+@pytest.mark.parametrize("value", ['[[0, 1], [2]]', '[["a", 1, 2], [3, 4, 5]]', "5",
+                                   '[[true, 1, 2]]', '{"t": 0}'])
+def test_pdr_csv_waypoints_that_are_not_rows_of_three_numbers(tmp_path: Path,
+                                                              value: str) -> None:
+    """The analysis scores a track against the waypoints a recording declares; a
+    ``# waypoints:`` line that is not ``[[t_s, x_m, y_m], ...]`` names its line."""
+    path = tmp_path / "walk.csv"
+    path.write_text(f"# placement: waist\n# waypoints: {value}\nt_s,acc_x,acc_y,acc_z\n"
+                    "0,0,0,9.8\n0.02,0,0,9.8\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"line 2: waypoints must be"):
+        read_recording(path)
+
+
 def test_pdr_csv_write_error(tmp_path: Path) -> None:
     rec = read_recording(PDR)
     with pytest.raises(FormatError, match="cannot write"):

@@ -20,6 +20,8 @@ Rules:
   Usual keys: ``placement`` (``hand``, ``front-pocket``, ``back-pocket``, ``waist``,
   ``lower-back``...) and ``mounting`` (how the device axes sit on the body, a name the
   pipeline knows, e.g. ``flu`` = x forward, y left, z up); both default to ``unknown``.
+  ``waypoints`` (ground truth, as written of a competition walk) must be a list of
+  ``[t_s, x_m, y_m]`` rows of numbers.
 * The header line names the columns, in any order. Required: ``t_s`` (seconds, any origin)
   and ``acc_x, acc_y, acc_z`` (m/s², with gravity). Optional, each group all or none:
   ``gyro_x, gyro_y, gyro_z`` (rad/s) and ``mag_x, mag_y, mag_z`` (µT). Other names are an
@@ -34,6 +36,7 @@ same arrays and the meta entries whose keys are valid.
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -60,7 +63,9 @@ def read(path: Path) -> Recording:
     """Read a ``pdr-csv`` file (see the module docstring)."""
     source = str(path)
     lines = numbered_lines(read_text(path))
-    meta, start = _comment_meta(lines)
+    meta, key_lines, start = _comment_meta(lines)
+    if "waypoints" in meta:
+        meta["waypoints"] = _waypoints(meta["waypoints"], source, key_lines["waypoints"])
     if start == len(lines):
         raise FormatError("no header line (expected 't_s,acc_x,acc_y,acc_z,...')", path=source)
     header_no, header = lines[start]
@@ -118,16 +123,41 @@ def write_pdr_csv(recording: Recording, path: str | Path) -> tuple[str, ...]:
     return skipped
 
 
-def _comment_meta(lines: list[tuple[int, str]]) -> tuple[dict[str, Any], int]:
-    """Meta from the leading ``# key: value`` lines, and the index of the first other line."""
+def _comment_meta(lines: list[tuple[int, str]]) -> tuple[dict[str, Any], dict[str, int], int]:
+    """Meta from the leading ``# key: value`` lines, the line of each key, and the index of
+    the first other line."""
     meta: dict[str, Any] = {}
+    key_lines: dict[str, int] = {}
     index = 0
     while index < len(lines) and lines[index][1].lstrip().startswith("#"):
         match = _META_LINE.fullmatch(lines[index][1].strip())
         if match:
             meta[match.group(1)] = _decode(match.group(2).strip())
+            key_lines[match.group(1)] = lines[index][0]
         index += 1
-    return meta, index
+    return meta, key_lines, index
+
+
+def _waypoints(value: Any, source: str, line_no: int) -> list[list[float]]:
+    """Declared waypoints as float rows ``[t_s, x_m, y_m]``; FormatError unless ``value`` is
+    a list of such rows of numbers."""
+    if not (isinstance(value, list) and all(map(_is_waypoint, value))):
+        raise FormatError("waypoints must be a JSON list of [t_s, x_m, y_m] rows of numbers",
+                          path=source, line=line_no)
+    return [[_float(v) for v in row] for row in value]
+
+
+def _is_waypoint(row: Any) -> bool:
+    return isinstance(row, list) and len(row) == 3 and all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in row)
+
+
+def _float(number: float) -> float:
+    """``number`` as a float, infinite when it is an integer too large for one."""
+    try:
+        return float(number)
+    except OverflowError:
+        return math.copysign(math.inf, number)
 
 
 def _columns(header: str, source: str, line_no: int) -> list[str]:
