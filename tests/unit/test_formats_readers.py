@@ -53,6 +53,20 @@ def test_msft_meta() -> None:
     assert meta["name"] == "tiny_path"
 
 
+@pytest.mark.parametrize("x", ["nan", "1.7e308", "-2e6"])
+def test_msft_waypoints_out_of_any_map_are_dropped(tmp_path: Path, x: str) -> None:
+    """A waypoint far beyond any floor (the server's bound on positions is 1e6 m) made the
+    distances to it overflow: an infinite score, and a traceback from ``--json``."""
+    path = tmp_path / "walk.txt"
+    path.write_text(MSFT.read_text(encoding="utf-8").replace(
+        "1000000000060\tTYPE_WAYPOINT\t11.0", f"1000000000060\tTYPE_WAYPOINT\t{x}"),
+        encoding="utf-8")
+    rec = read_recording(path)
+    _close(rec.meta["waypoints"], [[1e9, 10.0, 20.0], [1e9 + 0.1, 12.0, 21.5]])
+    assert any("Dropped 1 waypoints holding NaN, infinite or out-of-range" in note
+               for note in rec.notes)
+
+
 def test_msft_notes_say_what_was_used() -> None:
     notes = " ".join(read_recording(MSFT).notes)
     assert "unix_ms / 1000" in notes and "TYPE_GYROSCOPE" in notes
@@ -319,6 +333,16 @@ def test_pdr_csv_waypoints_that_are_not_rows_of_three_numbers(tmp_path: Path,
                     "0,0,0,9.8\n0.02,0,0,9.8\n", encoding="utf-8")
     with pytest.raises(FormatError, match=r"line 2: waypoints must be"):
         read_recording(path)
+
+
+def test_pdr_csv_waypoints_out_of_any_map_are_dropped(tmp_path: Path) -> None:
+    path = tmp_path / "walk.csv"
+    path.write_text("# waypoints: [[0.02, 1e400, 0], [0.04, 3, 4], [0.0, 1, 2], "
+                    "[NaN, 0, 0], [0.01, 0, 1.7e308]]\nt_s,acc_x,acc_y,acc_z\n"
+                    "0,0,0,9.8\n0.02,0,0,9.8\n", encoding="utf-8")
+    rec = read_recording(path)
+    assert rec.meta["waypoints"] == [[0.0, 1.0, 2.0], [0.04, 3.0, 4.0]]  # sorted by time
+    assert any("Dropped 3 waypoints" in note for note in rec.notes)
 
 
 def test_pdr_csv_write_error(tmp_path: Path) -> None:

@@ -43,7 +43,7 @@ from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .spec import FormatSpec, Probe
 from .textio import IntArray, parse_rows, read_text
-from .validate import align_stream, clean_stream, make_recording
+from .validate import align_stream, clean_stream, clean_waypoints, make_recording
 
 NAME = "msft-txt"
 
@@ -194,20 +194,18 @@ def _meta(path: Path, parsed: _Parsed, notes: list[str]) -> dict[str, Any]:
 
 
 def _waypoints(parsed: _Parsed, source: str, notes: list[str]) -> list[list[float]]:
-    """``[[t_s, x_m, y_m], ...]`` sorted by time; non-finite ones dropped with a note."""
+    """``[[t_s, x_m, y_m], ...]`` sorted by time; bad ones dropped with a note
+    (:func:`~.validate.clean_waypoints`)."""
     if "waypoint" not in parsed.rows:
         notes.append("No TYPE_WAYPOINT lines: no ground-truth positions.")
         return []
     table, _ = _table(parsed, "waypoint", source)
-    table = table[np.isfinite(table).all(axis=1)]
-    dropped = len(parsed.rows["waypoint"]) - len(table)
-    if dropped:
-        notes.append(f"Dropped {dropped} waypoints holding NaN or infinite values.")
-    table = table[np.argsort(table[:, 0], kind="stable")]
     table[:, 0] /= 1000.0
-    notes.append(f"Waypoints: {len(table)} TYPE_WAYPOINT lines in meta['waypoints'] as "
+    waypoints, dropped = clean_waypoints(table)
+    notes.extend(dropped)
+    notes.append(f"Waypoints: {len(waypoints)} TYPE_WAYPOINT lines in meta['waypoints'] as "
                  "[t_s, x_m, y_m] (metres on the floor map), sorted by time.")
-    return [[float(v) for v in row] for row in table.tolist()]
+    return waypoints
 
 
 FORMAT = FormatSpec(

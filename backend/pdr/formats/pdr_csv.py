@@ -21,7 +21,8 @@ Rules:
   ``lower-back``...) and ``mounting`` (how the device axes sit on the body, a name the
   pipeline knows, e.g. ``flu`` = x forward, y left, z up); both default to ``unknown``.
   ``waypoints`` (ground truth, as written of a competition walk) must be a list of
-  ``[t_s, x_m, y_m]`` rows of numbers.
+  ``[t_s, x_m, y_m]`` rows of numbers; they are sorted by time, and rows that are not
+  finite or lie beyond any map are dropped with a note (``formats.validate``).
 * The header line names the columns, in any order. Required: ``t_s`` (seconds, any origin)
   and ``acc_x, acc_y, acc_z`` (m/s², with gravity). Optional, each group all or none:
   ``gyro_x, gyro_y, gyro_z`` (rad/s) and ``mag_x, mag_y, mag_z`` (µT). Other names are an
@@ -47,7 +48,7 @@ from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .spec import FormatSpec, Probe
 from .textio import numbered_lines, parse_table, read_text
-from .validate import make_recording
+from .validate import clean_waypoints, make_recording
 
 NAME = "pdr-csv"
 TIME = "t_s"
@@ -64,8 +65,10 @@ def read(path: Path) -> Recording:
     source = str(path)
     lines = numbered_lines(read_text(path))
     meta, key_lines, start = _comment_meta(lines)
+    notes = ["Time base: the t_s column (seconds). Units as the pdr-csv format defines: "
+             "m/s², rad/s, µT."]
     if "waypoints" in meta:
-        meta["waypoints"] = _waypoints(meta["waypoints"], source, key_lines["waypoints"])
+        _clean_waypoints(meta, key_lines["waypoints"], source, notes)
     if start == len(lines):
         raise FormatError("no header line (expected 't_s,acc_x,acc_y,acc_z,...')", path=source)
     header_no, header = lines[start]
@@ -82,8 +85,6 @@ def read(path: Path) -> Recording:
 
     acc = group(ACC)
     assert acc is not None
-    notes = ["Time base: the t_s column (seconds). Units as the pdr-csv format defines: "
-             "m/s², rad/s, µT."]
     return make_recording(fmt=NAME, source=source, t=table.values[:, columns.index(TIME)],
                           acc=acc, gyro=group(GYRO), mag=group(MAG), meta=meta, notes=notes,
                           lines=table.lines)
@@ -138,13 +139,19 @@ def _comment_meta(lines: list[tuple[int, str]]) -> tuple[dict[str, Any], dict[st
     return meta, key_lines, index
 
 
-def _waypoints(value: Any, source: str, line_no: int) -> list[list[float]]:
+def _clean_waypoints(meta: dict[str, Any], line_no: int, source: str, notes: list[str]) -> None:
+    """``meta["waypoints"]`` checked, sorted and cleaned (:func:`~.validate.clean_waypoints`)."""
+    meta["waypoints"], dropped = clean_waypoints(_waypoints(meta["waypoints"], source, line_no))
+    notes.extend(dropped)
+
+
+def _waypoints(value: Any, source: str, line_no: int) -> FloatArray:
     """Declared waypoints as float rows ``[t_s, x_m, y_m]``; FormatError unless ``value`` is
     a list of such rows of numbers."""
     if not (isinstance(value, list) and all(map(_is_waypoint, value))):
         raise FormatError("waypoints must be a JSON list of [t_s, x_m, y_m] rows of numbers",
                           path=source, line=line_no)
-    return [[_float(v) for v in row] for row in value]
+    return np.array([[_float(v) for v in row] for row in value], dtype=float).reshape(-1, 3)
 
 
 def _is_waypoint(row: Any) -> bool:

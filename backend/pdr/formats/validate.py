@@ -17,6 +17,10 @@
 
 :func:`clean_stream` applies rules 1-4 to a sensor stream with its own time stamps,
 before the reader interpolates it onto the accelerometer's (``samples.resample_onto``).
+
+:func:`clean_waypoints` sorts the ground-truth waypoints a reader declares and drops those
+holding NaN or infinity or lying beyond any map (±1e6 m, the server's bound on positions) or
+any clock (±1e10 s): the distances to them would overflow.
 """
 
 from __future__ import annotations
@@ -42,6 +46,8 @@ LISTED_GAPS = 5
 MAX_ACC_MEDIAN = 50 * STANDARD_GRAVITY  # m/s²
 MAX_GYRO_MEDIAN = 35.0  # rad/s, about 2000 °/s
 MAX_MAG_MEDIAN = 5000.0  # µT, 100 times the Earth's field
+MAX_WAYPOINT_M = 1e6
+MAX_WAYPOINT_S = 1e10  # some formats keep the Unix time
 
 
 class Cleaned(NamedTuple):
@@ -129,6 +135,20 @@ def align_stream(t: FloatArray, ts: FloatArray, values: FloatArray) -> tuple[Flo
     if outside:
         how += f" ({outside} samples outside its time span hold its nearest value)"
     return on_t, how
+
+
+def clean_waypoints(table: FloatArray) -> tuple[list[list[float]], list[str]]:
+    """Waypoint rows ``[t_s, x_m, y_m]`` sorted by time (stably), without the rows holding NaN
+    or infinity or lying beyond ±1e6 m or ±1e10 s; and a note on those dropped."""
+    bounds = np.array([MAX_WAYPOINT_S, MAX_WAYPOINT_M, MAX_WAYPOINT_M])
+    with np.errstate(invalid="ignore"):
+        good = (np.abs(table) <= bounds).all(axis=1)  # false for NaN
+    kept = table[good]
+    kept = kept[np.argsort(kept[:, 0], kind="stable")]
+    dropped = int(np.count_nonzero(~good))
+    notes = [f"Dropped {dropped} waypoints holding NaN, infinite or out-of-range values "
+             f"(beyond ±{MAX_WAYPOINT_M:g} m or ±{MAX_WAYPOINT_S:g} s)."] if dropped else []
+    return [[float(v) for v in row] for row in kept.tolist()], notes
 
 
 def make_recording(*, fmt: str, source: str, t: FloatArray, acc: FloatArray,
