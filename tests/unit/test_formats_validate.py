@@ -71,6 +71,29 @@ def test_mostly_nan_is_an_error(tmp_path: Path) -> None:
         _read(_write(tmp_path, _times(10), acc))
 
 
+@pytest.mark.parametrize(("column", "value"), [("acc_x", "1e20"), ("gyro_z", "1e300"),
+                                              ("mag_y", "-1e9")])
+def test_values_no_sensor_measures_are_dropped_like_nan(tmp_path: Path, column: str,
+                                                        value: str) -> None:
+    """One finite but absurd sample (a corrupt field) was kept: on the gyro it made the
+    heading NaN and the analysis crash, on the accelerometer it wrecked every step after it."""
+    header = "t_s,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z,mag_x,mag_y,mag_z"
+    rows = [{"acc_x": "0.1", "acc_y": "0.2", "acc_z": "9.81", "gyro_x": "0", "gyro_y": "0",
+             "gyro_z": "0.1", "mag_x": "20", "mag_y": "0", "mag_z": "-40"} for _ in range(100)]
+    rows[10][column] = value
+    acc = [",".join(row[name] for name in header.split(",")[1:]) for row in rows]
+    rec = _read(_write(tmp_path, _times(100), acc, header=header))
+    assert len(rec) == 99
+    assert "Dropped 1 of 100 samples holding values no sensor measures" in _notes(rec)
+    assert "(first at line 12)" in _notes(rec)
+
+
+def test_mostly_values_no_sensor_measures_is_an_error(tmp_path: Path) -> None:
+    acc = ["1e7,0,9.8"] * 6 + ["0,0,9.8"] * 4
+    with pytest.raises(FormatError, match=r"line 2: 6 of 10 rows hold values no sensor"):
+        _read(_write(tmp_path, _times(10), acc))
+
+
 # --- time order -------------------------------------------------------------------------
 
 def test_few_backward_steps_are_sorted(tmp_path: Path) -> None:

@@ -4,8 +4,9 @@
 (plain sentences that end up in ``Recording.notes``):
 
 1. fewer than 2 samples: FormatError;
-2. rows with NaN or infinite values (in the time or any sensor) are dropped and counted;
-   more than half of the rows bad: FormatError;
+2. rows with NaN or infinite values (in the time or any sensor), or with a value no sensor
+   measures (an axis over 1000 g, 1000 rad/s or 0.1 T: a corrupt field), are dropped and
+   counted; more than half of the rows bad: FormatError;
 3. time stamps that go backwards: when under 1 % of the steps go back and none by more
    than 1 s, the samples are sorted (stably); otherwise FormatError naming the first line;
 4. repeated time stamps: the first sample of each is kept, the rest dropped and counted;
@@ -46,6 +47,8 @@ LISTED_GAPS = 5
 MAX_ACC_MEDIAN = 50 * STANDARD_GRAVITY  # m/s²
 MAX_GYRO_MEDIAN = 35.0  # rad/s, about 2000 °/s
 MAX_MAG_MEDIAN = 5000.0  # µT, 100 times the Earth's field
+#: Per axis, what no accelerometer (m/s²), gyroscope (rad/s) or magnetometer (µT) measures.
+SAMPLE_LIMITS = (1000 * STANDARD_GRAVITY, 1000.0, 1e5)
 MAX_WAYPOINT_M = 1e6
 MAX_WAYPOINT_S = 1e10  # some formats keep the Unix time
 
@@ -101,7 +104,9 @@ def clean_samples(t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
     """
     with np.errstate(all="ignore"):
         rows = _Rows(np.asarray(t, dtype=np.float64), (acc, gyro, mag), lines, path, "")
+        rows, impossible = _drop_impossible(rows)
         rows, notes = _repair_time(rows)
+        notes = impossible + notes
         _check_rate(rows)
         notes += _gap_notes(rows)
         notes += _magnitude_checks(rows)
@@ -188,16 +193,32 @@ def _drop_non_finite(rows: _Rows) -> tuple[_Rows, list[str]]:
     for arr in rows.arrays:
         if arr is not None:
             good &= np.isfinite(arr).all(axis=1)
-    n, bad = len(good), int(np.count_nonzero(~good))
-    if bad == 0:
+    return _drop(rows, ~good, "NaN or infinite values")
+
+
+def _drop_impossible(rows: _Rows) -> tuple[_Rows, list[str]]:
+    """Rule 2: drop rows whose acc, gyro or mag (in that order in ``rows.arrays``) holds a
+    finite value beyond :data:`SAMPLE_LIMITS`."""
+    bad = np.zeros(len(rows.t), dtype=bool)
+    for arr, limit in zip(rows.arrays, SAMPLE_LIMITS, strict=True):
+        if arr is not None:
+            bad |= (np.isfinite(arr) & (np.abs(arr) > limit)).any(axis=1)
+    return _drop(rows, bad, "values no sensor measures (over 1000 g, 1000 rad/s or 0.1 T)")
+
+
+def _drop(rows: _Rows, bad: Any, what: str) -> tuple[_Rows, list[str]]:
+    """The rows not marked ``bad``, and a note on those dropped; FormatError when they are
+    more than half."""
+    n, count = len(bad), int(np.count_nonzero(bad))
+    if count == 0:
         return rows, []
-    first = int(np.flatnonzero(~good)[0])
-    if bad > MAX_BAD_SHARE * n:
-        raise rows.error(f"{bad} of {n} rows hold NaN or infinite values, more than half "
-                         "(the first is here)", first)
-    note = (f"{rows.prefix()}Dropped {bad} of {n} samples holding NaN or infinite values "
+    first = int(np.flatnonzero(bad)[0])
+    if count > MAX_BAD_SHARE * n:
+        raise rows.error(f"{count} of {n} rows hold {what}, more than half (the first is "
+                         "here)", first)
+    note = (f"{rows.prefix()}Dropped {count} of {n} samples holding {what} "
             f"(first at {rows.where(first)}).")
-    return rows.take(good), [note]
+    return rows.take(~bad), [note]
 
 
 def _sort_if_slightly_unordered(rows: _Rows) -> tuple[_Rows, list[str]]:
