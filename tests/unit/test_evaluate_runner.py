@@ -101,3 +101,22 @@ def test_a_set_folder_with_nothing_to_score_is_skipped_or_refused(tmp_path):
     (tmp_path / "tyrex-pocket").mkdir()
     with pytest.raises(runner.PdrError, match=r"no data set could be scored: .*nothing to score"):
         runner.evaluate(tmp_path, preset("default"))
+
+
+@pytest.mark.parametrize("kept", [0, 1])
+def test_a_competition_walk_without_waypoints_to_score_it_is_named(tmp_path, kept):
+    """A walk with fewer than two waypoints (the ground truth) was an IndexError or a
+    ValueError traceback from the scoring."""
+    from pathlib import Path
+
+    tiny = Path(__file__).resolve().parents[1] / "data" / "formats" / "msft" / "tiny_path.txt"
+    lines = tiny.read_text(encoding="utf-8").splitlines()
+    waypoints = [line for line in lines if "TYPE_WAYPOINT" in line]
+    walks = tmp_path / "msft-indoor-2020" / "site1-F1" / "path_data_files"
+    walks.mkdir(parents=True)
+    walk = walks / "walk.txt"
+    walk.write_text("\n".join(line for line in lines if line not in waypoints[kept:]) + "\n",
+                    encoding="utf-8")
+    with pytest.raises(runner.PdrError, match=rf"walk.txt: {kept} waypoints; scoring a walk "
+                       "needs at least 2"):
+        runner.evaluate(tmp_path, preset("default"))

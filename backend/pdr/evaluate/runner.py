@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import PdrError
+from ..errors import FormatError, PdrError
 from ..formats import read_recording
 from ..pipeline.analyze import Analysis, analyze
 from ..settings import Settings, with_changes
@@ -138,6 +138,7 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
     rows, all_errors, all_smoothed = [], [], []
     for path in sorted((folder / "site1-F1" / "path_data_files").glob("*.txt")):
         waypoints = groundtruth.msft_waypoints(path)
+        _require_waypoints(waypoints, path)
         result, seconds = _timed(path, site_settings, walls=walls,
                                  start=(float(waypoints[0, 1]), float(waypoints[0, 2])))
         row, errors = waypoint_score(result, waypoints)
@@ -157,6 +158,13 @@ def score_msft(folder: Path, settings: Settings, *, map_matching: bool = False
         overall |= {f"overall_smoothed_{k}": v
                     for k, v in metrics.error_stats(np.array(all_smoothed)).items()}
     return {"rows": rows, **overall}
+
+
+def _require_waypoints(waypoints: np.ndarray, path: Path) -> None:
+    """FormatError unless ``waypoints`` can score a walk: two or more, some distance apart."""
+    if len(waypoints) < 2 or metrics.path_length(waypoints[:, 1:3]) <= 0:
+        raise FormatError(f"{len(waypoints)} waypoints; scoring a walk needs at least 2 "
+                          "TYPE_WAYPOINT lines some distance apart", path=str(path))
 
 
 def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
