@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections import Counter
 from collections.abc import Sequence
 from itertools import pairwise
 from pathlib import Path
@@ -193,7 +194,7 @@ class Map(_Frozen):
                             ("checkpoint", [c.name for c in self.checkpoints]),
                             ("disturbance zone", [z.id for z in self.disturbance_zones]),
                             ("building", [b.name for b in self.buildings])):
-            repeated = sorted({n for n in names if names.count(n) > 1})
+            repeated = sorted(n for n, count in Counter(names).items() if count > 1)
             if repeated:
                 raise ValueError(f"repeated {what} names: {', '.join(repeated)}")
         return self

@@ -373,3 +373,22 @@ def test_a_quoted_binary_cell_does_not_put_control_bytes_in_the_message(tmp_path
         read_recording(path, "mobgap-csv")
     assert "\\x00\\x1b[2J" in str(caught.value)
     assert not any(ord(c) < 32 and c not in "\t\n" for c in str(caught.value))
+
+
+@pytest.mark.parametrize(("fmt", "header"), [
+    ("pdr-csv", "t_s,acc_y,acc_z," + ",".join(["acc_x"] * 100_000)),
+    ("mobgap-csv", "t_s,acc_x_g,acc_y_g," + ",".join(["acc_z_g"] * 100_000)),
+    ("mobgap-csv", "t_s," + ",".join(f"c{i}" for i in range(100_000))),
+])
+def test_a_header_of_many_names_is_checked_at_once(tmp_path: Path, fmt: str,
+                                                   header: str) -> None:
+    """Repeated names were found with ``names.count`` for every name: a header of 100 000
+    names took minutes (quadratic), as if the reader hung."""
+    import time
+
+    path = tmp_path / "walk.csv"
+    path.write_text(header + "\n0,0,0,9.8\n", encoding="utf-8")
+    started = time.perf_counter()
+    with pytest.raises(FormatError, match="line 1: "):
+        read_recording(path, fmt)
+    assert time.perf_counter() - started < 5.0

@@ -137,3 +137,16 @@ def test_the_bundled_map_is_the_campus_and_its_image_matches():
     svg = ET.parse(BUNDLED.parent / map_.image).getroot()
     assert (int(svg.get("width")), int(svg.get("height"))) == map_.image_size_px
     assert isinstance(map_, Map) and math.isclose(map_.north_deg, 20.0)
+
+
+def test_many_checkpoints_are_checked_for_repeated_names_at_once():
+    """Repeated names were found with ``names.count`` for every name (quadratic): a map of
+    50 000 checkpoints took minutes to load."""
+    import time
+
+    checkpoints = [{"name": f"c{i}", "x": 0.0, "y": 0.0} for i in range(50_000)]
+    checkpoints.append({"name": "c7", "x": 1.0, "y": 1.0})
+    started = time.perf_counter()
+    with pytest.raises(MapError, match="repeated checkpoint names: c7"):
+        parse_map(minimal(checkpoints=checkpoints))
+    assert time.perf_counter() - started < 5.0

@@ -17,6 +17,7 @@ the recording). The sensor sits at the lower back with its x axis pointing up (m
 from __future__ import annotations
 
 import math
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +83,7 @@ def sniff(probe: Probe) -> bool:
 def _columns(header: str, source: str, line_no: int) -> list[str]:
     """The header's column names; FormatError on duplicates or missing required ones."""
     names = [name.strip() for name in header.split(",")]
-    duplicates = sorted({name for name in names if names.count(name) > 1})
+    duplicates = sorted(name for name, count in Counter(names).items() if count > 1)
     if duplicates:
         raise FormatError(f"repeated column names: {', '.join(duplicates)}", path=source,
                           line=line_no)

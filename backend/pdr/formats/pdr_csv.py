@@ -39,6 +39,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -174,7 +175,7 @@ def _columns(header: str, source: str, line_no: int) -> list[str]:
     if unknown:
         raise FormatError(f"unknown column names {', '.join(map(repr, unknown))}; pdr-csv "
                           f"columns are {', '.join(COLUMNS)}", path=source, line=line_no)
-    repeated = sorted({name for name in names if names.count(name) > 1})
+    repeated = sorted(name for name, count in Counter(names).items() if count > 1)
     if repeated:
         raise FormatError(f"repeated column names: {', '.join(repeated)}", path=source,
                           line=line_no)
