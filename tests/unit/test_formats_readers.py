@@ -392,3 +392,21 @@ def test_a_header_of_many_names_is_checked_at_once(tmp_path: Path, fmt: str,
     with pytest.raises(FormatError, match="line 1: "):
         read_recording(path, fmt)
     assert time.perf_counter() - started < 5.0
+
+
+@pytest.mark.parametrize(("fmt", "header"), [
+    ("pdr-csv", "t_s,acc_x,acc_y,acc_z," + "x" * 1_000_000),
+    ("pdr-csv", "t_s,acc_x,acc_y,acc_z," + ",".join(f"c{i}" for i in range(100_000))),
+    ("pdr-csv", "t_s,acc_x,acc_y,acc_z," + ",".join(["x" * 100_000] * 2)),
+    ("mobgap-csv", "t_s," + "x" * 1_000_000),
+    ("mobgap-csv", "t_s," + ",".join(f"c{i}" for i in range(1000))),
+    ("mobgap-csv", "t_s,acc_x_g,acc_y_g,acc_z_g," + ",".join(["x" * 100_000] * 2)),
+    ("inemo-log", "Time[ms],AccX[mg],AccY[mg],AccZ[" + "q" * 1_000_000 + "]"),
+])
+def test_a_huge_header_gets_a_short_message(tmp_path: Path, fmt: str, header: str) -> None:
+    """The header's names were quoted whole: a megabyte line gave a megabyte message."""
+    path = tmp_path / "walk.csv"
+    path.write_text(header + "\n0,0,0,9.8\n20,0,0,9.8\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"line 1[:,] ") as caught:
+        read_recording(path, fmt)
+    assert len(str(caught.value)) < 1000

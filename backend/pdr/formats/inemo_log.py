@@ -55,7 +55,7 @@ from ..inemo.logcolumns import (
 from ..inemo.recorder import format_rows, header_line
 from ..samples import FloatArray, Recording
 from .spec import FormatSpec, Probe, is_number
-from .textio import numbered_lines, parse_rows, read_text
+from .textio import numbered_lines, parse_rows, quote, read_text
 from .validate import make_recording
 
 NAME = "inemo-log"
@@ -278,7 +278,7 @@ def _map_by_name(names: list[str], line_no: int, mapping: _Mapping, source: str)
         label = name.strip() or f"column {index + 1}"
         if column is not None and column.unit is not None and column.unit.startswith("?"):
             known = ", ".join(_UNIT_NAMES.get(u, u) for u in UNIT_TABLES[column.role])
-            raise FormatError(f"column {label!r}: unknown unit {column.unit[1:]!r} for "
+            raise FormatError(f"column {quote(label)}: unknown unit {quote(column.unit[1:])} for "
                               f"{column.role} (known: {known})", path=source, line=line_no,
                               column=index + 1)
         if column is None or column.key in seen:

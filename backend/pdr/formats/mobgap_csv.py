@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import FormatError
 from ..samples import STANDARD_GRAVITY, FloatArray, Recording
 from .spec import FormatSpec, Probe
-from .textio import Table, numbered_lines, parse_table, read_text
+from .textio import Table, name_list, numbered_lines, parse_table, read_text
 from .validate import make_recording
 
 NAME = "mobgap-csv"
@@ -60,7 +60,7 @@ def read(path: Path) -> Recording:
         notes.append(f"Ignored the barometer column {BAROMETER}: pressure is not used.")
     ignored = [name for name in columns if name not in _KNOWN and name != BAROMETER]
     if ignored:
-        notes.append(f"Ignored the unknown columns {', '.join(ignored)}.")
+        notes.append(f"Ignored the unknown columns {name_list(ignored, most=len(ignored))}.")
     meta: dict[str, Any] = {"name": path.stem.removesuffix(SUFFIX), "placement": "lower-back",
                             "mounting": "mobgap-lowerback"}
     if mag is not None:
@@ -85,12 +85,12 @@ def _columns(header: str, source: str, line_no: int) -> list[str]:
     names = [name.strip() for name in header.split(",")]
     duplicates = sorted(name for name, count in Counter(names).items() if count > 1)
     if duplicates:
-        raise FormatError(f"repeated column names: {', '.join(duplicates)}", path=source,
+        raise FormatError(f"repeated column names: {name_list(duplicates)}", path=source,
                           line=line_no)
     missing = [name for name in (TIME, *ACC) if name not in names]
     if missing:
         raise FormatError(f"the header lacks the columns {', '.join(missing)} (found: "
-                          f"{', '.join(names)})", path=source, line=line_no)
+                          f"{name_list(names)})", path=source, line=line_no)
     for group in (GYRO, MAG):
         present = [name for name in group if name in names]
         if present and len(present) < 3:

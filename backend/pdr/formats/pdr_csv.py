@@ -48,7 +48,7 @@ import numpy as np
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .spec import FormatSpec, Probe
-from .textio import numbered_lines, parse_table, read_text
+from .textio import name_list, numbered_lines, parse_table, read_text
 from .validate import clean_waypoints, make_recording
 
 NAME = "pdr-csv"
@@ -173,11 +173,11 @@ def _columns(header: str, source: str, line_no: int) -> list[str]:
     names = [name.strip() for name in header.split(",")]
     unknown = [name for name in names if name not in COLUMNS]
     if unknown:
-        raise FormatError(f"unknown column names {', '.join(map(repr, unknown))}; pdr-csv "
+        raise FormatError(f"unknown column names {name_list(unknown, quoted=True)}; pdr-csv "
                           f"columns are {', '.join(COLUMNS)}", path=source, line=line_no)
     repeated = sorted(name for name, count in Counter(names).items() if count > 1)
     if repeated:
-        raise FormatError(f"repeated column names: {', '.join(repeated)}", path=source,
+        raise FormatError(f"repeated column names: {name_list(repeated)}", path=source,
                           line=line_no)
     for group in ((TIME, *ACC), GYRO, MAG):
         missing = [name for name in group if name not in names]

@@ -89,7 +89,7 @@ def parse_rows(rows: list[list[str]], line_numbers: IntArray, *, ncols: int, pat
             try:
                 float(field)
             except ValueError:
-                raise FormatError(f"not a number: {_quote(field)}", path=path, line=no,
+                raise FormatError(f"not a number: {quote(field)}", path=path, line=no,
                                   column=col) from None
     raise FormatError("the numbers could not be read", path=path)  # pragma: no cover
 
@@ -98,7 +98,18 @@ def _sep_name(sep: str | None) -> str:
     return {None: "white space", ",": "commas", "\t": "tabs"}.get(sep, repr(sep))
 
 
-def _quote(field: str, limit: int = 30) -> str:
+def quote(field: str, limit: int = 30) -> str:
     """``field`` quoted for a message, shortened when long."""
-    text = field.strip()
-    return repr(text if len(text) <= limit else text[:limit] + "...")
+    return repr(_cut(field.strip(), limit))
+
+
+def name_list(names: Sequence[str], *, quoted: bool = False, most: int = 10) -> str:
+    """``names`` joined by commas for a message: each shortened, at most ``most`` of them (a
+    huge header line must not make a huge message)."""
+    shown = [quote(name) if quoted else _cut(name) for name in names[:most]]
+    more = f" and {len(names) - most} more" if len(names) > most else ""
+    return ", ".join(shown) + more
+
+
+def _cut(text: str, limit: int = 30) -> str:
+    return text if len(text) <= limit else text[:limit] + "..."
