@@ -110,6 +110,13 @@ def test_header_names(field: str, column: Column) -> None:
     assert map_header_field(field) == column
 
 
+@pytest.mark.parametrize("field", ["GyroX[°/s]", "Gyro Z (° / s)", "gyro_y °/s"])
+def test_degrees_per_second_written_with_the_degree_sign(field: str) -> None:
+    """'°/s' lost its '°' and became the time unit 's': 'unknown unit' for a gyro column."""
+    column = map_header_field(field)
+    assert column is not None and column.role == "gyro" and column.unit == "dps"
+
+
 @pytest.mark.parametrize("field", ["Status", "", "x", "Yaw", "AHRS q0", "index2"])
 def test_header_names_that_map_to_nothing(field: str) -> None:
     assert map_header_field(field) is None

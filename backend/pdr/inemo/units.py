@@ -120,7 +120,8 @@ _UNIT_ALIASES = {"0.1degc": "0.1c", "degc": "c", "celsius": "c"}
 
 
 def unit_key(text: str) -> str:
-    """A unit as written in a header, normalised for the tables above (``"m/s²"`` -> ``"ms2"``)."""
-    key = text.strip().lower().replace("²", "2").replace("°", "")
-    key = key.replace(" ", "").replace("/", "")
+    """A unit as written in a header, normalised for the tables above (``"m/s²"`` -> ``"ms2"``,
+    ``"°/s"`` -> ``"dps"``: without its "°" it would be the time unit "s")."""
+    key = text.strip().lower().replace(" ", "").replace("²", "2").replace("°/s", "dps")
+    key = key.replace("°", "").replace("/", "")
     return _UNIT_ALIASES.get(key, key)
