@@ -132,6 +132,19 @@ def test_unrecognised_content(tmp_path: Path) -> None:
     assert "pass format=" in str(info.value) and "\n" not in str(info.value)
 
 
+@pytest.mark.parametrize("encoding", ["utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be"])
+@pytest.mark.parametrize("fmt", ["auto", "pdr-csv", "inemo-log", "msft-txt", "mobgap-csv",
+                                 "oxford-csv"])
+def test_a_utf16_file_is_named_as_such(tmp_path: Path, fmt: str, encoding: str) -> None:
+    """A log saved as 'Unicode' (UTF-16 with its byte-order mark) was 'cannot tell the
+    format', 'no numeric rows' or 'unknown column names': never what was wrong."""
+    path = tmp_path / "walk.csv"
+    text = FIXTURES["pdr-csv"].read_text(encoding="utf-8")
+    path.write_bytes(("\ufeff" + text).encode(encoding))
+    with pytest.raises(FormatError, match=r"walk.csv: the file is UTF-(16|32) text"):
+        read_recording(path, fmt)
+
+
 def test_unrecognised_folder(tmp_path: Path) -> None:
     (tmp_path / "readme.md").write_text("hi", encoding="utf-8")
     with pytest.raises(FormatError, match="cannot tell the format of this folder"):

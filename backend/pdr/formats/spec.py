@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..samples import Recording
+from .textio import decode
 
 #: How much of a file's start the sniffers see.
 PROBE_BYTES = 64 * 1024
@@ -30,12 +31,14 @@ class Probe:
 
     @classmethod
     def of(cls, path: Path) -> Probe:
-        """Look at ``path``; the caller has checked that it exists and can be read."""
+        """Look at ``path``; the caller has checked that it exists and can be read.
+
+        Raises FormatError for a UTF-16 or UTF-32 file (:func:`~.textio.decode`)."""
         if path.is_dir():
             return cls(path, True, _listing(path), ())
         with path.open("rb") as handle:
             data = handle.read(PROBE_BYTES + 1)
-        lines = data[:PROBE_BYTES].decode("utf-8-sig", errors="replace").split("\n")
+        lines = decode(data[:PROBE_BYTES], str(path)).split("\n")
         if len(data) > PROBE_BYTES:
             lines = lines[:-1]  # the last line may be cut short
         return cls(path, False, _listing(path.parent), tuple(ln.rstrip("\r") for ln in lines))

@@ -6,6 +6,7 @@ such and left to :mod:`.validate`); line and column numbers in messages count fr
 
 from __future__ import annotations
 
+import codecs
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,9 @@ from ..errors import FormatError
 from ..samples import FloatArray
 
 IntArray = NDArray[np.int64]
+#: Byte-order marks of the wide encodings, UTF-32 first (its LE mark starts like UTF-16's).
+_WIDE_BOMS = ((codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),
+              (codecs.BOM_UTF16_LE, "UTF-16"), (codecs.BOM_UTF16_BE, "UTF-16"))
 
 
 @dataclass(frozen=True)
@@ -33,7 +37,8 @@ class Table:
 def read_text(path: Path) -> str:
     """The whole file as text (UTF-8; undecodable bytes become U+FFFD, caught as non-numeric).
 
-    Raises FormatError when the file is missing, is a folder, cannot be read or is empty.
+    Raises FormatError when the file is missing, is a folder, cannot be read, is empty or is
+    UTF-16 or UTF-32 (:func:`decode`).
     """
     try:
         data = path.read_bytes()
@@ -44,10 +49,20 @@ def read_text(path: Path) -> str:
     except OSError as exc:
         reason = exc.strerror or str(exc)
         raise FormatError(f"cannot read the file ({reason})", path=str(path)) from None
-    text = data.decode("utf-8-sig", errors="replace")
+    text = decode(data, str(path))
     if not text.strip():
         raise FormatError("the file is empty", path=str(path))
     return text
+
+
+def decode(data: bytes, path: str) -> str:
+    """``data`` as UTF-8 text, undecodable bytes as U+FFFD; FormatError when a byte-order
+    mark says it is UTF-16 or UTF-32 (every character would be garbled, not one)."""
+    for bom, name in _WIDE_BOMS:
+        if data.startswith(bom):
+            raise FormatError(f"the file is {name} text; pdr reads UTF-8: save it as UTF-8 "
+                              f"(e.g. iconv -f {name} -t UTF-8)", path=path)
+    return data.decode("utf-8-sig", errors="replace")
 
 
 def numbered_lines(text: str) -> list[tuple[int, str]]:
