@@ -295,15 +295,13 @@ class SilentLink:
 
 @pytest.mark.parametrize("call", ["disconnect", "apply_settings", "fix"])
 def test_a_live_worker_that_does_not_answer_is_a_504_and_keeps_the_handset(
-        tmp_path: Path, call: str) -> None:
+        config: Any, call: str) -> None:
     # its TimeoutError escaped the routes as a 500 (a disconnect: after 30 s of waiting)
-    from conftest import make_config
-
     from pdr.server.handset import HandsetFacts
     from pdr.server.live import LiveManager, _Watch
     from pdr.server.problems import ApiError
 
-    manager = LiveManager(Hub(LocalBroker(), queue_size=8), make_config(tmp_path))
+    manager = LiveManager(Hub(LocalBroker(), queue_size=8), config)
     manager._watched["h1"] = _Watch(HandsetFacts(name="h1", port="/dev/x", connected_at=0.0))
     manager._link_of["h1"] = SilentLink()  # type: ignore[assignment]
     args = {"disconnect": (), "apply_settings": ({},), "fix": (1.0, 2.0, None)}[call]
