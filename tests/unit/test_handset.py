@@ -162,3 +162,28 @@ def test_a_connect_whose_handset_cannot_be_built_closes_the_board(
     assert [m[1] for m in told] == [3] and "a bug" in told[0][2]
     assert "h1" not in worker.handsets
     assert opened[0].session.state == "closed" and not line.board.state.acquiring
+
+
+def test_a_handset_whose_close_fails_is_still_reported_gone(monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    # the worker closed a failed handset on its pool without guarding the close, as the
+    # disconnect does: an unexpected error there vanished into the pool's future, and the
+    # server was never told the handset was gone
+    line = Line()
+    handset = Handset(LiveSource(acquiring(line), name="h1"),
+                      HandsetSetup(name="h1", settings=settings_mod.preset("default")))
+    mine, theirs = multiprocessing.Pipe()
+    worker = Worker(theirs, WorkerOptions())
+    worker.handsets["h1"] = handset
+
+    def broken() -> None:
+        raise RuntimeError("a bug in closing")
+
+    monkeypatch.setattr(handset.session, "close", broken)
+    worker._gone("h1", handset)
+    worker._pool.shutdown(wait=True)
+    told = []
+    while mine.poll(0.2):
+        told.append(mine.recv())
+    assert [m[:2] for m in told] == [("gone", "h1")] and told[0][2]["closed"]
+    assert "h1" not in worker.handsets

@@ -232,7 +232,7 @@ class Worker:
             del self.handsets[name]
 
         def close() -> None:
-            handset.close()
+            _close_quietly(handset.close, name)  # the server is told whatever happens
             self.send(("gone", name, _wire(handset.facts)))
 
         self._pool.submit(close)
