@@ -312,6 +312,19 @@ def test_a_live_worker_that_does_not_answer_is_a_504_and_keeps_the_handset(
     assert "h1" not in manager._leaving
 
 
+def test_the_504_of_a_silent_worker_is_documented(tmp_path: Path) -> None:
+    # the routes that can answer it listed only 401, 404 (and 422)
+    from conftest import make_config
+
+    from pdr.server import create_app
+
+    paths = create_app(make_config(tmp_path)).openapi()["paths"]
+    for path, method in (("/api/devices/{name}", "delete"),
+                         ("/api/devices/{name}/settings", "put"),
+                         ("/api/devices/{name}/fix", "post")):
+        assert "504" in paths[path][method]["responses"], (method, path)
+
+
 def test_the_message_budget_allows_a_burst_then_its_rate() -> None:
     from pdr.server.ws import MessageBudget
 

@@ -63,7 +63,7 @@ def responses(*codes: int) -> dict[int | str, dict[str, Any]]:
     """OpenAPI entries for the given error codes, all with the :class:`Problem` body."""
     meaning = {400: "Bad request", 401: "Operator token missing or wrong", 404: "Not found",
                409: "Conflict", 413: "Too large", 415: "Unsupported media type",
-               422: "Invalid input"}
+               422: "Invalid input", 504: "The live worker did not answer; try again"}
     return {code: {"model": Problem, "description": meaning.get(code, "Error")}
             for code in codes}
 

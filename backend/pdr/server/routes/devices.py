@@ -189,7 +189,7 @@ def _start_emulator(services: Services, rec_id: str) -> Emulator:
 
 
 @router.delete("/{name}", summary="Disconnect a handset; its recording is kept",
-               responses=responses(401, 404))
+               responses=responses(401, 404, 504))
 async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOut:
     fixes = services.live.fixes(name)
     state, facts = await services.live.disconnect(name)
@@ -199,7 +199,7 @@ async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOu
 
 
 @router.put("/{name}/settings", summary="New settings for a handset, from now on",
-            responses=responses(401, 404, 422))
+            responses=responses(401, 404, 422, 504))
 async def change_settings(services: Services, _: Operator, name: str,
                           body: SettingsBody) -> HandsetState:
     facts = services.live.facts(name)
@@ -210,7 +210,7 @@ async def change_settings(services: Services, _: Operator, name: str,
 
 
 @router.post("/{name}/fix", summary="The handset is here now: its track goes on from there",
-             responses=responses(401, 404, 422))
+             responses=responses(401, 404, 422, 504))
 async def fix(services: Services, _: Operator, name: str, body: FixBody) -> HandsetState:
     """A position fix (a beacon crossed, an operator's word) holds from the handset's last
     sample: the handset is there at once, and its next step starts there. Re-runs of its
