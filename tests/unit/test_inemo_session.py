@@ -195,6 +195,25 @@ def test_a_board_a_dead_host_left_acquiring_is_taken_over(tmp_path: Path) -> Non
     assert recorder.closed and not line.board.state.acquiring
 
 
+def test_the_log_is_closed_even_when_the_last_batch_fails(tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    line = Line()
+    recorder = InemoLogWriter.create(tmp_path, ("acc", "gyro", "mag", "pressure",
+                                                "temperature"))
+    session = acquiring(line, recorder=recorder)
+    collect(session, 0.5, line)
+
+    def broken() -> None:
+        raise RuntimeError("a bug in the last batch")
+
+    monkeypatch.setattr(session, "_flush_pending", broken)
+    with pytest.raises(RuntimeError):
+        session.close()
+    assert recorder.closed and session.state == "closed"
+    assert not line.board.state.acquiring
+
+
 def test_lost_frames_are_reported_and_time_keeps_the_gap() -> None:
     line = Line()
     line.drop = {10, 11, 12, 40}

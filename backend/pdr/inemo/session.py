@@ -180,10 +180,12 @@ class DeviceSession:
                     except (DeviceError, ProtocolError):
                         break
                 self._drop_port()
-            self._flush_pending()
-            self.state = "closed"
-            if self.recorder is not None:
-                self.recorder.close()
+            try:
+                self._flush_pending()
+            finally:  # the log is closed (what it holds written) even if the last batch fails
+                self.state = "closed"
+                if self.recorder is not None:
+                    self.recorder.close()
 
     def __enter__(self) -> DeviceSession:
         if self.state == "closed":

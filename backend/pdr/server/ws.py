@@ -260,7 +260,8 @@ async def _receive(websocket: WebSocket, queue: ClientQueue,
             return None
         if not budget.take():
             return ("flooding", CLOSE_FLOODING,
-                    f"flooding: more than {MESSAGES_PER_S:g} messages a second")
+                    f"flooding: more than a burst of {MESSAGE_BURST}, then "
+                    f"{MESSAGES_PER_S:g} messages a second")
         text = message.get("text")
         if text is None:
             queue.put(Envelope.of(ProblemMessage(kind="bad_message", message="send JSON text "

@@ -15,7 +15,7 @@ router = APIRouter(tags=["server"])
 
 
 class Health(BaseModel):
-    """Up, and counts: handsets, live viewers, viewers disconnected for being too slow."""
+    """Up, and counts: handsets, live viewers, viewers cut off (too slow, or flooding)."""
 
     status: str
     version: str
