@@ -70,20 +70,36 @@ def test_a_fault_of_the_pipeline_is_a_problem_not_the_end(monkeypatch: pytest.Mo
     assert handset.session.state == "acquiring"
 
 
-def test_a_handset_that_fails_in_the_worker_is_closed(monkeypatch: pytest.MonkeyPatch,
-                                                      tmp_path: Any) -> None:
-    # the worker marked it closed, and Handset.close() then took it for closed already:
-    # the port (and its exclusive lock) stayed open, the board acquiring, the log unflushed
+def worker_with_handset(line: Line, tmp_path: Any | None = None
+                        ) -> tuple[Worker, Handset, Any, Any]:
+    """A worker running one handset ``h1`` on ``line`` (logged to ``tmp_path`` if given):
+    the worker, the handset, its recorder (or None) and the server's end of the pipe."""
     from pdr.inemo.recorder import InemoLogWriter
 
-    line = Line()
-    recorder = InemoLogWriter.create(tmp_path, ("acc", "gyro", "mag", "pressure",
-                                                "temperature"))
+    recorder = None if tmp_path is None else InemoLogWriter.create(
+        tmp_path, ("acc", "gyro", "mag", "pressure", "temperature"))
     handset = Handset(LiveSource(acquiring(line, recorder=recorder), name="h1"),
                       HandsetSetup(name="h1", settings=settings_mod.preset("default")))
     mine, theirs = multiprocessing.Pipe()
     worker = Worker(theirs, WorkerOptions())
     worker.handsets["h1"] = handset
+    return worker, handset, recorder, mine
+
+
+def received(conn: Any) -> list[tuple[Any, ...]]:
+    """The worker's messages that have arrived on the server's end of the pipe."""
+    told = []
+    while conn.poll(0.2):
+        told.append(conn.recv())
+    return told
+
+
+def test_a_handset_that_fails_in_the_worker_is_closed(monkeypatch: pytest.MonkeyPatch,
+                                                      tmp_path: Any) -> None:
+    # the worker marked it closed, and Handset.close() then took it for closed already:
+    # the port (and its exclusive lock) stayed open, the board acquiring, the log unflushed
+    line = Line()
+    worker, handset, recorder, mine = worker_with_handset(line, tmp_path)
 
     def broken() -> list[Any]:
         raise RuntimeError("a bug")
@@ -92,22 +108,14 @@ def test_a_handset_that_fails_in_the_worker_is_closed(monkeypatch: pytest.Monkey
     worker._cycle()
     worker._pool.shutdown(wait=True)
     assert "h1" not in worker.handsets and handset.facts.error
-    told = []
-    while mine.poll(0.2):
-        told.append(mine.recv()[0])
-    assert "gone" in told
+    assert "gone" in [m[0] for m in received(mine)]
     assert handset.session.state == "closed" and not line.board.state.acquiring
     assert recorder.closed
 
 
 def replies(conn: Any) -> list[tuple[Any, ...]]:
     """The worker's ``reply`` messages that have arrived on the server's end of the pipe."""
-    told = []
-    while conn.poll(0.2):
-        message = conn.recv()
-        if message[0] == "reply":
-            told.append(message)
-    return told
+    return [m for m in received(conn) if m[0] == "reply"]
 
 
 def test_a_disconnect_after_a_failed_reconnect_attempt_closes_and_answers(
@@ -116,16 +124,7 @@ def test_a_disconnect_after_a_failed_reconnect_attempt_closes_and_answers(
     # close and the reply, and the server waited 30 s for an answer that never came
     from concurrent.futures import Future
 
-    from pdr.inemo.recorder import InemoLogWriter
-
-    line = Line()
-    recorder = InemoLogWriter.create(tmp_path, ("acc", "gyro", "mag", "pressure",
-                                                "temperature"))
-    handset = Handset(LiveSource(acquiring(line, recorder=recorder), name="h1"),
-                      HandsetSetup(name="h1", settings=settings_mod.preset("default")))
-    mine, theirs = multiprocessing.Pipe()
-    worker = Worker(theirs, WorkerOptions())
-    worker.handsets["h1"] = handset
+    worker, handset, recorder, mine = worker_with_handset(Line(), tmp_path)
     failed: Future[None] = Future()
     failed.set_exception(RuntimeError("a bug in the attempt"))
     worker._busy["h1"] = failed
@@ -169,12 +168,7 @@ def test_a_handset_whose_close_fails_is_still_reported_gone(monkeypatch: pytest.
     # the worker closed a failed handset on its pool without guarding the close, as the
     # disconnect does: an unexpected error there vanished into the pool's future, and the
     # server was never told the handset was gone
-    line = Line()
-    handset = Handset(LiveSource(acquiring(line), name="h1"),
-                      HandsetSetup(name="h1", settings=settings_mod.preset("default")))
-    mine, theirs = multiprocessing.Pipe()
-    worker = Worker(theirs, WorkerOptions())
-    worker.handsets["h1"] = handset
+    worker, handset, _, mine = worker_with_handset(Line())
 
     def broken() -> None:
         raise RuntimeError("a bug in closing")
@@ -182,8 +176,6 @@ def test_a_handset_whose_close_fails_is_still_reported_gone(monkeypatch: pytest.
     monkeypatch.setattr(handset.session, "close", broken)
     worker._gone("h1", handset)
     worker._pool.shutdown(wait=True)
-    told = []
-    while mine.poll(0.2):
-        told.append(mine.recv())
+    told = received(mine)
     assert [m[:2] for m in told] == [("gone", "h1")] and told[0][2]["closed"]
     assert "h1" not in worker.handsets
