@@ -335,3 +335,25 @@ def test_the_message_budget_allows_a_burst_then_its_rate() -> None:
     assert [budget.take() for _ in range(2)] == [True, False]
     clock.now += 100.0  # refilled to the burst, not beyond
     assert sum(budget.take() for _ in range(10)) == 3
+
+
+def test_a_connect_the_server_stops_waiting_for_is_abandoned(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import pdr.server.live as live
+    from pdr.server.live_worker import WorkerOptions
+
+    class Pipe:
+        def __init__(self) -> None:
+            self.sent: list[tuple[Any, ...]] = []
+
+        def send(self, message: tuple[Any, ...]) -> None:
+            self.sent.append(message)
+
+    pipe = Pipe()
+    link = live.WorkerLink("thread", WorkerOptions(), None)  # type: ignore[arg-type]
+    monkeypatch.setattr(link, "_start", lambda: pipe)
+    monkeypatch.setattr(live, "REPLY_TIMEOUT_S", 0.05)
+    with pytest.raises(TimeoutError, match="did not answer 'connect'"):
+        asyncio.run(link.request("connect", "h1", "/dev/x", 50, {}, None))
+    (_, req, *_), abandon = pipe.sent
+    assert abandon == ("abandon", req, "h1")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import time
 from typing import Any
 
 import pytest
@@ -179,3 +180,37 @@ def test_a_handset_whose_close_fails_is_still_reported_gone(monkeypatch: pytest.
     told = received(mine)
     assert [m[:2] for m in told] == [("gone", "h1")] and told[0][2]["closed"]
     assert "h1" not in worker.handsets
+
+
+@pytest.mark.parametrize("when", ["while connecting", "after connecting"])
+def test_a_connect_the_server_gave_up_on_leaves_no_handset(monkeypatch: pytest.MonkeyPatch,
+                                                           when: str) -> None:
+    # the server forgot a handset whose connect it stopped waiting for (30 s): the worker
+    # finished it anyway, and pumped a handset nobody could disconnect, holding its port
+    import threading
+
+    import pdr.server.live_worker as live_worker
+
+    line, opened, release = Line(), [], threading.Event()
+
+    def open_source(*args: Any, **kwargs: Any) -> LiveSource:
+        release.wait(5.0)
+        opened.append(LiveSource(acquiring(line), name="h1"))
+        return opened[-1]
+
+    monkeypatch.setattr(live_worker.LiveSource, "open", open_source)
+    _mine, theirs = multiprocessing.Pipe()  # kept open: the worker writes to it
+    worker = Worker(theirs, WorkerOptions())
+    setup = {"settings": settings_mod.preset("default").model_dump(mode="json")}
+    worker._command(("connect", 5, "h1", "/dev/x", 50, setup, None))
+    if when == "after connecting":
+        release.set()
+        deadline = time.monotonic() + 5.0
+        while "h1" not in worker.handsets and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert "h1" in worker.handsets
+    worker._command(("abandon", 5, "h1"))
+    release.set()
+    worker._pool.shutdown(wait=True)
+    assert "h1" not in worker.handsets
+    assert opened[0].session.state == "closed" and not line.board.state.acquiring

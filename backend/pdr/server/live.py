@@ -134,6 +134,9 @@ class WorkerLink:
         try:
             return await asyncio.wait_for(future, REPLY_TIMEOUT_S)
         except TimeoutError:
+            if kind == "connect":  # the caller forgets the handset: so must the worker
+                with self._send_lock, contextlib.suppress(OSError):
+                    conn.send(("abandon", req, args[0]))
             raise TimeoutError(f"the live worker did not answer {kind!r} within "
                                f"{REPLY_TIMEOUT_S:g} s") from None
         finally:

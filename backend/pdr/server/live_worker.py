@@ -8,6 +8,7 @@ default (``PDR_LIVE_WORKER=process``; ``thread`` keeps it in the server's proces
 tests and small setups), and talks to the server over one pipe:
 
 * server to worker: ``("connect", req, name, port, rate_hz, setup, record_dir)``,
+  ``("abandon", req, name)`` (the server stopped waiting for that connect),
   ``("disconnect", req, name)``, ``("settings", req, name, settings)``,
   ``("fix", req, name, x, y, checkpoint)``, ``("stop",)``;
 * worker to server: ``("publish", [(text, key, droppable), ...])`` every :data:`FLUSH_S`,
@@ -72,6 +73,8 @@ class Worker:
         self.handsets: dict[str, Handset] = {}
         self._lock = threading.Lock()  # the pool adds handsets while the loop pumps
         self._busy: dict[str, Future[Any]] = {}  # reconnecting polls on the pool
+        self._connecting: dict[int, str] = {}  # connect requests in progress, by req
+        self._abandoned: set[int] = set()  # of those, the ones the server gave up on
         self._send_lock = threading.Lock()
         self._pool = ThreadPoolExecutor(max_workers=8, thread_name_prefix="live-worker")
         self._running = True
@@ -112,7 +115,11 @@ class Worker:
         if kind == "stop":
             self._running = False
         elif kind == "connect":
+            with self._lock:
+                self._connecting[message[1]] = message[2]
             self._pool.submit(self._connect, *message[1:])
+        elif kind == "abandon":
+            self._abandon(*message[1:])
         elif kind == "disconnect":
             self._disconnect(*message[1:])
         elif kind == "settings":
@@ -141,11 +148,36 @@ class Worker:
                 log.exception("connecting %s failed", name)
             if source is not None:
                 _close_quietly(source.session.close, name)
+            with self._lock:
+                self._connecting.pop(req, None)
+                self._abandoned.discard(req)
             self._reply(req, str(exc) or repr(exc))
             return
         with self._lock:
-            self.handsets[name] = handset
+            self._connecting.pop(req, None)
+            abandoned = req in self._abandoned
+            self._abandoned.discard(req)
+            if not abandoned:
+                self.handsets[name] = handset
+        if abandoned:  # the server stopped waiting: nobody could disconnect it
+            log.warning("%s connected after the server gave up on it: closed", name)
+            _close_quietly(handset.close, name)
+            return
         self._reply(req, None, _wire(handset.facts))
+
+    def _abandon(self, req: int, name: str) -> None:
+        """The server stopped waiting for connect ``req`` of handset ``name`` (it did not
+        answer in time) and forgot the handset: finishing it would leave a handset nobody
+        can disconnect, holding its port. One still connecting is closed when it is made;
+        one made meanwhile is closed now."""
+        with self._lock:
+            if req in self._connecting:
+                self._abandoned.add(req)
+                return
+            handset = self.handsets.pop(name, None)
+        if handset is not None:
+            log.warning("%s connected after the server gave up on it: closed", name)
+            self._pool.submit(_close_quietly, handset.close, name)
 
     def _disconnect(self, req: int, name: str) -> None:
         with self._lock:
