@@ -522,3 +522,29 @@ def test_a_fix_line_a_full_disk_cut_short_costs_only_itself(tmp_path: Path) -> N
     fix_log.path_for(log).write_text("[12.5, 3")  # the disk filled up in the middle
     fix_log.append(log, (20.0, 40.0, 9.0))
     assert fix_log.read(log) == [(20.0, 40.0, 9.0)]
+
+
+def test_a_zipped_recording_folder_can_be_uploaded(client: TestClient, auth: dict[str, str],
+                                                   tmp_path: Path) -> None:
+    # a phone logger's folder (here Android sensor text files) cannot be uploaded as a
+    # folder from a browser: zipped, it is one file
+    import zipfile
+
+    folder = Path(__file__).resolve().parents[1] / "data" / "formats" / "tyrex" / \
+        "Test_Nexus5_Dist_BackPocket"
+    archive = tmp_path / "walk.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
+        for file in folder.iterdir():
+            out.write(file, f"{folder.name}/{file.name}")
+    made = client.post("/api/recordings", headers=auth,
+                       files={"file": ("walk.zip", archive.read_bytes(), "application/zip")})
+    assert made.status_code == 201, made.text
+    row = made.json()
+    assert row["format"] == "tyrex-dir" and row["name"] == "walk.zip"
+    assert "Unpacked from the zip archive walk.zip." in row["notes"]
+    download = client.get(f"/api/recordings/{row['id']}/file")
+    assert download.content == archive.read_bytes()
+    client.app.state.services.catalog._loaded.clear()  # type: ignore[attr-defined]
+    analysed = client.post(f"/api/recordings/{row['id']}/analysis", json={})
+    assert analysed.status_code == 200, analysed.text
+    assert analysed.json()["recording"]["format"] == "tyrex-dir"

@@ -12,6 +12,7 @@ input is a :class:`~pdr.errors.FormatError` with a one-line message.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from pathlib import Path
 
@@ -19,6 +20,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import Recording
+from . import archive
 from .pdr_csv import write_pdr_csv
 from .spec import FormatSpec, Probe
 from .validate import clean_samples
@@ -55,9 +57,16 @@ FORMAT_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
 def read_recording(path: str | Path, format: str = "auto") -> Recording:
-    """Read the recording at ``path`` (a file or folder) in ``format``, or detect it."""
+    """Read the recording at ``path`` (a file, a folder, or either zipped) in ``format``,
+    or detect it."""
     target = Path(path)
     spec = _spec_for(format)
+    if archive.is_archive(target):
+        with archive.unpacked(target) as inside:
+            recording = read_recording(inside, format)
+        note = f"Unpacked from the zip archive {target.name}."
+        return dataclasses.replace(recording, source=str(path),
+                                   notes=(note, *recording.notes))
     probe = _probe(target)
     if spec is None:
         spec = _REGISTRY[_detect(probe)]
@@ -68,9 +77,14 @@ def read_recording(path: str | Path, format: str = "auto") -> Recording:
 def detect_format(path: str | Path) -> str:
     """The name of the format of ``path``, found from its content (folder listing, first lines).
 
-    Raises FormatError when the path cannot be read or matches no format.
+    Raises FormatError when the path cannot be read or matches no format. A zip archive
+    has the format of what it holds.
     """
-    return _detect(_probe(Path(path)))
+    target = Path(path)
+    if archive.is_archive(target):
+        with archive.unpacked(target) as inside:
+            return detect_format(inside)
+    return _detect(_probe(target))
 
 
 def _spec_for(name: str) -> FormatSpec | None:

@@ -19,7 +19,7 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
     "div",
     { className: "drop-zone", role: "button", tabindex: 0, "aria-label": "Upload a recording: drop a file here or press to choose one" },
     h("strong", {}, "Upload a recording"),
-    h("span", { className: "muted" }, "drop a file here, or click to choose"),
+    h("span", { className: "muted" }, "drop a file here (a folder: zip it first), or click to choose"),
   );
   const render = (): void => {
     list.replaceChildren(

@@ -1,0 +1,110 @@
+"""A recording folder sent as one file: a zip archive of it.
+
+Phone loggers write a walk as a folder of files (Android sensor text files, an Oxford walk
+folder); a browser uploads one file, and a folder travels best zipped. :func:`unpacked`
+unpacks an archive into a temporary folder, which the readers then read as the folder it
+was: the archive's one top-level entry when it has just one (a zipped folder, named as it
+was, or a zipped log file), else a folder named after the archive holding its files.
+
+Unpacking is bounded, as the archive may come from anyone: at most :data:`MAX_MEMBERS`
+files and :data:`MAX_UNPACKED_BYTES` bytes (counted as they are written, not as the
+archive declares them), no member outside the folder (absolute paths, ``..``), no
+encrypted member. What an archiver adds (``__MACOSX/``, ``.DS_Store``) is left out.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path, PurePosixPath
+
+from ..errors import FormatError
+
+MAX_MEMBERS = 1000
+MAX_UNPACKED_BYTES = 1 << 30  # 1 GiB
+_CHUNK = 1 << 20
+_ARCHIVER_LITTER = ("__MACOSX", ".DS_Store", "Thumbs.db")
+
+
+def is_archive(path: Path) -> bool:
+    """Whether ``path`` is a file holding a zip archive (by its content, not its name)."""
+    try:
+        return path.is_file() and zipfile.is_zipfile(path)
+    except OSError:
+        return False
+
+
+@contextmanager
+def unpacked(path: Path) -> Iterator[Path]:
+    """The recording (folder or file) of the archive at ``path``, unpacked for as long as
+    the ``with`` lasts. FormatError for an archive that cannot be read or breaks the bounds."""
+    source = str(path)
+    try:
+        archive = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise FormatError(f"not a readable zip archive ({exc})", path=source) from None
+    with archive, tempfile.TemporaryDirectory(prefix="pdr-unzip-") as scratch:
+        folder = Path(scratch) / (path.stem or "recording")
+        folder.mkdir()
+        members = [m for m in archive.infolist() if _wanted(m)]
+        if not members:
+            raise FormatError("the zip archive holds no files", path=source)
+        if len(members) > MAX_MEMBERS:
+            raise FormatError(f"the zip archive holds {len(members)} files, more than "
+                              f"{MAX_MEMBERS}: not one recording's folder", path=source)
+        budget = MAX_UNPACKED_BYTES
+        for member in members:
+            budget -= _extract(archive, member, folder / _relative(member, source), budget,
+                               source)
+        yield _recording_path(folder)
+
+
+def _wanted(member: zipfile.ZipInfo) -> bool:
+    """A file of the recording, not a folder entry or an archiver's addition."""
+    parts = PurePosixPath(member.filename).parts
+    return not member.is_dir() and not any(part in _ARCHIVER_LITTER for part in parts) \
+        and not PurePosixPath(member.filename).name.startswith("._")
+
+
+def _relative(member: zipfile.ZipInfo, source: str) -> PurePosixPath:
+    """The member's path inside the folder; FormatError for one that would leave it."""
+    name = PurePosixPath(member.filename.replace("\\", "/"))
+    if name.is_absolute() or ".." in name.parts or not name.parts or \
+            ":" in name.parts[0]:
+        raise FormatError(f"the zip archive holds {member.filename!r}, a path outside its "
+                          "folder", path=source)
+    return name
+
+
+def _extract(archive: zipfile.ZipFile, member: zipfile.ZipInfo, target: Path, budget: int,
+             source: str) -> int:
+    """Write one member to ``target``, refusing more than ``budget`` bytes; its size."""
+    if member.flag_bits & 0x1:
+        raise FormatError(f"{member.filename!r} in the zip archive is encrypted",
+                          path=source)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    written = 0
+    try:
+        with archive.open(member) as reader, target.open("wb") as writer:
+            while chunk := reader.read(_CHUNK):
+                written += len(chunk)
+                if written > budget:
+                    raise FormatError(f"the zip archive unpacks to more than "
+                                      f"{MAX_UNPACKED_BYTES >> 20} MB", path=source)
+                writer.write(chunk)
+    except (zipfile.BadZipFile, EOFError, NotImplementedError, RuntimeError) as exc:
+        raise FormatError(f"{member.filename!r} in the zip archive cannot be unpacked "
+                          f"({exc})", path=source) from None
+    except OSError as exc:
+        raise FormatError(f"cannot unpack the zip archive ({exc.strerror or exc})",
+                          path=source) from None
+    return written
+
+
+def _recording_path(folder: Path) -> Path:
+    """What the archive holds: its one top-level entry if it holds nothing else (a zipped
+    folder, or a zipped log file), else the folder named after the archive."""
+    entries = list(folder.iterdir())
+    return entries[0] if len(entries) == 1 else folder
