@@ -44,3 +44,27 @@ def test_a_bad_recording_is_refused_readably_and_nothing_breaks(
     expect(view.get_by_role("button", name="Pause")).to_be_visible()
     shot("still-working")
     assert page_errors == []
+
+
+def test_a_zipped_phone_folder_is_uploaded_and_analysed(
+        page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
+    # a phone logger writes a folder, which a browser cannot upload: zipped, it is one file
+    import zipfile
+
+    folder = Path(__file__).resolve().parents[1] / "data" / "formats" / "tyrex" / \
+        "Test_Nexus5_Dist_BackPocket"
+    archive = tmp_path / "phone-walk.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
+        for file in sorted(folder.iterdir()):
+            out.write(file, f"{folder.name}/{file.name}")
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    expect(view.get_by_text("a folder: zip it first")).to_be_visible()
+    view.get_by_label("Recording file", exact=True).set_input_files(str(archive))
+    expect(view.get_by_text("Uploaded phone-walk.zip.")).to_be_visible()
+    picked = view.get_by_role("button", name=re.compile(r"^phone-walk\.zip"))
+    expect(picked).to_have_attribute("aria-pressed", "true")
+    expect(picked).to_contain_text("tyrex-dir")
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+    shot("zip-uploaded")
+    assert page_errors == []
