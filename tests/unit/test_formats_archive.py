@@ -102,3 +102,10 @@ def test_a_damaged_archive_is_a_format_error(tmp_path: Path) -> None:
     truncated.write_bytes(whole[: len(whole) // 2])
     with pytest.raises(FormatError):
         read_recording(truncated)
+
+
+def test_an_archive_in_an_archive_is_refused(tmp_path: Path) -> None:
+    # one level only: an archive may hold itself (a zip quine), unpacked for ever
+    inner = zipped(tmp_path / "inner.zip", {MSFT.name: MSFT})
+    with pytest.raises(FormatError, match=r"only another archive \(inner.zip\)"):
+        read_recording(zipped(tmp_path / "outer.zip", {"inner.zip": inner}))

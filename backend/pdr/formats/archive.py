@@ -58,7 +58,11 @@ def unpacked(path: Path) -> Iterator[Path]:
         for member in members:
             budget -= _extract(archive, member, folder / _relative(member, source), budget,
                                source)
-        yield _recording_path(folder)
+        inside = _recording_path(folder)
+        if is_archive(inside):  # one level only: a zip in a zip could hold itself
+            raise FormatError(f"the zip archive holds only another archive "
+                              f"({inside.name}); unpack that one first", path=source)
+        yield inside
 
 
 def _wanted(member: zipfile.ZipInfo) -> bool:
