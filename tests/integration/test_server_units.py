@@ -312,13 +312,11 @@ def test_a_live_worker_that_does_not_answer_is_a_504_and_keeps_the_handset(
     assert "h1" not in manager._leaving
 
 
-def test_the_504_of_a_silent_worker_is_documented(tmp_path: Path) -> None:
+def test_the_504_of_a_silent_worker_is_documented(config: Any) -> None:
     # the routes that can answer it listed only 401, 404 (and 422)
-    from conftest import make_config
-
     from pdr.server import create_app
 
-    paths = create_app(make_config(tmp_path)).openapi()["paths"]
+    paths = create_app(config).openapi()["paths"]
     for path, method in (("/api/devices/{name}", "delete"),
                          ("/api/devices/{name}/settings", "put"),
                          ("/api/devices/{name}/fix", "post")):
