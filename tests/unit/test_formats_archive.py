@@ -109,3 +109,21 @@ def test_an_archive_in_an_archive_is_refused(tmp_path: Path) -> None:
     inner = zipped(tmp_path / "inner.zip", {MSFT.name: MSFT})
     with pytest.raises(FormatError, match=r"only another archive \(inner.zip\)"):
         read_recording(zipped(tmp_path / "outer.zip", {"inner.zip": inner}))
+
+
+@pytest.mark.parametrize("members", [
+    ["walk/x", "walk/x/y"],  # a file, then a file in a folder of that name
+    ["walk/" + "deep/" * 1000 + "x"],  # a path longer than the system takes
+    ["walk/" + "a" * 300 + "/x"],  # a folder name longer than the system takes
+], ids=["file-then-folder", "deep", "long-folder-name"])
+def test_a_member_that_cannot_be_placed_is_a_format_error(tmp_path: Path,
+                                                          members: list[str]) -> None:
+    path = zipped(tmp_path / "bad.zip", {name: b"1,2,3\n" for name in members})
+    with pytest.raises(FormatError, match="cannot unpack the zip archive"):
+        read_recording(path)
+
+
+@pytest.mark.parametrize("name", ["..zip", "...zip"])
+def test_an_archive_named_only_dots_is_read(tmp_path: Path, name: str) -> None:
+    rec = read_recording(zipped(tmp_path / name, folder_members(TYREX)))
+    assert rec.format == "tyrex-dir"

@@ -46,7 +46,8 @@ def unpacked(path: Path) -> Iterator[Path]:
     except (zipfile.BadZipFile, OSError, EOFError) as exc:
         raise FormatError(f"not a readable zip archive ({exc})", path=source) from None
     with archive, tempfile.TemporaryDirectory(prefix="pdr-unzip-") as scratch:
-        folder = Path(scratch) / (path.stem or "recording")
+        # a name of dots alone would be the scratch folder itself, or its parent
+        folder = Path(scratch) / (path.stem if path.stem.strip(".") else "recording")
         folder.mkdir()
         members = [m for m in archive.infolist() if _wanted(m)]
         if not members:
@@ -88,9 +89,10 @@ def _extract(archive: zipfile.ZipFile, member: zipfile.ZipInfo, target: Path, bu
     if member.flag_bits & 0x1:
         raise FormatError(f"{member.filename!r} in the zip archive is encrypted",
                           path=source)
-    target.parent.mkdir(parents=True, exist_ok=True)
     written = 0
     try:
+        # in the try: a folder named like a file before it, or a path too long, fails here
+        target.parent.mkdir(parents=True, exist_ok=True)
         with archive.open(member) as reader, target.open("wb") as writer:
             while chunk := reader.read(_CHUNK):
                 written += len(chunk)
