@@ -127,3 +127,13 @@ def test_a_member_that_cannot_be_placed_is_a_format_error(tmp_path: Path,
 def test_an_archive_named_only_dots_is_read(tmp_path: Path, name: str) -> None:
     rec = read_recording(zipped(tmp_path / name, folder_members(TYREX)))
     assert rec.format == "tyrex-dir"
+
+
+def test_an_archive_unpacks_to_no_more_than_one_upload(tmp_path: Path) -> None:
+    # a few hundred kB of archive must not make the server read more than it takes in one
+    # upload (64 MB): the readers hold many times a file's size in memory
+    bomb = b"1.000 0.5 6.0 7.0\n" * ((65 << 20) // 18)
+    path = zipped(tmp_path / "bomb.zip", {**folder_members(TYREX), "accelerometer.txt": bomb})
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(FormatError, match="unpacks to more than 64 MB"):
+        read_recording(path)

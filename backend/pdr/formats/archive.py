@@ -23,7 +23,10 @@ from pathlib import Path, PurePosixPath
 from ..errors import FormatError
 
 MAX_MEMBERS = 1000
-MAX_UNPACKED_BYTES = 1 << 30  # 1 GiB
+#: As much as the server takes in one upload (its default ``max_upload_bytes``): a reader
+#: holds many times a file's size in memory (a 2 MB archive unpacking to 1 GB ran a 23 GB
+#: machine out of memory).
+MAX_UNPACKED_BYTES = 64 << 20  # 64 MiB
 _CHUNK = 1 << 20
 _ARCHIVER_LITTER = ("__MACOSX", ".DS_Store", "Thumbs.db")
 
