@@ -548,3 +548,34 @@ def test_a_zipped_recording_folder_can_be_uploaded(client: TestClient, auth: dic
     analysed = client.post(f"/api/recordings/{row['id']}/analysis", json={})
     assert analysed.status_code == 200, analysed.text
     assert analysed.json()["recording"]["format"] == "tyrex-dir"
+
+
+def test_an_uploaded_archive_is_unpacked_once(client: TestClient, auth: dict[str, str],
+                                              tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    # unpacking is the costly part of reading an archive: reading it detects its format
+    import zipfile
+    from contextlib import contextmanager
+
+    from pdr.formats import archive as archives
+
+    unpacks: list[Path] = []
+    unpacked = archives.unpacked
+
+    @contextmanager
+    def counted(path: Path) -> Any:
+        unpacks.append(path)
+        with unpacked(path) as inside:
+            yield inside
+
+    monkeypatch.setattr(archives, "unpacked", counted)
+    folder = Path(__file__).resolve().parents[1] / "data" / "formats" / "tyrex" / \
+        "Test_Nexus5_Dist_BackPocket"
+    archive = tmp_path / "walk.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
+        for file in folder.iterdir():
+            out.write(file, f"{folder.name}/{file.name}")
+    made = client.post("/api/recordings", headers=auth,
+                       files={"file": ("walk.zip", archive.read_bytes(), "application/zip")})
+    assert made.status_code == 201, made.text
+    assert made.json()["format"] == "tyrex-dir" and len(unpacks) == 1

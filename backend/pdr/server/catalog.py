@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import FormatError
-from ..formats import detect_format, read_recording
+from ..formats import read_recording
 from ..samples import Recording
 from ..simulate.truth import TruthError, load_truth, truth_path
 from .problems import ApiError
@@ -69,8 +69,7 @@ def recording_info(recording: Recording) -> dict[str, Any]:
 def check_readable(path: Path, format: str, shown_as: str) -> Recording:
     """Read ``path`` fully; a bad file is a 422 saying what is wrong and where."""
     try:
-        if format == "auto":
-            format = detect_format(path)
+        # "auto" detects the format as it reads (once: a zip archive is unpacked to detect it)
         recording = read_recording(path, format)
     except FormatError as error:
         where = ", ".join(part for part in (
