@@ -23,8 +23,11 @@ from .errors import SettingsError
 
 class _Frozen(BaseModel):
     # NaN and infinities are refused everywhere: no threshold or matrix can be one
+    # strict: a JSON string or boolean is no number ("k": "0.5", "k": true), a number no
+    # boolean ("enabled": 1); trees are validated as JSON (:func:`validate_tree`), where an
+    # array is a tuple and an integer a float
     model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True,
-                              allow_inf_nan=False)
+                              allow_inf_nan=False, strict=True)
 
 
 #: One element of a mounting matrix: a rotation or reflection has them within ±1.
@@ -420,6 +423,12 @@ def _describe(error: ValidationError) -> str:
     return "; ".join(parts)
 
 
+def validate_tree(tree: dict[str, Any]) -> Settings:
+    """Settings from a whole tree of JSON values, validated as the JSON it came as
+    (ValidationError otherwise; TypeError for a value JSON cannot hold)."""
+    return Settings.model_validate_json(json.dumps(tree))
+
+
 def from_dict(data: dict[str, Any], *, preset: str | None = None) -> Settings:
     """Settings from a (partial) dict laid over a preset (its own ``preset`` key, or ``preset``)."""
     name = preset or data.get("preset") or "default"
@@ -429,7 +438,7 @@ def from_dict(data: dict[str, Any], *, preset: str | None = None) -> Settings:
     merged = merge(merge(base, PRESETS[name]), data)
     merged["preset"] = name
     try:
-        return Settings.model_validate(merged)
+        return validate_tree(merged)
     except ValidationError as error:
         raise SettingsError(f"invalid settings: {_describe(error)}") from None
 
@@ -443,7 +452,7 @@ def with_changes(settings: Settings, changes: dict[str, Any]) -> Settings:
     """A copy of ``settings`` with a nested dict of changes applied and validated."""
     merged = merge(settings.model_dump(mode="json"), changes)
     try:
-        return Settings.model_validate(merged)
+        return validate_tree(merged)
     except ValidationError as error:
         raise SettingsError(f"invalid settings: {_describe(error)}") from None
 

@@ -1,4 +1,6 @@
 import json
+import re
+from typing import Any
 
 import pytest
 
@@ -87,3 +89,27 @@ def test_a_preset_that_is_not_a_name_is_refused(tmp_path, name):
     path.write_text(json.dumps({"preset": name}))
     with pytest.raises(SettingsError, match="unknown preset"):
         settings.load(path)
+
+
+@pytest.mark.parametrize(("tree", "where"), [
+    ({"step_length": {"k": "0.5"}}, "step_length.k"),
+    ({"step_length": {"k": True}}, "step_length.k"),
+    ({"map_matching": {"enabled": "yes"}}, "map_matching.enabled"),
+    ({"map_matching": {"enabled": 1}}, "map_matching.enabled"),
+    ({"map_matching": {"particles": 300.0}}, "map_matching.particles"),
+    ({"compass": {"hard_iron_uT": ["1", 0, 0]}}, "compass.hard_iron_uT.0"),
+])
+def test_a_value_of_the_wrong_json_type_is_refused_not_converted(tree: dict[str, Any],
+                                                                  where: str) -> None:
+    # "k": true was k = 1.0, "k": "0.5" was 0.5 and "enabled": "yes" was true, silently
+    with pytest.raises(SettingsError, match=re.escape(where)):
+        settings.from_dict(tree)
+
+
+def test_json_numbers_and_arrays_are_what_they_say() -> None:
+    s = settings.from_dict({"step_length": {"k": 1}, "compass": {"hard_iron_uT": [1, 2, 3]},
+                            "mounting": {"preset": "matrix",
+                                         "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}})
+    assert s.step_length.k == 1.0 and isinstance(s.step_length.k, float)
+    assert s.compass.hard_iron_uT == (1.0, 2.0, 3.0)
+    assert settings.with_changes(s, {"kalman": {"r_deg2": 150}}).kalman.r_deg2 == 150.0

@@ -1,3 +1,4 @@
+import json
 import math
 
 import numpy as np
@@ -69,7 +70,8 @@ def test_caruso_fit_eqs_2_11_to_2_16():
     fit = compass.fit_caruso(mag)
     assert fit.hard_iron_uT[:2] == pytest.approx((5.0, -3.0))
     assert fit.soft_iron[0][0] == 1.0 and fit.soft_iron[1][1] == pytest.approx(2.0)
-    calibrated = compass.calibrate(mag, Compass(**fit.as_settings()))
+    calibrated = compass.calibrate(mag, Compass.model_validate_json(
+        json.dumps(fit.as_settings())))
     radii = np.hypot(calibrated[:, 0], calibrated[:, 1])
     assert radii == pytest.approx(np.full(len(mag), 20.0))
 
@@ -83,7 +85,8 @@ def test_ellipsoid_fit_recovers_hard_and_soft_iron():
     mag = 50.0 * directions @ distortion.T + offset
     fit = compass.fit_ellipsoid(mag)
     assert fit.hard_iron_uT == pytest.approx(tuple(offset), abs=1e-6)
-    calibrated = compass.calibrate(mag, Compass(**fit.as_settings()))
+    calibrated = compass.calibrate(mag, Compass.model_validate_json(
+        json.dumps(fit.as_settings())))
     norms = np.linalg.norm(calibrated, axis=1)
     assert norms.std() / norms.mean() < 1e-6
 

@@ -38,7 +38,7 @@ from typing import Any
 from ..errors import PdrError
 from ..inemo.output_mode import OutputMode
 from ..pipeline.compiled import warm_up
-from ..settings import Settings
+from ..settings import validate_tree
 from ..sources.live import LiveSource
 from .handset import Handset, HandsetFacts, HandsetSetup
 from .hub import Envelope
@@ -200,7 +200,7 @@ class Worker:
         if handset is None:
             self._reply(req, f"no handset named {name!r}")
             return
-        handset.apply_settings(Settings.model_validate(settings))
+        handset.apply_settings(validate_tree(settings))
         self._reply(req, None, handset.facts.run + 1)
 
     def _fix(self, req: int, name: str, x: float, y: float, checkpoint: str | None) -> None:
@@ -279,7 +279,7 @@ def _wire(facts: HandsetFacts) -> dict[str, Any]:
 
 def _setup(name: str, data: dict[str, Any], options: WorkerOptions) -> HandsetSetup:
     start = data.get("start") or (0.0, 0.0)
-    return HandsetSetup(name=name, settings=Settings.model_validate(data["settings"]),
+    return HandsetSetup(name=name, settings=validate_tree(data["settings"]),
                         mounting=data.get("mounting", "inemo-waist"),
                         start=(float(start[0]), float(start[1])),
                         heading_deg=data.get("heading_deg"), walls=data.get("walls"),

@@ -30,7 +30,7 @@ def parse_settings(data: object, base: Settings | None = None) -> Settings:
         base = settings_mod.preset(name)
     merged = settings_mod.merge(base.model_dump(mode="json"), data)
     try:
-        return Settings.model_validate(merged)
+        return settings_mod.validate_tree(merged)
     except ValidationError as error:
         raise _settings_problem(error) from None
 

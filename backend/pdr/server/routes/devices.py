@@ -29,7 +29,7 @@ from ...analysis_inputs import Inputs, analysis_json
 from ...inemo.emulator import Emulator
 from ...maps import MapError
 from ...pipeline.mounting import MOUNTINGS, mounting_matrix
-from ...settings import Settings, with_changes
+from ...settings import validate_tree, with_changes
 from .. import live_logs
 from ..analysis import (
     AnalysisBody,
@@ -203,7 +203,7 @@ async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOu
 async def change_settings(services: Services, _: Operator, name: str,
                           body: SettingsBody) -> HandsetState:
     facts = services.live.facts(name)
-    settings = parse_settings(body.settings, Settings.model_validate(facts.settings))
+    settings = parse_settings(body.settings, validate_tree(facts.settings))
     mounting_matrix(settings.mounting, facts.mounting)  # refused here (422), not at a step
     await services.live.apply_settings(name, settings.model_dump(mode="json"))
     return services.live.state(name)
