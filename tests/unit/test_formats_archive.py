@@ -137,3 +137,18 @@ def test_an_archive_unpacks_to_no_more_than_one_upload(tmp_path: Path) -> None:
     assert path.stat().st_size < 1 << 20
     with pytest.raises(FormatError, match="unpacks to more than 64 MB"):
         read_recording(path)
+
+
+def test_an_error_inside_an_archive_names_the_archive_and_the_member(tmp_path: Path) -> None:
+    # it named the temporary folder the archive was unpacked in, gone by then
+    bad = tmp_path / "walk.csv"
+    bad.write_text("t_s,acc_x,acc_y,acc_z\n0.00,0.1,0.2,9.8\n0.02,oops,0.2,9.8\n")
+    path = zipped(tmp_path / "upload.zip", {"walk.csv": bad})
+    with pytest.raises(FormatError) as raised:
+        read_recording(path)
+    assert raised.value.path == f"{path} (walk.csv)" and raised.value.line == 3
+    assert "pdr-unzip" not in str(raised.value)
+    with pytest.raises(FormatError) as detected:
+        detect_format(zipped(tmp_path / "noise.zip", {"noise.bin": bytes(range(256)) * 8}))
+    assert "pdr-unzip" not in str(detected.value)
+    assert str(detected.value).startswith(str(tmp_path / "noise.zip"))

@@ -63,7 +63,10 @@ def read_recording(path: str | Path, format: str = "auto") -> Recording:
     spec = _spec_for(format)
     if archive.is_archive(target):
         with archive.unpacked(target) as inside:
-            recording = read_recording(inside, format)
+            try:
+                recording = read_recording(inside, format)
+            except FormatError as error:
+                raise archive.located(error, inside, target) from None
         note = f"Unpacked from the zip archive {target.name}."
         return dataclasses.replace(recording, source=str(path),
                                    notes=(note, *recording.notes))
@@ -83,7 +86,10 @@ def detect_format(path: str | Path) -> str:
     target = Path(path)
     if archive.is_archive(target):
         with archive.unpacked(target) as inside:
-            return detect_format(inside)
+            try:
+                return detect_format(inside)
+            except FormatError as error:
+                raise archive.located(error, inside, target) from None
     return _detect(_probe(target))
 
 

@@ -117,3 +117,17 @@ def _recording_path(folder: Path) -> Path:
     folder, or a zipped log file), else the folder named after the archive."""
     entries = list(folder.iterdir())
     return entries[0] if len(entries) == 1 else folder
+
+
+def located(error: FormatError, inside: Path, archive_path: Path) -> FormatError:
+    """``error``, raised reading what :func:`unpacked` gave, placed in the archive: the
+    archive's path and the member's name, not the temporary folder's."""
+    where = str(archive_path)
+    if error.path:
+        try:
+            member = Path(error.path).relative_to(inside.parent)
+        except ValueError:
+            member = None
+        if member is not None:
+            where = f"{archive_path} ({member.as_posix()})"
+    return FormatError(error.reason, path=where, line=error.line, column=error.column)
