@@ -34,6 +34,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import PdrError
+from .jsonfile import JsonFileError, read_json
 from .pipeline.map_matching import crosses
 from .samples import FloatArray
 
@@ -286,18 +287,9 @@ def load_map(path: str | Path, *, check_image: bool = True) -> Map:
     """Read and validate the map JSON at ``path``; with ``check_image`` its image must exist."""
     source = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise MapError(f"{source}: cannot read the map: {error}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise MapError(f"{source}: not JSON: {error.msg} at line {error.lineno}, "
-                       f"column {error.colno}") from None
-    except ValueError as error:  # an integer too long to convert
-        raise MapError(f"{source}: not JSON: {error}") from None
-    except RecursionError:
-        raise MapError(f"{source}: the JSON is nested too deeply") from None
+        data = read_json(path, "the map")
+    except JsonFileError as error:
+        raise MapError(f"{source}: {error}") from None
     map_ = parse_map(data, source=source)
     if check_image and not image_path(path, map_).is_file():
         raise MapError(f"{source}: its image {map_.image!r} is not beside it")

@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .errors import SettingsError
+from .jsonfile import JsonFileError, read_json
 
 
 class _Frozen(BaseModel):
@@ -465,17 +466,9 @@ def load(path: str | Path) -> Settings:
 def load_tree(path: str | Path) -> dict[str, Any]:
     """The (partial) settings tree of a JSON file, as written, not yet validated."""
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as error:
-        raise SettingsError(f"{path}: cannot read settings: {error}") from None
-    except json.JSONDecodeError as error:
-        raise SettingsError(
-            f"{path}: not JSON: {error.msg} at line {error.lineno}, column {error.colno}"
-        ) from None
-    except ValueError as error:  # an integer too long to convert
-        raise SettingsError(f"{path}: not JSON: {error}") from None
-    except RecursionError:
-        raise SettingsError(f"{path}: the JSON is nested too deeply") from None
+        data = read_json(path, "settings")
+    except JsonFileError as error:
+        raise SettingsError(f"{path}: {error}") from None
     if not isinstance(data, dict):
         raise SettingsError(f"{path}: settings must be a JSON object")
     return data

@@ -524,18 +524,23 @@ def test_a_fix_line_a_full_disk_cut_short_costs_only_itself(tmp_path: Path) -> N
     assert fix_log.read(log) == [(20.0, 40.0, 9.0)]
 
 
-def test_a_zipped_recording_folder_can_be_uploaded(client: TestClient, auth: dict[str, str],
-                                                   tmp_path: Path) -> None:
-    # a phone logger's folder (here Android sensor text files) cannot be uploaded as a
-    # folder from a browser: zipped, it is one file
+def zipped_phone_folder(archive: Path) -> Path:
+    """A zip at ``archive`` of the Android sensor folder fixture, as a folder."""
     import zipfile
 
     folder = Path(__file__).resolve().parents[1] / "data" / "formats" / "tyrex" / \
         "Test_Nexus5_Dist_BackPocket"
-    archive = tmp_path / "walk.zip"
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
         for file in folder.iterdir():
             out.write(file, f"{folder.name}/{file.name}")
+    return archive
+
+
+def test_a_zipped_recording_folder_can_be_uploaded(client: TestClient, auth: dict[str, str],
+                                                   tmp_path: Path) -> None:
+    # a phone logger's folder (here Android sensor text files) cannot be uploaded as a
+    # folder from a browser: zipped, it is one file
+    archive = zipped_phone_folder(tmp_path / "walk.zip")
     made = client.post("/api/recordings", headers=auth,
                        files={"file": ("walk.zip", archive.read_bytes(), "application/zip")})
     assert made.status_code == 201, made.text
@@ -554,7 +559,6 @@ def test_an_uploaded_archive_is_unpacked_once(client: TestClient, auth: dict[str
                                               tmp_path: Path,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
     # unpacking is the costly part of reading an archive: reading it detects its format
-    import zipfile
     from contextlib import contextmanager
 
     from pdr.formats import archive as archives
@@ -569,12 +573,7 @@ def test_an_uploaded_archive_is_unpacked_once(client: TestClient, auth: dict[str
             yield inside
 
     monkeypatch.setattr(archives, "unpacked", counted)
-    folder = Path(__file__).resolve().parents[1] / "data" / "formats" / "tyrex" / \
-        "Test_Nexus5_Dist_BackPocket"
-    archive = tmp_path / "walk.zip"
-    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
-        for file in folder.iterdir():
-            out.write(file, f"{folder.name}/{file.name}")
+    archive = zipped_phone_folder(tmp_path / "walk.zip")
     made = client.post("/api/recordings", headers=auth,
                        files={"file": ("walk.zip", archive.read_bytes(), "application/zip")})
     assert made.status_code == 201, made.text

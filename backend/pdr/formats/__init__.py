@@ -62,11 +62,8 @@ def read_recording(path: str | Path, format: str = "auto") -> Recording:
     target = Path(path)
     spec = _spec_for(format)
     if archive.is_archive(target):
-        with archive.unpacked(target) as inside:
-            try:
-                recording = read_recording(inside, format)
-            except FormatError as error:
-                raise archive.located(error, inside, target) from None
+        with archive.reading(target) as inside:
+            recording = read_recording(inside, format)
         note = f"Unpacked from the zip archive {target.name}."
         return dataclasses.replace(recording, source=str(path),
                                    notes=(note, *recording.notes))
@@ -85,11 +82,8 @@ def detect_format(path: str | Path) -> str:
     """
     target = Path(path)
     if archive.is_archive(target):
-        with archive.unpacked(target) as inside:
-            try:
-                return detect_format(inside)
-            except FormatError as error:
-                raise archive.located(error, inside, target) from None
+        with archive.reading(target) as inside:
+            return detect_format(inside)
     return _detect(_probe(target))
 
 

@@ -71,9 +71,9 @@ def unpacked(path: Path) -> Iterator[Path]:
 
 def _wanted(member: zipfile.ZipInfo) -> bool:
     """A file of the recording, not a folder entry or an archiver's addition."""
-    parts = PurePosixPath(member.filename).parts
-    return not member.is_dir() and not any(part in _ARCHIVER_LITTER for part in parts) \
-        and not PurePosixPath(member.filename).name.startswith("._")
+    name = PurePosixPath(member.filename)
+    return not member.is_dir() and not any(part in _ARCHIVER_LITTER for part in name.parts) \
+        and not name.name.startswith("._")
 
 
 def _relative(member: zipfile.ZipInfo, source: str) -> PurePosixPath:
@@ -119,15 +119,20 @@ def _recording_path(folder: Path) -> Path:
     return entries[0] if len(entries) == 1 else folder
 
 
-def located(error: FormatError, inside: Path, archive_path: Path) -> FormatError:
-    """``error``, raised reading what :func:`unpacked` gave, placed in the archive: the
-    archive's path and the member's name, not the temporary folder's."""
-    where = str(archive_path)
-    if error.path:
+@contextmanager
+def reading(path: Path) -> Iterator[Path]:
+    """:func:`unpacked`, for reading what it gives: a FormatError raised in the ``with``
+    names the archive and the member, not the temporary folder (gone by then)."""
+    with unpacked(path) as inside:
         try:
-            member = Path(error.path).relative_to(inside.parent)
-        except ValueError:
-            member = None
-        if member is not None:
-            where = f"{archive_path} ({member.as_posix()})"
+            yield inside
+        except FormatError as error:
+            raise _located(error, inside, path) from None
+
+
+def _located(error: FormatError, inside: Path, archive_path: Path) -> FormatError:
+    """``error``, raised reading ``inside``, placed in the archive at ``archive_path``."""
+    where = str(archive_path)
+    if error.path and Path(error.path).is_relative_to(inside.parent):
+        where += f" ({Path(error.path).relative_to(inside.parent).as_posix()})"
     return FormatError(error.reason, path=where, line=error.line, column=error.column)

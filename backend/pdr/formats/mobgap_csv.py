@@ -17,7 +17,6 @@ the recording). The sensor sits at the lower back with its x axis pointing up (m
 from __future__ import annotations
 
 import math
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +25,7 @@ import numpy as np
 from ..errors import FormatError
 from ..samples import STANDARD_GRAVITY, FloatArray, Recording
 from .spec import FormatSpec, Probe
-from .textio import Table, name_list, numbered_lines, parse_table, read_text
+from .textio import Table, name_list, numbered_lines, parse_table, read_text, repeated_names
 from .validate import make_recording
 
 NAME = "mobgap-csv"
@@ -83,7 +82,7 @@ def sniff(probe: Probe) -> bool:
 def _columns(header: str, source: str, line_no: int) -> list[str]:
     """The header's column names; FormatError on duplicates or missing required ones."""
     names = [name.strip() for name in header.split(",")]
-    duplicates = sorted(name for name, count in Counter(names).items() if count > 1)
+    duplicates = repeated_names(names)
     if duplicates:
         raise FormatError(f"repeated column names: {name_list(duplicates)}", path=source,
                           line=line_no)

@@ -39,7 +39,6 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +47,7 @@ import numpy as np
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .spec import FormatSpec, Probe
-from .textio import name_list, numbered_lines, parse_table, read_text
+from .textio import name_list, numbered_lines, parse_table, read_text, repeated_names
 from .validate import clean_waypoints, make_recording
 
 NAME = "pdr-csv"
@@ -175,7 +174,7 @@ def _columns(header: str, source: str, line_no: int) -> list[str]:
     if unknown:
         raise FormatError(f"unknown column names {name_list(unknown, quoted=True)}; pdr-csv "
                           f"columns are {', '.join(COLUMNS)}", path=source, line=line_no)
-    repeated = sorted(name for name, count in Counter(names).items() if count > 1)
+    repeated = repeated_names(names)
     if repeated:
         raise FormatError(f"repeated column names: {name_list(repeated)}", path=source,
                           line=line_no)

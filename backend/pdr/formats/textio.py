@@ -7,6 +7,7 @@ such and left to :mod:`.validate`); line and column numbers in messages count fr
 from __future__ import annotations
 
 import codecs
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,6 +117,12 @@ def _sep_name(sep: str | None) -> str:
 def quote(field: str, limit: int = 30) -> str:
     """``field`` quoted for a message, shortened when long."""
     return repr(_cut(field.strip(), limit))
+
+
+def repeated_names(names: Sequence[str]) -> list[str]:
+    """The names that occur more than once, sorted (in linear time: a header may hold
+    100 000 of them)."""
+    return sorted(name for name, count in Counter(names).items() if count > 1)
 
 
 def name_list(names: Sequence[str], *, quoted: bool = False, most: int = 10) -> str:

@@ -148,22 +148,25 @@ class Worker:
                 log.exception("connecting %s failed", name)
             if source is not None:
                 _close_quietly(source.session.close, name)
-            with self._lock:
-                self._connecting.pop(req, None)
-                self._abandoned.discard(req)
+            self._settle(req)
             self._reply(req, str(exc) or repr(exc))
             return
+        if self._settle(req, name, handset):
+            self._reply(req, None, _wire(handset.facts))
+        else:  # the server stopped waiting: nobody could disconnect it
+            _close_abandoned(handset, name)
+
+    def _settle(self, req: int, name: str = "", handset: Handset | None = None) -> bool:
+        """Connect ``req`` is over: its ``handset`` (if made) is added, unless the server
+        gave up on it (then False)."""
         with self._lock:
             self._connecting.pop(req, None)
-            abandoned = req in self._abandoned
-            self._abandoned.discard(req)
-            if not abandoned:
+            if req in self._abandoned:
+                self._abandoned.discard(req)
+                return False
+            if handset is not None:
                 self.handsets[name] = handset
-        if abandoned:  # the server stopped waiting: nobody could disconnect it
-            log.warning("%s connected after the server gave up on it: closed", name)
-            _close_quietly(handset.close, name)
-            return
-        self._reply(req, None, _wire(handset.facts))
+            return True
 
     def _abandon(self, req: int, name: str) -> None:
         """The server stopped waiting for connect ``req`` of handset ``name`` (it did not
@@ -176,8 +179,7 @@ class Worker:
                 return
             handset = self.handsets.pop(name, None)
         if handset is not None:
-            log.warning("%s connected after the server gave up on it: closed", name)
-            self._pool.submit(_close_quietly, handset.close, name)
+            self._pool.submit(_close_abandoned, handset, name)
 
     def _disconnect(self, req: int, name: str) -> None:
         with self._lock:
@@ -285,6 +287,12 @@ def _setup(name: str, data: dict[str, Any], options: WorkerOptions) -> HandsetSe
                         heading_deg=data.get("heading_deg"), walls=data.get("walls"),
                         position_interval_s=options.position_interval_s,
                         map_id=data.get("map_id"))
+
+
+def _close_abandoned(handset: Handset, name: str) -> None:
+    """Close a handset the server gave up connecting (and so forgot)."""
+    log.warning("%s connected after the server gave up on it: closed", name)
+    _close_quietly(handset.close, name)
 
 
 def _close_quietly(close: Callable[[], object], name: str) -> None:

@@ -49,6 +49,8 @@ router = APIRouter()
 WATCH_S = 0.5
 CLOSE_STALLED, CLOSE_OVERFLOW, CLOSE_NOT_FOUND, CLOSE_INVALID = 4408, 4409, 4404, 4422
 CLOSE_FLOODING = 4429
+#: Why a client is cut off (the health count's key), the close code and its text.
+Verdict = tuple[str, int, str]
 #: What a client may send: a burst of this many messages, then this many a second (a
 #: dashboard sends a few a second; dragging a slider, a few dozen).
 MESSAGE_BURST, MESSAGES_PER_S = 500, 200.0
@@ -210,15 +212,21 @@ async def _serve(websocket: WebSocket, queue: ClientQueue, producer: Awaitable[N
         for task in tasks:
             with contextlib.suppress(BaseException):
                 await task
-    verdict = next((task.result() for task in (watchdog, receiver) if task.done()
-                    and not task.cancelled() and task.exception() is None
-                    and task.result() is not None), None)
+    verdict = _verdict(watchdog) or _verdict(receiver)
     if verdict is not None:
         disconnected[verdict[0]] += 1
         await _cut_off(websocket, *verdict[1:])
     else:
         with contextlib.suppress(Exception):
             await asyncio.wait_for(websocket.close(), 1.0)
+
+
+def _verdict(task: asyncio.Future[Verdict] | asyncio.Future[Verdict | None]) -> Verdict | None:
+    """Why the watchdog or the receiver ended the connection (reason, close code, text);
+    None when it was cancelled, failed, or saw the client go."""
+    if not task.done() or task.cancelled() or task.exception() is not None:
+        return None
+    return task.result()
 
 
 async def _send(websocket: WebSocket, queue: ClientQueue) -> None:
@@ -250,7 +258,7 @@ class MessageBudget:
 
 
 async def _receive(websocket: WebSocket, queue: ClientQueue,
-                   on_text: Callable[[str], None]) -> tuple[str, int, str] | None:
+                   on_text: Callable[[str], None]) -> Verdict | None:
     """Hand the client's messages to ``on_text`` until it goes (None) or floods (the verdict
     to cut it off with)."""
     budget = MessageBudget(MESSAGE_BURST, MESSAGES_PER_S)
@@ -270,7 +278,7 @@ async def _receive(websocket: WebSocket, queue: ClientQueue,
         on_text(text)
 
 
-async def _watch(queue: ClientQueue) -> tuple[str, int, str]:
+async def _watch(queue: ClientQueue) -> Verdict:
     """Return (why, close code, reason) once the client must go; report drops meanwhile."""
     reported = 0
     while True:

@@ -15,13 +15,13 @@ acceleration swing grows as ``L⁴``: Weinberg's rule ``L = k (A_max − A_min)^
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import PdrError
+from ..jsonfile import JsonFileError, read_json
 
 
 class PersonError(PdrError):
@@ -109,11 +109,9 @@ def load_person(spec: str) -> Person:
         raise PersonError(f"unknown person {spec!r}; choose one of {sorted(PERSONS)} or "
                           "give a JSON file of person parameters")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as error:  # undecodable, not JSON, an integer too long
-        raise PersonError(f"{spec}: cannot read the person: {error}") from None
-    except RecursionError:
-        raise PersonError(f"{spec}: cannot read the person: nested too deeply") from None
+        data = read_json(path, "the person")
+    except JsonFileError as error:
+        raise PersonError(f"{spec}: {error}") from None
     try:
         return Person.model_validate(data)
     except ValidationError as error:

@@ -21,6 +21,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..errors import PdrError
+from ..jsonfile import JsonFileError, read_json
 from ..maps import compact_json
 from .person import Person
 
@@ -161,11 +162,9 @@ def save_truth(truth: GroundTruth, path: str | Path) -> None:
 def load_truth(path: str | Path) -> GroundTruth:
     """Read and validate a ground-truth file (TruthError with the reason otherwise)."""
     try:
-        data: Any = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as error:  # undecodable, not JSON, an integer too long
-        raise TruthError(f"{path}: cannot read the ground truth: {error}") from None
-    except RecursionError:
-        raise TruthError(f"{path}: cannot read the ground truth: nested too deeply") from None
+        data: Any = read_json(path, "the ground truth")
+    except JsonFileError as error:
+        raise TruthError(f"{path}: {error}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise TruthError(f"{path}: not a simulator ground truth (\"format\": \"{FORMAT}\")")
     try:
