@@ -410,3 +410,29 @@ def test_a_huge_header_gets_a_short_message(tmp_path: Path, fmt: str, header: st
     with pytest.raises(FormatError, match=r"line 1[:,] ") as caught:
         read_recording(path, fmt)
     assert len(str(caught.value)) < 1000
+
+
+def _counter_log(tmp_path, counters):
+    from pdr.formats import read_recording
+
+    rows = ["Counter,AccX[mg],AccY[mg],AccZ[mg]"]
+    rows += [f"{c},{i % 7},0,1000" for i, c in enumerate(counters)]
+    log = tmp_path / "counted.txt"
+    log.write_text("\n".join(rows) + "\n")
+    return read_recording(log, "inemo-log")
+
+
+def test_a_counter_that_wraps_counts_the_frames_lost_across_the_wrap(tmp_path):
+    counters = [*range(65530, 65536), *range(0, 200), *range(203, 400)]
+    recording = _counter_log(tmp_path, counters)
+    assert recording.meta["lost_frames"] == 3  # 200, 201, 202
+    assert recording.t[-1] - recording.t[0] == pytest.approx((len(counters) + 2) / 50.0)
+
+
+def test_a_counter_that_steps_back_is_a_reordered_frame_not_65534_lost_ones(tmp_path):
+    counters = [*range(1, 300), 301, 300, *range(302, 600)]
+    recording = _counter_log(tmp_path, counters)
+    assert recording.meta["lost_frames"] == 0  # 301 came before 300: nothing was lost
+    assert len(recording) == len(counters)
+    assert recording.t[-1] == pytest.approx(599 / 50.0)  # not 1310 s later
+    assert any("Sorted the samples by time" in note for note in recording.notes)

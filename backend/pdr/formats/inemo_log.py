@@ -429,10 +429,9 @@ def _gaps_from_counter(values: FloatArray, by_key: dict[str, tuple[int, Column]]
                        mapping: _Mapping, meta: dict[str, Any]) -> None:
     if "counter" not in by_key:
         return
-    counter = values[:, by_key["counter"][0]]
-    with np.errstate(all="ignore"):
-        steps = np.mod(np.diff(counter), 65536)
-    lost = int(np.nansum(np.where(steps > 1, steps - 1, 0)))
+    frames = _unwrap(values[:, by_key["counter"][0]])
+    frames = np.unique(frames[np.isfinite(frames)])
+    lost = int(frames[-1] - frames[0] + 1 - len(frames)) if len(frames) else 0
     meta["lost_frames"] = lost
     if lost:
         mapping.assumptions.append(f"The sample counter column shows {lost} lost frames.")
@@ -447,9 +446,16 @@ def _unwrap(counter: FloatArray) -> FloatArray:
     if len(good) == 0:
         return out
     values = counter[good]
-    steps = np.mod(np.diff(values), 65536)
-    out[good] = np.concatenate(([values[0]], values[0] + np.cumsum(steps)))
+    out[good] = np.concatenate(([values[0]], values[0] + np.cumsum(_counter_steps(values))))
     return out
+
+
+def _counter_steps(counter: FloatArray) -> FloatArray:
+    """The steps of a 16-bit counter across its wrap-around, signed: a step back by less
+    than half the range is a step back (a repeated or reordered frame, which the cleaning
+    sorts or refuses), not a wrap over some 65,000 lost frames."""
+    steps: FloatArray = np.mod(np.diff(counter) + 32768.0, 65536.0) - 32768.0
+    return steps
 
 
 def _fixed_assumptions(sensors: dict[str, FloatArray | None]) -> list[str]:
