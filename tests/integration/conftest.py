@@ -32,6 +32,8 @@ ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "recordings" / "demo-synthetic-walk.csv"
 TOKEN = "test-operator-token-0123456789"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
+#: The TestClient's address: a loopback name, which the default config answers to.
+LOCAL = "http://127.0.0.1"
 
 
 def make_config(data_dir: Path, **changes: object) -> ServerConfig:
@@ -67,7 +69,7 @@ def open_client() -> Iterator[Callable[[ServerConfig], TestClient]]:
     opened: list[TestClient] = []
 
     def make(config: ServerConfig) -> TestClient:
-        test_client = TestClient(create_app(config))
+        test_client = TestClient(create_app(config), base_url=LOCAL)
         test_client.__enter__()
         opened.append(test_client)
         return test_client
@@ -79,7 +81,7 @@ def open_client() -> Iterator[Callable[[ServerConfig], TestClient]]:
 
 @pytest.fixture
 def client(config: ServerConfig) -> Iterator[TestClient]:
-    with TestClient(create_app(config)) as test_client:
+    with TestClient(create_app(config), base_url=LOCAL) as test_client:
         yield test_client
 
 

@@ -247,6 +247,32 @@ def test_cors_is_limited_to_the_configured_origins(configure: Any, open_client: 
     assert "access-control-allow-origin" not in other.headers
 
 
+def test_a_loopback_server_answers_only_to_loopback_names(client: Any) -> None:
+    """A page on evil.example that renames itself to 127.0.0.1 (DNS rebinding) still sends
+    Host: evil.example, and gets nothing."""
+    assert client.get("/api/health", headers={"Host": "localhost:8000"}).status_code == 200
+    assert client.get("/api/health", headers={"Host": "[::1]:8000"}).status_code == 200
+    refused = client.get("/api/recordings", headers={"Host": "evil.example:8000"})
+    assert refused.status_code == 400 and refused.text == "Invalid host header"
+
+
+def test_allowed_hosts_open_the_server_to_the_names_set(configure: Any,
+                                                         open_client: Any) -> None:
+    proxied = open_client(configure(allowed_hosts="pdr.example.org,*.site.example"))
+    assert proxied.get("/api/health", headers={"Host": "pdr.example.org"}).status_code == 200
+    assert proxied.get("/api/health", headers={"Host": "a.site.example"}).status_code == 200
+    assert proxied.get("/api/health", headers={"Host": "localhost"}).status_code == 400
+    anywhere = open_client(configure(host="0.0.0.0"))
+    assert anywhere.get("/api/health", headers={"Host": "10.1.2.3:8000"}).status_code == 200
+
+
+@pytest.mark.parametrize("pattern", ["a*.example", "*example", "*.", ""])
+def test_an_allowed_host_pattern_that_cannot_match_is_refused(configure: Any,
+                                                              pattern: str) -> None:
+    with pytest.raises(ValueError, match="not a host name"):
+        configure(allowed_hosts=(pattern,))
+
+
 def test_bundled_data_is_loaded_once(configure: Any, open_client: Any, demo_path: Path,
                                      auth: dict[str, str], tmp_path: Path) -> None:
     bundled = tmp_path / "bundled"

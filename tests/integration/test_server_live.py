@@ -179,7 +179,7 @@ def test_a_server_restart_keeps_the_live_sessions(configure: Any, auth: dict[str
     from pdr.server.app import create_app
 
     config = configure()
-    with TestClient(create_app(config)) as first:
+    with TestClient(create_app(config), base_url="http://127.0.0.1") as first:
         made = first.post("/api/devices", headers=auth, json={
             "name": "walker", "port": walking.path, "mounting": "flu"})
         assert made.status_code == 201, made.text
@@ -192,7 +192,7 @@ def test_a_server_restart_keeps_the_live_sessions(configure: Any, auth: dict[str
     leftover.parent.mkdir(parents=True)
     leftover.write_bytes((Path(__file__).parents[2] / "recordings" / "exp1-building-b.txt")
                          .read_bytes())
-    with TestClient(create_app(config)) as second:
+    with TestClient(create_app(config), base_url="http://127.0.0.1") as second:
         live = sorted(r["name"] for r in second.get("/api/recordings").json()
                       if r["origin"] == "live")
     assert len(live) == 2 and live[0] == "lost-iNemo_crashed.txt", live

@@ -16,6 +16,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
+from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from .. import __version__
 from ..pipeline.compiled import warm_up
@@ -86,6 +87,8 @@ def create_app(config: ServerConfig | None = None, *, broker: Broker | None = No
                        allow_methods=["GET", "POST", "PUT", "PATCH", "DELETE"],
                        allow_headers=["Authorization", "Content-Type"],
                        expose_headers=["X-PDR-Cache"])
+    app.add_middleware(TrustedHostMiddleware, allowed_hosts=config.trusted_hosts(),
+                       www_redirect=False)
     app.add_middleware(AbortHandle)
     return app
 

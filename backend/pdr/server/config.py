@@ -25,6 +25,12 @@ def _bundled(name: str) -> Path | None:
     return folder if folder.is_dir() else None
 
 
+#: Addresses to listen on that only this machine can reach, and the names it reaches them by
+#: (IPv6 literals in brackets, as a Host header writes them).
+LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
+LOOPBACK_NAMES = ("localhost", "127.0.0.1", "[::1]")
+
+
 class ServerConfig(BaseSettings):
     """Where the data lives, who may change it, and the limits that protect the server."""
 
@@ -39,6 +45,11 @@ class ServerConfig(BaseSettings):
         "`pdr serve` generates and prints one when unset.")
     cors_origins: Annotated[tuple[str, ...], NoDecode] = Field(
         default=(), description="Origins allowed to call the API from a browser.")
+    allowed_hosts: Annotated[tuple[str, ...], NoDecode] = Field(
+        default=(), description="Host names the server answers to (the request's Host "
+        "header; `*.example.com` for a domain, `*` for any). Empty: the loopback names "
+        "when `host` is a loopback address (a web page elsewhere cannot reach the server "
+        "by renaming itself, DNS rebinding), else any.")
     max_upload_bytes: int = Field(default=64 * 2**20, ge=1024, le=2**33,
                                   description="Largest recording upload (bytes).")
     max_image_bytes: int = Field(default=16 * 2**20, ge=1024, le=2**30,
@@ -89,9 +100,9 @@ class ServerConfig(BaseSettings):
     frontend_dist: Path | None = Field(default_factory=lambda: _REPO / "frontend" / "dist",
                                        description="The built dashboard to serve at /.")
 
-    @field_validator("cors_origins", mode="before")
+    @field_validator("cors_origins", "allowed_hosts", mode="before")
     @classmethod
-    def _split_origins(cls, value: object) -> object:
+    def _split_list(cls, value: object) -> object:
         """Accept ``a,b`` and ``["a", "b"]`` from the environment as well as a list."""
         if isinstance(value, str):
             text = value.strip()
@@ -101,6 +112,26 @@ class ServerConfig(BaseSettings):
                 return tuple(json.loads(text))
             return tuple(part.strip() for part in text.split(",") if part.strip())
         return value
+
+    @field_validator("allowed_hosts")
+    @classmethod
+    def _host_patterns(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        """A name, ``*.domain`` or ``*``."""
+        for pattern in value:
+            wild = pattern.count("*")
+            if not pattern or (wild and pattern != "*" and not (
+                    wild == 1 and pattern.startswith("*.") and len(pattern) > 2)):
+                raise ValueError(f"{pattern!r} is not a host name, '*.domain' or '*'")
+        return value
+
+    def trusted_hosts(self) -> list[str]:
+        """The Host header values answered: ``allowed_hosts``, or by default the loopback
+        names for a loopback ``host`` and any name otherwise."""
+        if self.allowed_hosts:
+            return list(self.allowed_hosts)
+        if self.host in LOOPBACK_HOSTS or self.host.startswith("127."):
+            return sorted({*LOOPBACK_NAMES, self.host})
+        return ["*"]
 
     def token(self) -> str:
         """The operator token (call :meth:`with_token` first if it may be unset)."""
