@@ -55,15 +55,15 @@ def test_report_is_one_self_contained_page(tmp_path):
     row = {"walk": "w1", "mean": 1.0, "max_position_error_m": 2.0,
            "detail": {"track": [[0, 1, 1], [1, 2, 2]], "waypoints": [[0, 1, 1], [1, 3, 2]]}}
     tyrex = {"walk": "p1", "filter_rmse_deg": 5.0, "compass_rmse_deg": 9.0,
-             "gyro_rmse_deg": 7.0, "detail": {"t": [0.0, 1.0], "truth": [10.0, math.nan],
-                                              "filter": [11.0, 12.0], "compass": [9.0, 8.0],
-                                              "gyro": [10.0, 10.5]}}
+             "gyro_rmse_deg": 7.0, "attitude_floor_rmse_deg": 4.0,
+             "detail": {"t": [0.0, 1.0], "truth": [10.0, math.nan],
+                        "filter": [11.0, 12.0], "compass": [9.0, 8.0], "gyro": [10.0, 10.5]}}
     report = {"preset": "default", "missing": [],
               "sets": {"msft-indoor-2020": {"rows": [row], "overall_mean": 1.0,
                                             "overall_p75": 1.0, "overall_max": 2.0},
                        "tyrex-pocket": {"rows": [tyrex], **{
                            f"{k}_{s}_rmse_deg": 1.0 for k in ("dist", "nodist")
-                           for s in ("filter", "compass", "gyro")}}}}
+                           for s in ("filter", "compass", "gyro", "attitude_floor")}}}}
     row.update(distance_m=4.0, estimated_distance_m=4.2, distance_error_rate=0.05,
                p75=1.0, max_position_error_rate=0.5, end_error_rate=0.1)
     tyrex.update(scored_steps=2)

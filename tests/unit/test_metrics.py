@@ -10,6 +10,7 @@ import pytest
 from pdr.evaluate.groundtruth import OpticalTrack
 from pdr.evaluate.metrics import (
     StepMatch,
+    best_axis_rmse_deg,
     error_stats,
     heading_rmse_deg,
     match_step_times,
@@ -296,3 +297,32 @@ def test_direction_across_a_dropout() -> None:
 
 def test_direction_empty_times() -> None:
     assert walking_direction_deg(_track(T, T, T), []).shape == (0,)
+
+
+def _yaw_rotations(heading_deg: np.ndarray) -> np.ndarray:
+    """Phone x axis at ``heading_deg`` clockwise from +y (mocap z up), level."""
+    a = np.radians(90.0 - heading_deg)  # counter-clockwise from +x
+    c, s = np.cos(a), np.sin(a)
+    out = np.zeros((len(a), 3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1], out[:, 2, 2] = c, -s, s, c, 1.0
+    return out
+
+
+def test_the_attitude_floor_is_zero_for_a_phone_that_turns_with_the_walk() -> None:
+    walking = np.linspace(0.0, 720.0, 200) % 360.0
+    floor, axis = best_axis_rmse_deg(_yaw_rotations(walking + 35.0), walking)
+    assert floor < 1e-6
+    assert abs(axis[2]) < 0.999  # any horizontal-ish axis does; not the vertical one
+
+
+def test_the_attitude_floor_is_the_sway_no_phone_axis_can_follow() -> None:
+    walking = np.linspace(0.0, 360.0, 400) % 360.0
+    sway = 20.0 * np.sin(np.arange(400) * math.pi / 2 + math.pi / 4)  # ±20°, per step
+    floor, _ = best_axis_rmse_deg(_yaw_rotations(walking + sway), walking)
+    assert floor == pytest.approx(20.0 / math.sqrt(2.0), rel=0.02)
+    nan_heading = walking.copy()
+    nan_heading[:5] = np.nan  # steps without a walking direction are left out
+    assert best_axis_rmse_deg(_yaw_rotations(walking + sway), nan_heading)[0] == \
+        pytest.approx(floor, rel=0.02)
+    with pytest.raises(ValueError):
+        best_axis_rmse_deg(np.zeros((3, 3, 3)), walking)

@@ -208,6 +208,41 @@ def walking_direction_deg(track: OpticalTrack, times_s: ArrayLike, half_window_s
     return result
 
 
+def best_axis_rmse_deg(rotation: ArrayLike, true_deg: ArrayLike,
+                       directions: int = 4000) -> tuple[float, FloatArray]:
+    """How well *any* phone-fixed direction, turned by the optical attitude, follows the
+    walking direction: the least walking-heading RMSE (after the constant offset, as
+    :func:`heading_rmse_deg`) over ``directions`` unit vectors spread over the sphere
+    (Fibonacci lattice, about 3° apart), and the best vector (phone axes).
+
+    ``rotation`` (N, 3, 3) maps phone axes to mocap axes (+z up), one per scored step (for
+    example the mean over the step); ``true_deg`` the walking direction at those steps, as
+    :func:`walking_direction_deg` gives it. A heading estimate that follows the phone's
+    orientation exactly, as a perfect compass or gyro does, cannot score better than this
+    on that walk; NaN when no step has both.
+    """
+    rotations = np.asarray(rotation, dtype=np.float64)
+    true = _vector(true_deg, "true_deg")
+    if rotations.shape != (true.size, 3, 3):
+        raise ValueError(f"{rotations.shape} rotations for {true.size} headings")
+    keep = np.isfinite(true) & np.isfinite(rotations).all(axis=(1, 2))
+    if not keep.any():
+        return math.nan, np.full(3, np.nan)
+    k = np.arange(directions) + 0.5
+    polar = np.arccos(1.0 - 2.0 * k / directions)
+    azimuth = math.pi * (1.0 + math.sqrt(5.0)) * k
+    axes = np.stack([np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth),
+                     np.cos(polar)])  # (3, directions)
+    world = rotations[keep] @ axes  # (steps, 3, directions)
+    heading = np.degrees(np.arctan2(world[:, 0], world[:, 1]))  # clockwise from +y
+    rad = np.radians(wrap_deg(heading - true[keep][:, None]))
+    offset = np.arctan2(np.sin(rad).mean(axis=0), np.cos(rad).mean(axis=0))
+    rmse = np.sqrt(np.mean(wrap_deg(np.degrees(rad - offset)) ** 2, axis=0))
+    best = int(np.argmin(rmse))
+    best_axis: FloatArray = axes[:, best]
+    return float(rmse[best]), best_axis
+
+
 def _track_xy_at(track: OpticalTrack, times: FloatArray,
                  max_gap_s: float) -> tuple[FloatArray, NDArray[np.bool_]]:
     """Interpolated x, y of the track and whether each time is on a well-sampled stretch."""

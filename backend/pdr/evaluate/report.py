@@ -131,7 +131,8 @@ def _heading_figure(row: dict[str, Any]) -> str:
     svg = (f'<svg viewBox="0 0 {width:.0f} {height:.0f}" width="{width:.0f}" '
            f'style="background:#fafafa">{lines}</svg>')
     caption = (f"{html.escape(row['walk'])}: RMSE filter {row['filter_rmse_deg']:.1f}°, "
-               f"compass {row['compass_rmse_deg']:.1f}°, gyro {row['gyro_rmse_deg']:.1f}° "
+               f"compass {row['compass_rmse_deg']:.1f}°, gyro {row['gyro_rmse_deg']:.1f}°, "
+               f"floor of an exact orientation {row['attitude_floor_rmse_deg']:.1f}° "
                "(0-360° against time; black truth, red filter, blue compass, green gyro)")
     return f"<figure>{svg}<figcaption>{caption}</figcaption></figure>"
 

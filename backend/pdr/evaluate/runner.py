@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ import numpy as np
 from ..errors import FormatError, PdrError
 from ..formats import read_recording
 from ..pipeline.analyze import Analysis, analyze
+from ..pipeline.tracker import StepEvent
 from ..settings import Settings, with_changes
 from . import groundtruth, metrics, sites
 
@@ -190,6 +192,9 @@ def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
             values = np.array([getattr(s, attr) for s in result.steps], dtype=float)
             row[f"{key}_rmse_deg"] = metrics.heading_rmse_deg(values, truth)
             detail[key] = (values - _offset_deg(values, truth)).tolist()
+        row["attitude_floor_rmse_deg"], axis = metrics.best_axis_rmse_deg(
+            _step_rotations(track, result.steps), truth)
+        row["attitude_floor_axis"] = axis.round(3).tolist()
         row["detail"] = detail
         rows.append(row)
 
@@ -200,8 +205,21 @@ def evaluate_tyrex(folder: Path, settings: Settings) -> dict[str, Any]:
         return float(np.mean(values)) if values else math.nan
 
     summary = {f"{kind}_{key}_rmse_deg": mean_of(f"{key}_rmse_deg", kind == "dist")
-               for kind in ("dist", "nodist") for key in ("filter", "compass", "gyro")}
+               for kind in ("dist", "nodist")
+               for key in ("filter", "compass", "gyro", "attitude_floor")}
     return {"rows": rows, **summary}
+
+
+def _step_rotations(track: groundtruth.OpticalTrack,
+                    steps: Sequence[StepEvent]) -> np.ndarray:
+    """The optical attitude averaged over each step (NaN for a step without mocap rows)."""
+    out = np.full((len(steps), 3, 3), np.nan)
+    t = track.t_phone_s
+    for i, step in enumerate(steps):
+        lo, hi = np.searchsorted(t, (step.t_start, step.t), side="left")
+        if hi > lo:
+            out[i] = track.rotation[lo:hi].mean(axis=0)
+    return out
 
 
 class EmptySet(PdrError):
@@ -348,13 +366,18 @@ def print_report(report: dict[str, Any]) -> None:
     if "tyrex-pocket" in sets:
         ty = sets["tyrex-pocket"]
         print("\nTyrex pocket walks (walking heading vs optical track, RMSE after offset, deg)")
-        print(f"{'walk':36s} {'steps':>5s} {'filter':>7s} {'compass':>8s} {'gyro':>6s}")
+        print(f"{'walk':36s} {'steps':>5s} {'filter':>7s} {'compass':>8s} {'gyro':>6s} "
+              f"{'floor':>6s}")
         for r in ty["rows"]:
             print(f"{r['walk']:36s} {r['scored_steps']:5d} {r['filter_rmse_deg']:7.1f} "
-                  f"{r['compass_rmse_deg']:8.1f} {r['gyro_rmse_deg']:6.1f}")
+                  f"{r['compass_rmse_deg']:8.1f} {r['gyro_rmse_deg']:6.1f} "
+                  f"{r['attitude_floor_rmse_deg']:6.1f}")
         for kind, label in (("dist", "with disturbance"), ("nodist", "without")):
             print(f"{label:17s} filter {ty[f'{kind}_filter_rmse_deg']:.1f}, compass "
-                  f"{ty[f'{kind}_compass_rmse_deg']:.1f}, gyro {ty[f'{kind}_gyro_rmse_deg']:.1f}")
+                  f"{ty[f'{kind}_compass_rmse_deg']:.1f}, gyro {ty[f'{kind}_gyro_rmse_deg']:.1f}"
+                  f", floor {ty[f'{kind}_attitude_floor_rmse_deg']:.1f}")
+        print("floor: the best any phone-fixed axis does, turned by the optical attitude "
+              "(what a perfect\norientation estimate would score)")
     loo = report.get("leave_one_out_k", {})
     if loo.get("walks", 0) >= 2:
         print(f"\nWeinberg k over {loo['walks']} walks of known length: least squares "
