@@ -129,6 +129,9 @@ export class TimePlot {
       ctx.setLineDash([]);
       ctx.fillStyle = th.colour;
       ctx.font = `${10 * uPlot.pxRatio}px system-ui, sans-serif`;
+      // uPlot leaves the alignment of its last axis (right-aligned for a left axis)
+      ctx.textAlign = "left";
+      ctx.textBaseline = "alphabetic";
       ctx.fillText(th.label, left + 4 * uPlot.pxRatio, y - 3 * uPlot.pxRatio);
     }
     if (this.cursorT != null) {
@@ -155,6 +158,12 @@ export class TimePlot {
     } else this.data = columns;
     if (this.plot) this.plot.setData(this.data as uPlot.AlignedData);
     else this.resize();
+  }
+
+  /** No data (an analysis that failed). */
+  clear(): void {
+    this.thresholds = [];
+    this.setData([[], ...this.spec.series.map(() => [])] as Columns);
   }
 
   /** The replay's position (s), drawn as a vertical line. */
@@ -184,9 +193,24 @@ export class TimePlot {
   }
 }
 
-/** Align several (t, values) series on one sorted x (uPlot's join), nulls elsewhere. */
+/** Align several (t, values) series on one sorted x (uPlot's join), nulls elsewhere.
+ * Every part gives the same series (``values[k]`` is series k); uPlot's join appends each
+ * table's columns, so the k-th columns of all parts are merged into one. */
 export function joinSeries(parts: { t: readonly number[]; values: readonly (number | null)[][] }[]): Columns {
   const tables = parts.map((p) => [Array.from(p.t), ...p.values.map((v) => Array.from(v))] as uPlot.AlignedData);
   if (!tables.length) return [[]];
-  return uPlot.join(tables) as unknown as Columns;
+  const joined = uPlot.join(tables) as unknown as (number | null | undefined)[][];
+  const xs = joined[0] as number[];
+  const n = parts[0]!.values.length;
+  const out: Columns = [xs];
+  for (let k = 0; k < n; k++) {
+    const col: (number | null)[] = new Array<number | null>(xs.length).fill(null);
+    for (let j = 0; j < parts.length; j++) {
+      const src = joined[1 + j * n + k];
+      if (!src) continue;
+      for (let i = 0; i < xs.length; i++) if (src[i] != null) col[i] = src[i]!;
+    }
+    out.push(col);
+  }
+  return out;
 }

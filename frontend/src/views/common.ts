@@ -11,7 +11,9 @@ import { bytes, button, describe, h, labelled, notify, options } from "../ui/dom
 /** The list of recordings with an upload zone; ``onSelect`` when one is picked. */
 export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): HTMLElement {
   const list = h("ul", { className: "pick-list", "aria-label": "Recordings" });
-  const input = h("input", { type: "file", className: "visually-hidden", "aria-label": "Recording file" });
+  // the drop zone is the control (Enter or space opens the chooser): the hidden input is kept
+  // out of the tab order, where it took the focus out of sight
+  const input = h("input", { type: "file", className: "visually-hidden", "aria-label": "Recording file", tabindex: -1 });
   const progress = h("progress", { max: 1, value: 0, "aria-label": "Upload progress", hidden: true });
   const progressText = h("span", { className: "muted" });
   const error = h("p", { className: "error", role: "alert" });

@@ -138,7 +138,8 @@ export class ReplayView {
     const side = h(
       "aside",
       { className: "side" },
-      recordingsPanel(ctx, (id) => ctx.select(id)),
+      // the recording shown, picked again, is analysed again if it failed
+      recordingsPanel(ctx, (id) => (id === ctx.recordingId ? void this.load() : ctx.select(id))),
       startPanel,
       h("section", { className: "panel", "aria-label": "Analysis summary" }, h("h2", {}, "Summary"), this.summary, this.table, this.notes),
       h("section", { className: "panel" }, h("h2", {}, "Export"), exports),
@@ -200,7 +201,18 @@ export class ReplayView {
     } catch (e) {
       if (token !== this.loadToken) return;
       this.analysis = null;
-      this.summary.replaceChildren(h("p", { className: "error", role: "alert" }, `The analysis failed: ${describe(e)}`));
+      // nothing of the previous recording stays under this one's title, and picking it
+      // again (the server back) tries again
+      this.loaded = null;
+      this.table.replaceChildren();
+      this.notes.replaceChildren();
+      this.backdrop = [];
+      this.pane.tracks.tracks = [];
+      this.pane.cursor.position = null;
+      this.pane.tracksChanged();
+      this.source.textContent = "";
+      for (const p of this.plots) p.clear();
+      this.summary.replaceChildren(h("p", { className: "error", role: "alert" }, `The analysis failed: ${describe(e)}. Pick the recording again to retry.`));
     }
   }
 
