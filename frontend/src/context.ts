@@ -21,6 +21,11 @@ export class Context {
    * was made on, else none): a map's north and walls must not apply to a recording made
    * elsewhere. */
   mapChosen = false;
+  /** The settings profile analyses and replays start from (null: the default preset); it
+   * follows the recording (the profile named after its walker and placement) until the
+   * operator chooses one. */
+  profileId: string | null = null;
+  profileChosen = false;
   private listeners = new Map<Topic, Set<() => void>>();
   private analyses = new Map<string, Promise<Analysis>>();
   private mapDocs = new Map<string, Promise<{ entry: MapEntry; image: HTMLImageElement | null }>>();
@@ -54,7 +59,11 @@ export class Context {
 
   async refreshProfiles(): Promise<void> {
     this.profiles = await this.client.profiles();
+    const before = this.profileId;
+    if (this.profileId && !this.profiles.some((p) => p.id === this.profileId)) this.profileId = null;
+    if (!this.profileChosen) this.profileId = this.walkerProfile(this.recordingId);
     this.emit("profiles");
+    if (this.profileId !== before) this.emit("selection");
   }
 
   /** Select a recording and, when given, the map the operator chose (null: none); without
@@ -62,10 +71,27 @@ export class Context {
   select(recordingId: string | null, mapId?: string | null): void {
     if (mapId !== undefined) this.mapChosen = true;
     if (mapId === undefined) mapId = this.mapChosen ? this.mapId : this.siteMap(recordingId);
-    if (recordingId === this.recordingId && mapId === this.mapId) return;
+    const profileId = this.profileChosen ? this.profileId : this.walkerProfile(recordingId);
+    if (recordingId === this.recordingId && mapId === this.mapId && profileId === this.profileId) return;
     this.recordingId = recordingId;
     this.mapId = mapId;
+    this.profileId = profileId;
     this.emit("selection");
+  }
+
+  /** Analyse and replay with a settings profile (null: the default preset) from now on. */
+  selectProfile(profileId: string | null): void {
+    this.profileChosen = true;
+    if (profileId === this.profileId) return;
+    this.profileId = profileId;
+    this.emit("selection");
+  }
+
+  /** The profile named after a simulated recording's walker and placement (`man-waist`),
+   * as the bundled profiles are, if there is one. */
+  walkerProfile(recordingId: string | null): string | null {
+    const walker = this.recording(recordingId)?.walker;
+    return walker ? (this.profiles.find((p) => p.name === walker)?.id ?? null) : null;
   }
 
   recording(id: string | null = this.recordingId): RecordingRow | null {
@@ -125,6 +151,7 @@ export class Context {
   /** The analysis request for the current map (north and declination apply). */
   request(extra: AnalysisRequest = {}): AnalysisRequest {
     const base: AnalysisRequest = this.mapId && this.maps.find((m) => m.id === this.mapId)?.georeferenced ? { map: this.mapId } : {};
+    if (this.profileId) base.profile = this.profileId;
     if (this.start) base.start = this.start;
     if (this.heading != null) base.heading_deg = this.heading;
     return { ...base, ...extra };

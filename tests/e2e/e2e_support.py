@@ -111,9 +111,9 @@ def canvas_stats(page: Any, label: str) -> dict[str, Any]:
     }""")
 
 
-def pdr_analyze(path: Path) -> dict[str, Any]:
-    """What ``pdr analyze --json`` says about ``path``."""
+def pdr_analyze(path: Path, *args: str) -> dict[str, Any]:
+    """What ``pdr analyze --json`` (with ``args``) says about ``path``."""
     pdr = shutil.which("pdr", path=str(Path(sys.executable).parent)) or "pdr"
-    out = subprocess.run([pdr, "analyze", str(path), "--json"], capture_output=True,
+    out = subprocess.run([pdr, "analyze", str(path), "--json", *args], capture_output=True,
                          text=True, check=True)
     return dict(json.loads(out.stdout))

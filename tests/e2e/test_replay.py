@@ -58,6 +58,29 @@ def test_the_dashboard_lists_the_demo_map_and_recordings(page: Any, server: Serv
     assert page_errors == []
 
 
+def test_replay_opens_on_a_demo_walk_with_its_walkers_profile(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    """The first demo walk, analysed with the profile named after its walker and placement
+    (what the README's table does on the command line); another choice is taken."""
+    walk = ROOT / "recordings" / "exp1-building-b.txt"
+    profile = ROOT / "recordings" / "profiles" / "man-waist.json"
+    expected = pdr_analyze(walk, "--settings", str(profile))["truth"]["table_4_2"]
+    open_dashboard(page, server)
+    view = replay_view(page)
+    picked = view.get_by_role("button", name=re.compile(r"^exp1-building-b\.txt"))
+    expect(picked).to_have_attribute("aria-pressed", "true")
+    settings = view.get_by_label("Settings", exact=True)
+    expect(settings.locator("option:checked")).to_have_text("man-waist")
+    row = view.get_by_role("table", name="Table 4.2").get_by_role(
+        "row", name=re.compile("^Distance error"))
+    expect(row).to_contain_text(f"{100 * expected['distance_error_rate']:.1f}")
+    shot("walker-profile")
+    settings.select_option(label="(default preset)")
+    default = pdr_analyze(walk)["truth"]["table_4_2"]
+    expect(row).to_contain_text(f"{100 * default['distance_error_rate']:.1f}")
+    assert page_errors == []
+
+
 def test_an_uploaded_recording_is_drawn_with_the_step_count_of_pdr_analyze(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
     walk = turning_walk(tmp_path / "e2e-turning-walk.csv")

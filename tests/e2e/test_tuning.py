@@ -193,6 +193,12 @@ def test_a_saved_profile_holds_the_edits_not_what_the_site_imposed(
     title = next(m["title"] for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
     # a simulated walk on the campus: its truth sets the mounting, the map north and declination
     view = open_tuning(page, server, "exp1-building-b.txt", map_label=title)
+    # it starts from the walker's profile, as Replay analyses the walk; here, from the preset
+    start_from = view.get_by_label("Start from", exact=True)
+    expect(start_from.locator("option:checked")).to_have_text("profile: man-waist")
+    start_from.select_option(label="preset: default")
+    expect(run_status(view)).to_have_text("Change a setting to re-run the analysis.",
+                                          timeout=15_000)
     expect(view.get_by_label("tracking.north_deg", exact=True)).to_have_value("20")
     set_setting(view, "steps.min_amplitude", "1.5")
     expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)

@@ -279,16 +279,21 @@ def test_bundled_data_is_loaded_once(configure: Any, open_client: Any, demo_path
     (bundled / "profiles").mkdir(parents=True)
     (bundled / "README.md").write_text("# not a recording\n")
     shutil.copy(demo_path, bundled / "walk.csv")
+    (bundled / "calibration").mkdir()
+    shutil.copy(demo_path, bundled / "calibration" / "a-straight-walk.csv")
     (bundled / "profiles" / "anna.json").write_text('{"step_length": {"k": 0.5}}')
     maps = demo_path.parents[1] / "maps"
     config = configure(bundled_recordings=bundled, bundled_maps=maps)
     first = open_client(config)
     listed = first.get("/api/recordings").json()
-    assert [(r["name"], r["origin"]) for r in listed] == [("walk.csv", "bundled")]
+    # the folder's own files first, then its subfolders'
+    assert [(r["name"], r["origin"]) for r in listed] == [("walk.csv", "bundled"),
+                                                          ("a-straight-walk.csv", "bundled")]
     profiles = first.get("/api/profiles").json()
     assert [(p["name"], p["settings"]["step_length"]["k"]) for p in profiles] == [("anna", 0.5)]
     assert len(first.get("/api/maps").json()) == len(list(maps.glob("*.json")))
-    assert first.delete(f"/api/recordings/{listed[0]['id']}", headers=auth).status_code == 204
+    for row in listed:
+        assert first.delete(f"/api/recordings/{row['id']}", headers=auth).status_code == 204
     second = open_client(config)
     assert second.get("/api/recordings").json() == []  # deleted stays deleted
 
@@ -323,6 +328,7 @@ def test_a_simulated_walk_with_its_truth_and_a_map(client: TestClient, auth: dic
         "truth": (truth.name, truth.read_bytes(), "application/json")})
     assert answer.status_code == 201, answer.text
     assert answer.json()["truth"] is True
+    assert answer.json()["walker"] == "man-waist"  # the bundled profile that fits it
     rec_id = answer.json()["id"]
     map_id = served.get("/api/maps").json()[0]["id"]
     for body, args in (({}, ()), ({"map": map_id}, ("--map", str(campus)))):
@@ -452,7 +458,8 @@ def test_analyses_waiting_for_a_slot_do_not_hold_up_the_other_routes(
     asyncio.run(scenario())
 
 
-def test_recordings_stored_by_an_older_version_get_their_site_map(tmp_path: Path) -> None:
+def test_recordings_stored_by_an_older_version_get_their_site_map_and_walker(
+        tmp_path: Path) -> None:
     from pdr.server.catalog import Catalog
     from pdr.server.store import Store
 
@@ -460,13 +467,17 @@ def test_recordings_stored_by_an_older_version_get_their_site_map(tmp_path: Path
     catalog = Catalog(Store(tmp_path / "data"))
     row = catalog.import_file(root / "exp1-building-b.txt", name="exp1.txt", move=False,
                               truth=root / "exp1-building-b.truth.json")
-    assert row.info["site_map"] == "ascom-campus"
-    old = {k: v for k, v in row.info.items() if k != "site_map"}  # as an older version kept it
-    with catalog.store._tx() as db:
-        db.execute("UPDATE recordings SET info = ? WHERE id = ?", (json.dumps(old), row.id))
-    assert catalog.backfill_site_maps() == 1
-    assert catalog.store.recording(row.id).info["site_map"] == "ascom-campus"  # type: ignore
-    assert catalog.backfill_site_maps() == 0
+    assert row.info["site_map"] == "ascom-campus" and row.info["walker"] == "man-waist"
+    plain = catalog.import_file(root / "demo-synthetic-walk.csv", name="plain.csv", move=False)
+    assert plain.info["site_map"] is None and plain.info["walker"] is None
+    for older in (("site_map", "walker"), ("walker",)):  # as older versions kept it
+        old = {k: v for k, v in row.info.items() if k not in older}
+        with catalog.store._tx() as db:
+            db.execute("UPDATE recordings SET info = ? WHERE id = ?", (json.dumps(old), row.id))
+        assert catalog.backfill_truth_facts() == 1
+        info = catalog.store.recording(row.id).info  # type: ignore[union-attr]
+        assert info["site_map"] == "ascom-campus" and info["walker"] == "man-waist"
+        assert catalog.backfill_truth_facts() == 0
 
 
 def test_an_upload_names_the_folder_it_came_from_for_the_placement(

@@ -59,7 +59,7 @@ def create_app(config: ServerConfig | None = None, *, broker: Broker | None = No
                                              config.bundled_maps)
             if loaded:
                 log.info("loaded bundled data: %s", ", ".join(loaded))
-        await asyncio.to_thread(services.catalog.backfill_site_maps)
+        await asyncio.to_thread(services.catalog.backfill_truth_facts)
         recovered = await asyncio.to_thread(live_logs.recover, services.catalog,
                                             services.live.recordings_dir)
         if recovered:

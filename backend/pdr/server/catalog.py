@@ -23,7 +23,7 @@ from typing import Any
 from ..errors import FormatError
 from ..formats import read_recording
 from ..samples import Recording
-from ..simulate.truth import TruthError, load_truth, truth_path
+from ..simulate.truth import GroundTruth, TruthError, load_truth, truth_path
 from .problems import ApiError
 from .store import RecordingRow, Store, safe_name
 
@@ -98,14 +98,21 @@ def _as_stored(row: RecordingRow, recording: Recording) -> Recording:
     return dataclasses.replace(recording, source=row.name, meta=meta, notes=notes)
 
 
-def check_truth(path: Path) -> str:
-    """A simulator ground truth that can be read (the name of its site's map); 422 saying
-    why otherwise."""
+def check_truth(path: Path) -> dict[str, str]:
+    """What a readable simulator ground truth tells of its recording (:func:`truth_facts`);
+    422 saying why it cannot be read otherwise."""
     try:
-        return load_truth(path).site.map
+        return truth_facts(load_truth(path))
     except TruthError as error:
         reason = str(error).split(": ", 1)[-1]
         raise ApiError(422, f"truth: {reason}", field="truth") from None
+
+
+def truth_facts(truth: GroundTruth) -> dict[str, str]:
+    """A simulated walk's facts kept with the recording: ``site_map``, the name of the map
+    it was made on, and ``walker``, its walker and placement (``man-waist``), the name the
+    bundled settings profile for that walker and placement has."""
+    return {"site_map": truth.site.map, "walker": f"{truth.person.name}-{truth.device.placement}"}
 
 
 class Catalog:
@@ -123,18 +130,19 @@ class Catalog:
             raise ApiError.not_found("recording", rec_id)
         return row
 
-    def backfill_site_maps(self) -> int:
+    def backfill_truth_facts(self) -> int:
         """Recordings stored by an older version, which did not note the map a simulated
-        walk was made on, get it from their ground truth; returns how many."""
+        walk was made on or its walker, get them from their ground truth; returns how many."""
         done = 0
         for row in self.store.recordings():
-            if "site_map" in row.info or not row.info.get("truth"):
+            if "walker" in row.info or not row.info.get("truth"):
                 continue
             try:
-                site: str | None = load_truth(truth_path(self.store.recording_path(row))).site.map
+                facts: dict[str, str | None] = {
+                    **truth_facts(load_truth(truth_path(self.store.recording_path(row))))}
             except (TruthError, OSError):
-                site = None
-            self.store.update_recording_info(row.id, {"site_map": site})
+                facts = {"site_map": None, "walker": None}
+            self.store.update_recording_info(row.id, facts)
             done += 1
         return done
 
@@ -147,9 +155,9 @@ class Catalog:
         a bad file is a 422 (and nothing is kept)."""
         shown = safe_name(name, "recording")
         recording = check_readable(path, format, shown)
-        site_map = check_truth(truth) if truth is not None else None
-        info = {**recording_info(recording), "truth": truth is not None, "site_map": site_map,
-                **(extra or {})}
+        facts = check_truth(truth) if truth is not None else {}
+        info = {**recording_info(recording), "truth": truth is not None, "site_map": None,
+                "walker": None, **facts, **(extra or {})}
         row = self.store.add_recording(path, name=shown, file_name=shown,
                                        format=recording.format, sha256=sha256_of(path),
                                        origin=origin, info=info, move=move)

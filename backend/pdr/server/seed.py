@@ -63,8 +63,11 @@ def seed(catalog: Catalog, recordings: Path | None, maps_dir: Path | None) -> li
 
 
 def _files(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.rglob("*") if p.is_file() and not any(
+    """The folder's files, its own before its subfolders' (the demo walks are listed before
+    the calibration walks under ``calibration/``), each group by name."""
+    files = (p for p in folder.rglob("*") if p.is_file() and not any(
         part.startswith(".") for part in p.relative_to(folder).parts))
+    return sorted(files, key=lambda p: (len(p.relative_to(folder).parts), p.as_posix()))
 
 
 def _seed_recording(catalog: Catalog, path: Path) -> bool:

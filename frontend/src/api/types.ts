@@ -110,8 +110,13 @@ export interface RecordingRow {
   readonly notes?: string[];
   readonly declared?: Record<string, unknown>;
   readonly waypoints?: number;
+  /** Whether a simulator ground truth is kept with it. */
+  readonly truth?: boolean;
   /** The map the recording was made on (its ground truth's site), by name. */
   readonly site_map?: string | null;
+  /** The walker and placement its ground truth names (`man-waist`), as the bundled
+   * profiles are named. */
+  readonly walker?: string | null;
 }
 
 export type Point = [number, number];

@@ -118,6 +118,19 @@ export function mapPicker(ctx: Context, onChange: (id: string | null) => void, s
   return labelled("Map", select);
 }
 
+/** The settings profile analyses start from: the default preset or a stored profile; it
+ * follows the recording (its walker's profile) until the operator picks one. */
+export function profilePicker(ctx: Context): HTMLElement {
+  const select = h("select", {});
+  const render = (): void =>
+    options(select, [{ value: "", label: "(default preset)" }, ...ctx.profiles.map((p) => ({ value: p.id, label: p.name }))], ctx.profileId ?? "");
+  select.addEventListener("change", () => ctx.selectProfile(select.value || null));
+  ctx.on("profiles", render);
+  ctx.on("selection", render);
+  render();
+  return labelled("Settings", select);
+}
+
 export function mapExtent(doc: MapDoc): Bounds {
   const [w, hgt] = doc.image_size_px;
   const x0 = -doc.origin_px[0] * doc.metres_per_pixel;

@@ -6,7 +6,7 @@
 import { wsUrl } from "../api/client";
 import { LocalReplay, summaryOf } from "../api/local";
 import { SocketStream, type Stream } from "../api/stream";
-import type { Analysis, Table42Row } from "../api/types";
+import type { Analysis, RecordingRow, Table42Row } from "../api/types";
 import type { Context } from "../context";
 import { baseName, composePng, download, type PngPart, trackCsv, trackGeoJson } from "../export/export";
 import { LEVEL_COLOURS, type Track, trackFromSteps } from "../map/layers";
@@ -14,7 +14,7 @@ import { joinSeries, TimePlot } from "../plots/timeplot";
 import { initialReplay, positionAt, reduceReplay, type ReplayState, SPEEDS, speedLabel, stepSpeed } from "../state/replay";
 import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options, typing } from "../ui/dom";
-import { legend, MapPane, mapPicker, recordingsPanel } from "./common";
+import { legend, MapPane, mapPicker, profilePicker, recordingsPanel } from "./common";
 
 const SERVER_REPLAY_TIMEOUT_MS = 4000;
 /** The track's colours, as the map's legend names them. */
@@ -131,6 +131,7 @@ export class ReplayView {
       "section",
       { className: "panel", "aria-label": "Start" },
       mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id)),
+      profilePicker(ctx),
       h("div", { className: "row" }, labelled("Start x (m)", this.startX), labelled("Start y (m)", this.startY), labelled("Heading (deg)", this.startHeading)),
       h("div", { className: "row" }, button("Apply start", () => this.applyStart()), this.pickStart, button("Clear", () => this.clearStart())),
       h("small", { className: "muted" }, "Empty: the recording's own start (its first waypoint, else the origin) and the compass's heading."),
@@ -160,7 +161,8 @@ export class ReplayView {
 
   show(): void {
     this.active = true;
-    if (!this.ctx.recordingId && this.ctx.recordings.length) this.ctx.select(this.ctx.recordings[0]!.id);
+    const first = defaultRecording(this.ctx.recordings);
+    if (!this.ctx.recordingId && first) this.ctx.select(first.id);
     else void this.load();
     this.pane.view.invalidate();
   }
@@ -224,7 +226,10 @@ export class ReplayView {
       this.attach(inBrowser(), "replayed in the browser (with the start given here)");
       return;
     }
-    const query = request.map ? `?map=${encodeURIComponent(this.ctx.mapId!)}` : "";
+    const params = new URLSearchParams();
+    if (request.map) params.set("map", request.map);
+    if (request.profile) params.set("profile", request.profile);
+    const query = params.size ? `?${params.toString()}` : "";
     const socket = new SocketStream(wsUrl(`/ws/replay/${encodeURIComponent(id)}${query}`), {
       reconnect: false,
       onOpen: (send) => send({ type: "speed", version: 1, value: Number(this.speed.value) }),
@@ -568,6 +573,12 @@ export function smoothedTrack(a: Analysis, start: [number, number]): Track[] {
 }
 
 export const SMOOTHED_COLOUR = "#7c3aed";
+
+/** The recording Replay opens on: the first walk with a ground truth that is not a
+ * calibration recording (the bundled demo's experiment 1), else the first. */
+export function defaultRecording(recordings: readonly RecordingRow[]): RecordingRow | null {
+  return recordings.find((r) => r.truth && !/calibrat/i.test(r.name)) ?? recordings[0] ?? null;
+}
 
 /** Where the walk starts: the first step's start position is not in the JSON, so the
  * point one step length behind the first step along its heading. */

@@ -46,6 +46,8 @@ export class TuningView {
   private loadedKey = "";
   /** A baseline is on its way: a re-run waits for it (and it re-runs the edits). */
   private loading = false;
+  /** Whether the operator picked the starting point here (else it follows the context). */
+  private startChosen = false;
 
   constructor(private readonly ctx: Context) {
     this.pane = new MapPane(ctx, "Tuning map");
@@ -59,13 +61,27 @@ export class TuningView {
           ...ctx.profiles.map((p) => ({ value: `profile:${p.id}`, label: `profile: ${p.name}` })),
         ],
       );
+    // until the operator picks a starting point here, it is the one Replay analyses with
+    // (the recording's walker's profile, or the one chosen there)
+    const followContext = (): void => {
+      if (this.startChosen) return;
+      const value = ctx.profileId ? `profile:${ctx.profileId}` : "preset:default";
+      if (this.profile.value === value) return;
+      this.profile.value = value;
+      const p = this.selectedProfile();
+      if (p) this.profileName.value = p.name;
+    };
     ctx.on("recordings", fillRecordings);
     ctx.on("selection", fillRecordings);
     ctx.on("profiles", fillProfiles);
+    ctx.on("profiles", followContext);
+    ctx.on("selection", followContext);
     fillRecordings();
     fillProfiles();
+    followContext();
     this.recording.addEventListener("change", () => ctx.select(this.recording.value || null));
     this.profile.addEventListener("change", () => {
+      this.startChosen = true;
       const p = this.selectedProfile();
       if (p) this.profileName.value = p.name;
       // another starting point: the edits were made over the last one
@@ -98,7 +114,7 @@ export class TuningView {
     );
     this.element = h(
       "section",
-      { className: "view two-col", "aria-label": "Tuning" },
+      { className: "view two-col tuning", "aria-label": "Tuning" },
       side,
       h(
         "div",
@@ -144,7 +160,7 @@ export class TuningView {
   private baseRequest(): AnalysisRequest {
     const v = this.profile.value;
     if (v.startsWith("profile:")) return this.ctx.request({ profile: v.slice(8) });
-    return this.ctx.request({ settings: { preset: v.slice(7) || "default" } });
+    return this.ctx.request({ profile: undefined, settings: { preset: v.slice(7) || "default" } });
   }
 
   private async loadBaseline(force = false): Promise<void> {
@@ -184,7 +200,7 @@ export class TuningView {
   private tunedRequest(): AnalysisRequest {
     const v = this.profile.value;
     if (v.startsWith("profile:")) return this.ctx.request({ profile: v.slice(8), settings: this.edits });
-    return this.ctx.request({ settings: { ...this.edits, preset: v.slice(7) || "default" } });
+    return this.ctx.request({ profile: undefined, settings: { ...this.edits, preset: v.slice(7) || "default" } });
   }
 
   private renderForm(): void {
@@ -375,7 +391,7 @@ export class TuningView {
               h("th", { scope: "row" }, `${r.label}${r.unit ? ` (${r.unit})` : ""}`),
               h("td", {}, fmt(r.before, digits(r.label))),
               h("td", {}, r.label === "steps" ? h("output", { "aria-label": "Tuned steps" }, fmt(r.after, 0)) : fmt(r.after, digits(r.label))),
-              h("td", { className: r.delta ? (r.delta > 0 ? "up" : "down") : "" }, r.delta == null ? "–" : `${r.delta > 0 ? "+" : ""}${fmt(r.delta, digits(r.label))}`),
+              h("td", { className: r.verdict ?? "", title: r.verdict ?? "" }, r.delta == null ? "–" : `${r.delta > 0 ? "+" : ""}${fmt(r.delta, digits(r.label))}${r.verdict ? ` (${r.verdict})` : ""}`),
             ),
           ),
         ),
@@ -413,6 +429,7 @@ export class TuningView {
     const existing = this.ctx.profiles.find((p) => p.name === name);
     try {
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
+      this.startChosen = true;
       await this.ctx.refreshProfiles();
       this.profile.value = `profile:${row.id}`;
       this.discardEdits(); // the profile holds them now
@@ -440,6 +457,7 @@ export class TuningView {
     if (!p) return notify("Pick a saved profile to delete.", "error");
     try {
       await this.ctx.client.deleteProfile(p.id);
+      this.startChosen = true;
       await this.ctx.refreshProfiles();
       this.profile.value = "preset:default";
       this.discardEdits();

@@ -41,6 +41,9 @@ class RecordingOut(BaseModel):
     truth: bool = Field(description="Whether a simulator ground truth is kept with it.")
     site_map: str | None = Field(default=None, description="The name of the map the "
                                  "recording was made on, if its ground truth says.")
+    walker: str | None = Field(default=None, description="The walker and placement its "
+                               "ground truth names (`man-waist`): the bundled settings "
+                               "profile of that name fits it.")
     fixes: int = Field(default=0, description="Position fixes it carries (a live session's), "
                        "which its analyses take unless told otherwise.")
 
@@ -53,7 +56,8 @@ class RecordingOut(BaseModel):
                    sample_rate_hz=info["sample_rate_hz"], sensors=info["sensors"],
                    samples=info["samples"], notes=info["notes"], declared=info["declared"],
                    waypoints=info["waypoints"], truth=info.get("truth", False),
-                   site_map=info.get("site_map"), fixes=len(info.get("fixes", [])))
+                   site_map=info.get("site_map"), walker=info.get("walker"),
+                   fixes=len(info.get("fixes", [])))
 
 
 FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
