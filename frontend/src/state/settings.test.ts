@@ -124,13 +124,17 @@ describe("metricDeltas", () => {
     }) as unknown as Analysis;
   it("gives before, after and the difference", () => {
     const d = metricDeltas(analysis(100, 60), analysis(90, 54));
-    expect(d[0]).toEqual({ label: "steps", unit: "", before: 100, after: 90, delta: -10 });
+    expect(d[0]).toEqual({ label: "steps", unit: "", before: 100, after: 90, delta: -10, verdict: null });
     expect(d[1]!.delta).toBeCloseTo(-6);
     expect(d.length).toBe(5);
   });
   it("adds the Table 4.2 errors when there is ground truth", () => {
     const d = metricDeltas(analysis(100, 60, 0.1), analysis(100, 66, 0.05));
     expect(d.find((x) => x.label === "distance error")!.delta).toBeCloseTo(-5);
+    expect(d.find((x) => x.label === "distance error")!.verdict).toBe("better"); // an error fell
+    const worse = metricDeltas(analysis(100, 60, 0.05), analysis(100, 66, 0.1));
+    expect(worse.find((x) => x.label === "distance error")!.verdict).toBe("worse");
+    expect(metricDeltas(analysis(100, 60, 0.1), analysis(100, 60, 0.1)).every((x) => x.verdict === null)).toBe(true);
   });
   it("takes a simulated walk's score against its truth (no mean error there)", () => {
     const simulated = (rate: number, max: number): Analysis =>

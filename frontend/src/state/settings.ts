@@ -240,6 +240,9 @@ export interface Delta {
   readonly before: number | null;
   readonly after: number | null;
   readonly delta: number | null;
+  /** Whether the change made it better, worse (errors: lower is better), or neither (the
+   * counts and lengths, which are not better one way or the other; no change). */
+  readonly verdict: "better" | "worse" | null;
 }
 
 /** The score against ground truth: the declared waypoints' Table 4.2 row, else a simulated
@@ -250,13 +253,11 @@ function scoreOf(a: Analysis): Partial<Table42Row> | undefined {
 
 /** Steps, distance and (with ground truth) the Table 4.2 errors, before and after. */
 export function metricDeltas(before: Analysis, after: Analysis): Delta[] {
-  const row = (label: string, unit: string, a: number | null | undefined, b: number | null | undefined): Delta => ({
-    label,
-    unit,
-    before: a ?? null,
-    after: b ?? null,
-    delta: a != null && b != null ? b - a : null,
-  });
+  const row = (label: string, unit: string, a: number | null | undefined, b: number | null | undefined, lowerIsBetter = false): Delta => {
+    const delta = a != null && b != null ? b - a : null;
+    const verdict = !lowerIsBetter || !delta ? null : delta < 0 ? "better" : "worse";
+    return { label, unit, before: a ?? null, after: b ?? null, delta, verdict };
+  };
   const out = [
     row("steps", "", before.summary.steps, after.summary.steps),
     row("distance", "m", before.summary.distance_m, after.summary.distance_m),
@@ -267,9 +268,9 @@ export function metricDeltas(before: Analysis, after: Analysis): Delta[] {
   const ta = scoreOf(before);
   const tb = scoreOf(after);
   if (ta || tb) {
-    out.push(row("distance error", "%", pct(ta?.distance_error_rate), pct(tb?.distance_error_rate)));
-    out.push(row("max position error", "m", ta?.max_position_error_m, tb?.max_position_error_m));
-    if (ta?.mean != null || tb?.mean != null) out.push(row("mean position error", "m", ta?.mean, tb?.mean));
+    out.push(row("distance error", "%", pct(ta?.distance_error_rate), pct(tb?.distance_error_rate), true));
+    out.push(row("max position error", "m", ta?.max_position_error_m, tb?.max_position_error_m, true));
+    if (ta?.mean != null || tb?.mean != null) out.push(row("mean position error", "m", ta?.mean, tb?.mean, true));
   }
   return out;
 }

@@ -55,6 +55,9 @@ export function notify(text: string, kind: "info" | "error" = "info"): void {
   region.classList.toggle("visible", Boolean(text));
   clearTimeout(region._t);
   region._t = window.setTimeout(() => region.classList.remove("visible"), NOTICE_MS[kind]);
+  // a success says the trouble before it is over: the old error goes
+  const alert = document.getElementById("alert-region");
+  if (kind === "info" && text && alert) alert.classList.remove("visible");
 }
 
 /** An error as one readable line. */
