@@ -174,3 +174,27 @@ def test_the_handset_to_fix_stays_the_one_picked_while_another_is_followed(
         for name in ("alpha", "beta"):
             server.api("DELETE", f"/api/devices/{name}")
     assert page_errors == []
+
+
+def test_a_handset_connected_at_a_checkpoint_starts_there(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    demo = server.recording_id("demo-synthetic-walk.csv")
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    form = view.get_by_role("region", name="Connect a handset")
+    form.get_by_label("Handset name", exact=True).fill("porter")
+    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    start_at = form.get_by_label("Start at", exact=True)
+    expect(start_at.locator("option", has_text="A-lobby")).to_have_count(1)
+    start_at.select_option("A-lobby")
+    form.get_by_role("button", name="Connect").click()
+    try:
+        porter = view.get_by_role("list", name="Handsets").locator('[data-handset="porter"]')
+        expect(porter).to_have_count(1, timeout=10_000)
+        state = server.api("GET", "/api/devices/porter")
+        # at A-lobby (32, 8) or a step or two from it: not at the map's origin
+        assert abs(state["x"] - 32.0) < 4.0 and abs(state["y"] - 8.0) < 4.0, state
+    finally:
+        with contextlib.suppress(Exception):
+            server.api("DELETE", "/api/devices/porter")
+    assert page_errors == []

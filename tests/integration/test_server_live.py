@@ -266,3 +266,32 @@ def test_a_position_fix_moves_the_handset_and_the_steps_after_it(
             assert without["fixes"] == []
 
     asyncio.run(scenario())
+
+
+def test_an_emulated_simulated_walk_starts_where_the_walk_started(
+        configure: Any, auth: dict[str, str]) -> None:
+    """As its analysis does, from the ground truth's start and heading, unless told."""
+    from fastapi.testclient import TestClient
+
+    from pdr.server.app import create_app
+    from pdr.simulate.truth import load_truth
+
+    walk = Path(__file__).parents[2] / "recordings" / "exp1-building-b.txt"
+    truth = walk.with_name("exp1-building-b.truth.json")
+    start = load_truth(truth).start
+    with TestClient(create_app(configure()), base_url="http://127.0.0.1") as client:
+        uploaded = client.post("/api/recordings", headers=auth, files={
+            "file": (walk.name, walk.read_bytes(), "text/plain"),
+            "truth": (truth.name, truth.read_bytes(), "application/json")})
+        assert uploaded.status_code == 201, uploaded.text
+        rec_id = uploaded.json()["id"]
+        own = client.post("/api/devices", headers=auth, json={
+            "name": "own", "emulate": rec_id, "record": False})
+        assert own.status_code == 201, own.text
+        assert (own.json()["x"], own.json()["y"]) == (start.x, start.y)
+        told = client.post("/api/devices", headers=auth, json={
+            "name": "told", "emulate": rec_id, "record": False, "start": [1.0, 2.0]})
+        assert told.status_code == 201, told.text
+        assert (told.json()["x"], told.json()["y"]) == (1.0, 2.0)
+        for name in ("own", "told"):
+            assert client.delete(f"/api/devices/{name}", headers=auth).status_code == 200

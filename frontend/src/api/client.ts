@@ -282,7 +282,7 @@ export class Client {
   }
 
   /** Connect a handset: a board on ``port``, or an emulated board playing a recording. */
-  connect(body: { name: string; port?: string; emulate?: string; map?: string; start?: [number, number]; heading_deg?: number }): Promise<HandsetState> {
+  connect(body: { name: string; port?: string; emulate?: string; map?: string; profile?: string; start?: [number, number]; heading_deg?: number }): Promise<HandsetState> {
     return this.request("POST", "/api/devices", body, "connect");
   }
 

@@ -26,6 +26,7 @@ export class MonitorView {
   private trail = h("input", { type: "number", min: 0.5, max: 240, step: 0.5, value: 5 });
   private fixHandset = h("select", {});
   private fixCheckpoint = h("select", {});
+  private startCheckpoint = h("select", {});
   private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
   private fixNames: string | null = null;  // the names the picker was built for
   /** The handset the view offered (not the operator's pick): it gives way to the followed. */
@@ -55,10 +56,18 @@ export class MonitorView {
     fillRecordings();
     const connect = async (): Promise<void> => {
       try {
-        const body = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
+        const body: Parameters<typeof ctx.client.connect>[0] = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
         // the handset's map: the chosen one, else the emulated walk's own, else the one shown
         const map = ctx.mapChosen ? ctx.mapId : ((emulate.value ? ctx.siteMap(emulate.value) : null) ?? ctx.anyMap());
-        await ctx.client.connect(map ? { ...body, map } : body);
+        if (map) body.map = map;
+        // an emulated simulated walk with its walker's profile, as Replay analyses it
+        const profile = emulate.value ? ctx.walkerProfile(emulate.value) : null;
+        if (profile) body.profile = profile;
+        // at a checkpoint of the map shown: on that map
+        const at = this.pane.plan.doc?.checkpoints?.find((c) => c.name === this.startCheckpoint.value);
+        const shown = this.ctx.anyMap();
+        if (at && shown) Object.assign(body, { start: [at.x, at.y], map: shown });
+        await ctx.client.connect(body);
         notify(`Connected ${body.name}`);
       } catch (e) {
         notify(`Cannot connect: ${describe(e)}`, "error");
@@ -71,6 +80,7 @@ export class MonitorView {
       labelled("Handset name", name),
       labelled("Emulate recording", emulate, "plays a stored recording on an emulated iNEMO board"),
       labelled("Serial port", port),
+      labelled("Start at", this.startCheckpoint, "a checkpoint of the map shown; else an emulated walk's own start, or the origin"),
       button("Connect", () => void connect(), { className: "primary" }),
     );
     const fixPanel = h(
@@ -131,7 +141,9 @@ export class MonitorView {
   private async showMap(): Promise<void> {
     await this.pane.setMap(this.ctx.anyMap());
     const checkpoints = this.pane.plan.doc?.checkpoints ?? [];
-    options(this.fixCheckpoint, checkpoints.length ? checkpoints.map((c) => ({ value: c.name, label: `${c.name} (${fmt(c.x, 1)}, ${fmt(c.y, 1)}) m` })) : [{ value: "", label: "(the map has no checkpoints)" }]);
+    const listed = checkpoints.map((c) => ({ value: c.name, label: `${c.name} (${fmt(c.x, 1)}, ${fmt(c.y, 1)}) m` }));
+    options(this.fixCheckpoint, listed.length ? listed : [{ value: "", label: "(the map has no checkpoints)" }]);
+    options(this.startCheckpoint, [{ value: "", label: "(its own start)" }, ...listed], this.startCheckpoint.value);
   }
 
   /** The handsets to fix, rebuilt only when they change (a render comes with every

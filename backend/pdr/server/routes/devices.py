@@ -39,6 +39,7 @@ from ..analysis import (
     live_inputs,
     map_of,
     resolve,
+    truth_of,
 )
 from ..auth import Operator
 from ..catalog import check_readable, dumps
@@ -70,7 +71,8 @@ class ConnectBody(AnalysisBody):
     port: str | None = Field(default=None, min_length=1, max_length=300,
                              description="Serial port path, e.g. /dev/ttyACM0.")
     emulate: StoreId | None = Field(default=None, description="Recording to play on an "
-                                    "emulated board instead of a port.")
+                                    "emulated board instead of a port; a simulated walk "
+                                    "starts where it started unless ``start`` says.")
     rate_hz: Literal[1, 10, 25, 30, 50, 100, 400] = Field(default=50)
     mounting: str = Field(default="inemo-waist", max_length=40,
                           description=f"One of {', '.join(sorted(MOUNTINGS))}.")
@@ -165,6 +167,7 @@ async def connect(services: Services, _: Operator, body: ConnectBody) -> Handset
     inputs = await asyncio.to_thread(live_inputs, services.store, body)
     emulator = None
     if body.emulate is not None:
+        inputs = await asyncio.to_thread(_walk_start, services, body, inputs)
         emulator = await asyncio.to_thread(_start_emulator, services, body.emulate)
         port = emulator.path
     else:
@@ -179,6 +182,19 @@ def _setup(body: ConnectBody, inputs: Inputs) -> HandsetSetup:
                         start=inputs.start, heading_deg=inputs.heading_deg,
                         walls=None if inputs.walls is None else inputs.walls.tolist(),
                         map_id=body.map)
+
+
+def _walk_start(services: Services, body: ConnectBody, inputs: Inputs) -> Inputs:
+    """An emulated board playing a simulated walk starts where the walk started, as its
+    analysis does (its ground truth's start and heading), unless the request says where."""
+    assert body.emulate is not None
+    truth = truth_of(services.store.recording_path(services.catalog.row(body.emulate)))
+    if truth is None:
+        return inputs
+    start = inputs.start if body.start is not None else (truth.start.x, truth.start.y)
+    heading = body.heading_deg if body.heading_deg is not None or body.start is not None \
+        else truth.start.heading_deg
+    return dataclasses.replace(inputs, start=start, heading_deg=heading)
 
 
 def _start_emulator(services: Services, rec_id: str) -> Emulator:
