@@ -49,10 +49,23 @@ function main(): void {
   };
   const links = ROUTES.map(([id, label]) => h("a", { href: `#/${id}`, "data-route": id }, label));
   const tokenInput = h("input", { type: "password", id: "operator-token", autocomplete: "off", placeholder: "needed for changes", value: token.get() });
-  const tokenState = h("span", { className: "muted small", "aria-live": "polite" }, token.get() ? "set" : "not set");
+  const tokenState = h("span", { className: "muted small", "aria-live": "polite", "aria-label": "Operator token state" }, token.get() ? "set" : "not set");
+  let checks = 0;
+  /** Keep the token and ask the server whether it is the operator's, so a wrong one is
+   * found now, not at the first change. */
   const saveToken = (): void => {
-    token.set(tokenInput.value.trim());
-    tokenState.textContent = tokenInput.value.trim() ? "set" : "not set";
+    const value = tokenInput.value.trim();
+    token.set(value);
+    const check = ++checks;
+    tokenState.textContent = value ? "checking…" : "not set";
+    tokenState.dataset.state = value ? "checking" : "unset";
+    if (!value) return;
+    void client.checkToken().then((verdict) => {
+      if (check !== checks) return;
+      tokenState.textContent = { right: "accepted", wrong: "wrong token", unknown: "set (the server did not answer)" }[verdict];
+      tokenState.dataset.state = verdict;
+      if (verdict === "wrong") notify("The server refused this operator token: it is the one `pdr serve` printed at start, or PDR_OPERATOR_TOKEN.", "error");
+    });
   };
   tokenInput.addEventListener("change", saveToken);
   tokenInput.addEventListener("keydown", (e) => {

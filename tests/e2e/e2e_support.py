@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from playwright.sync_api import expect
 
 ROOT = Path(__file__).resolve().parents[2]
 DIST = ROOT / "frontend" / "dist"
@@ -94,6 +95,8 @@ def open_dashboard(page: Any, server: Server, view: str = "replay") -> None:
     page.goto(f"{server.url}/#/{view}")
     page.get_by_label("Operator token", exact=True).fill(TOKEN)
     page.get_by_role("button", name="Save operator token").click()
+    # the server takes it (checked at once, not at the first change)
+    expect(page.get_by_label("Operator token state", exact=True)).to_have_text("accepted")
 
 
 def canvas_stats(page: Any, label: str) -> dict[str, Any]:

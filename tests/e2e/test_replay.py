@@ -187,6 +187,14 @@ def test_play_pause_seek_and_speed_move_the_cursor_and_the_plots(
     page.keyboard.press("ArrowLeft")
     expect(view).to_have_attribute("data-seeking", "false", timeout=15000)
     assert abs(replay_time(page) - (t_seek - 1)) < 0.6
+    # on the focused timeline too, a second (its own step, 0.01 s, moved nothing visible)
+    slider.focus()
+    before = replay_time(page)
+    page.keyboard.press("ArrowRight")
+    expect(view).to_have_attribute("data-seeking", "false", timeout=15000)
+    assert abs(replay_time(page) - (before + 1)) < 0.6
+    assert "of" in (slider.get_attribute("aria-valuetext") or "")
+    page.locator("body").click(position={"x": 5, "y": 5})
     page.keyboard.press(" ")
     expect(view.get_by_role("button", name="Pause")).to_be_visible()
     page.keyboard.press(" ")

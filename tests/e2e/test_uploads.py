@@ -68,3 +68,24 @@ def test_a_zipped_phone_folder_is_uploaded_and_analysed(
     expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
     shot("zip-uploaded")
     assert page_errors == []
+
+
+def test_a_wrong_operator_token_is_found_when_it_is_set(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server)  # the right one: "accepted"
+    token = page.get_by_label("Operator token", exact=True)
+    state = page.get_by_label("Operator token state", exact=True)
+    token.fill("not-the-token")
+    page.get_by_role("button", name="Save operator token").click()
+    expect(state).to_have_text("wrong token")
+    expect(page.get_by_role("alert").filter(has_text="refused this operator token")) \
+        .to_be_visible()
+    # a change then says where the token goes, in the dashboard's words
+    view = page.get_by_role("region", name="Replay and analysis")
+    walk = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
+    view.get_by_label("Recording file", exact=True).set_input_files(str(walk))
+    expect(view.get_by_role("alert").filter(has_text="under Operator token")).to_be_visible()
+    token.fill("")
+    page.get_by_role("button", name="Save operator token").click()
+    expect(state).to_have_text("not set")
+    assert page_errors == []

@@ -46,6 +46,14 @@ def test_changes_need_the_operator_token(client: TestClient, method: str, path: 
     assert "(wrong)" in wrong.json()["detail"]
 
 
+def test_a_client_checks_its_operator_token_without_changing_anything(
+        client: TestClient, auth: dict[str, str]) -> None:
+    assert client.get("/api/operator", headers=auth).status_code == 204
+    assert client.get("/api/operator").status_code == 401
+    assert client.get("/api/operator", headers={"Authorization": "Bearer nope"}).status_code \
+        == 401
+
+
 # --- recordings ---------------------------------------------------------------------------
 
 

@@ -1,10 +1,10 @@
 import { readFileSync, existsSync } from "node:fs";
-import { describe, expect, it } from "vitest";
+import { afterEach, describe, expect, it, vi } from "vitest";
 // @ts-expect-error: a plain .mjs script without types
 import { schemaToTs } from "../../scripts/schema-types.mjs";
-import { ApiError, listOf, mapEntry, toProblem, wsUrl } from "./client";
+import { ApiError, Client, listOf, mapEntry, toProblem, wsUrl } from "./client";
 import { eventsBetween } from "./local";
-import { backoffMs, parseMessage } from "./stream";
+import { backoffMs, closeReason, parseMessage } from "./stream";
 import type { Analysis } from "./types";
 
 describe("REST helpers", () => {
@@ -41,6 +41,31 @@ describe("stream", () => {
   });
   it("backs off from 0.5 s to at most 10 s", () => {
     expect([0, 1, 2, 10].map(backoffMs)).toEqual([500, 1000, 2000, 10000]);
+  });
+  it("says why a socket closed in words, the server's own reason first", () => {
+    expect(closeReason(1012)).toBe("the server restarted (code 1012)");
+    expect(closeReason(4429)).toMatch(/sent too many messages/);
+    expect(closeReason(4999)).toBe("closed (code 4999)");
+    expect(closeReason(4404, "no recording 'x'")).toBe("no recording 'x'");
+  });
+});
+
+describe("the operator token", () => {
+  const answering = (status: number) => vi.fn(async () => new Response(status === 204 ? null : JSON.stringify({ detail: "this action needs the operator token (wrong)" }), { status }));
+  const client = (token: string) => new Client("", { get: () => token, set: () => undefined });
+  afterEach(() => vi.unstubAllGlobals());
+  it("is checked with the server, which says right or wrong", async () => {
+    vi.stubGlobal("fetch", answering(204));
+    expect(await client("t").checkToken()).toBe("right");
+    vi.stubGlobal("fetch", answering(401));
+    expect(await client("t").checkToken()).toBe("wrong");
+    vi.stubGlobal("fetch", vi.fn(async () => Promise.reject(new Error("down"))));
+    expect(await client("t").checkToken()).toBe("unknown");
+  });
+  it("a refusal says where to enter the token, and whether the one given is wrong", async () => {
+    vi.stubGlobal("fetch", answering(401));
+    await expect(client("").request("POST", "/api/profiles", {}, "save the profile")).rejects.toThrow(/save the profile: it needs the operator token; enter it under Operator token/);
+    await expect(client("x").request("POST", "/api/profiles", {}, "save the profile")).rejects.toThrow(/not the server's/);
   });
 });
 

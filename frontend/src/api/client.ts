@@ -148,8 +148,32 @@ export class Client {
     } catch {
       data = text;
     }
-    if (!response.ok) throw new ApiError(response.status, toProblem(response.status, data, what));
+    if (!response.ok) throw this.failure(response.status, data, what);
     return data as T;
+  }
+
+  /** The error of an answer that is not a success; a refusal for want of the operator
+   * token says so in the dashboard's words. */
+  private failure(status: number, data: unknown, what: string): ApiError {
+    const problem = toProblem(status, data, what);
+    return new ApiError(status, status === 401 ? { ...problem, detail: this.tokenProblem(what) } : problem);
+  }
+
+  /** A refusal for want of the operator token, in the dashboard's words. */
+  private tokenProblem(what: string): string {
+    const why = this.token.get() ? "the operator token given is not the server's" : "it needs the operator token";
+    return `${what}: ${why}; enter it under Operator token at the top (\`pdr serve\` prints it when it starts)`;
+  }
+
+  /** Whether the server takes the token held now: right, wrong, or unknown (no answer). */
+  async checkToken(): Promise<"right" | "wrong" | "unknown"> {
+    try {
+      const response = await fetch(`${this.base}/api/operator`, { headers: this.headers(false) });
+      if (response.status === 204) return "right";
+      return response.status === 401 ? "wrong" : "unknown";
+    } catch {
+      return "unknown";
+    }
   }
 
   // --- recordings --------------------------------------------------------------------------
@@ -206,7 +230,7 @@ export class Client {
           data = xhr.responseText;
         }
         if (xhr.status >= 200 && xhr.status < 300) resolve(data as T);
-        else reject(new ApiError(xhr.status, toProblem(xhr.status, data, what)));
+        else reject(this.failure(xhr.status, data, what));
       };
       xhr.send(form);
     });

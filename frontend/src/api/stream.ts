@@ -104,10 +104,10 @@ export class SocketStream extends Emitter implements Stream {
       this.socket = null;
       if (this.closed) return;
       if (this.options.reconnect) {
-        this.setState("connecting", `connection lost (code ${event.code}); reconnecting`);
+        this.setState("connecting", `${closeReason(event.code, event.reason)}; reconnecting`);
         this.timer = setTimeout(() => this.connect(), backoffMs(this.attempts++));
       } else {
-        this.setState(this.everOpened ? "closed" : "failed", event.reason || `closed (code ${event.code})`);
+        this.setState(this.everOpened ? "closed" : "failed", closeReason(event.code, event.reason));
       }
     };
   }
@@ -122,4 +122,24 @@ export class SocketStream extends Emitter implements Stream {
     this.socket?.close();
     this.setState("closed");
   }
+}
+
+/** What a WebSocket's close code means, in words (the server's own reason when it gave one). */
+export function closeReason(code: number, reason = ""): string {
+  if (reason) return reason;
+  const words: Record<number, string> = {
+    1000: "closed",
+    1001: "the server is going away",
+    1006: "the connection was lost",
+    1011: "the server failed",
+    1012: "the server restarted",
+    1013: "the server is overloaded; try again later",
+    4403: "refused",
+    4404: "not found",
+    4408: "cut off: this page took no message for too long",
+    4409: "cut off: too many messages waited for this page",
+    4422: "the request was not valid",
+    4429: "cut off: this page sent too many messages",
+  };
+  return `${words[code] ?? "closed"} (code ${code})`;
 }

@@ -14,6 +14,9 @@ import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { MapPane, mapPicker } from "./common";
 
+/** A handset's name, as the server takes it (backend/pdr/server/routes/devices.py). */
+const HANDSET_NAME = /^[A-Za-z0-9][A-Za-z0-9_.-]{0,39}$/;
+
 export class MonitorView {
   readonly element: HTMLElement;
   private pane: MapPane;
@@ -48,13 +51,17 @@ export class MonitorView {
       if (minutes > 0) this.store.dispatch({ kind: "trail", minutes });
     });
     this.store.subscribe((s, prev) => this.render(s, prev));
-    const name = h("input", { type: "text", value: "handset-1", pattern: "[A-Za-z0-9][A-Za-z0-9_.-]*", maxlength: 40 });
+    const name = h("input", { type: "text", value: "handset-1", pattern: HANDSET_NAME.source.slice(1, -1), maxlength: 40 });
     const port = h("input", { type: "text", placeholder: "/dev/ttyACM0" });
     const emulate = h("select", {});
     const fillRecordings = (): void => options(emulate, [{ value: "", label: "(a serial port instead)" }, ...ctx.recordings.map((r) => ({ value: r.id, label: r.name }))]);
     ctx.on("recordings", fillRecordings);
     fillRecordings();
     const connect = async (): Promise<void> => {
+      if (!HANDSET_NAME.test(name.value.trim())) {
+        name.focus();
+        return notify("A handset name is up to 40 letters, digits, '_', '.' or '-', and starts with a letter or a digit.", "error");
+      }
       try {
         const body: Parameters<typeof ctx.client.connect>[0] = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
         // the handset's map: the chosen one, else the emulated walk's own, else the one shown

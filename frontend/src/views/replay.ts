@@ -362,7 +362,8 @@ export class ReplayView {
     if (e.key === " " && !target.closest("button, a, [role=button]")) {
       e.preventDefault();
       this.toggle();
-    } else if ((e.key === "ArrowLeft" || e.key === "ArrowRight") && target !== this.slider && !target.classList.contains("map-canvas")) {
+    } else if ((e.key === "ArrowLeft" || e.key === "ArrowRight") && !target.classList.contains("map-canvas")) {
+      // on the timeline too: its own step (a hundredth of a second) moved nothing visible
       e.preventDefault();
       const d = (e.key === "ArrowLeft" ? -1 : 1) * (e.shiftKey ? 10 : 1);
       this.seek(Math.min(st.t_end, Math.max(st.t0, t + d)));
@@ -435,6 +436,7 @@ export class ReplayView {
   private showTime(t: number): void {
     const st = this.store.state.status;
     this.timeOut.textContent = `${fmt(t - st.t0, 1)} / ${fmt(st.t_end - st.t0, 1)} s`;
+    this.slider.setAttribute("aria-valuetext", `${fmt(t - st.t0, 1)} of ${fmt(st.t_end - st.t0, 1)} seconds`);
     this.element.dataset.t = t.toFixed(3);
     const a = this.analysis;
     const steps = this.store.state.steps;
