@@ -84,6 +84,16 @@ def test_emulated_handsets_move_and_a_stopped_one_raises_an_alarm(
     expect(alarm).to_contain_text("acknowledged")
     expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "")
     shot("acknowledged")
+    # acknowledged on the server: another operator's page (or this one reloaded) knows it
+    stopper_state = server.api("GET", "/api/devices/stopper")
+    assert stopper_state["acknowledged"] == ["no_movement"], json.dumps(stopper_state)
+    page.reload()
+    view = page.get_by_role("region", name="Monitor")
+    alarm = view.get_by_role("list", name="Alarms").locator('[data-alarm="stopper/no_movement"]')
+    expect(alarm).to_contain_text("acknowledged", timeout=10_000)
+    expect(page.get_by_role("link", name="Monitor")).to_have_attribute("data-alarms", "")
+    walker = view.get_by_role("list", name="Handsets").locator('[data-handset="walker"]')
+    stopper = view.get_by_role("list", name="Handsets").locator('[data-handset="stopper"]')
     # disconnected from the list: it leaves the list, and its session is kept as a recording
     walker.get_by_role("button", name="Disconnect walker").click()
     expect(walker).to_have_count(0)

@@ -127,6 +127,24 @@ def test_alarms_for_a_still_and_then_silent_handset(configure: Any, auth: dict[s
             assert made.status_code == 201, made.text
             moved = await until(ws, lambda m: m["type"] == "alarm")
             assert (moved["kind"], moved["active"]) == ("no_movement", True)
+            assert not moved["acknowledged"]
+            # acknowledged by one operator: every viewer is told, and a new one sees it
+            path = "/api/devices/still/alarms/no_movement/acknowledge"
+            assert (await http.post(path)).status_code == 401
+            seen = await http.post(path, headers=auth)
+            assert seen.status_code == 200 and seen.json()["acknowledged"] == ["no_movement"]
+            told = await until(ws, lambda m: m["type"] == "alarm")
+            assert (told["kind"], told["active"], told["acknowledged"]) == \
+                ("no_movement", True, True)
+            async with connect(f"{server.ws}/ws/live") as late:
+                snapshot = await receive(late)
+                assert snapshot["handsets"][0]["acknowledged"] == ["no_movement"]
+            not_raised = await http.post("/api/devices/still/alarms/silent/acknowledge",
+                                         headers=auth)
+            assert not_raised.status_code == 409
+            unknown = await http.post("/api/devices/nobody/alarms/silent/acknowledge",
+                                      headers=auth)
+            assert unknown.status_code == 404
             emulator.unplug()
             silent = await until(ws, lambda m: m["type"] == "alarm" and m["kind"] == "silent")
             assert silent["active"]

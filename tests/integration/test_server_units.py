@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -355,3 +356,29 @@ def test_a_connect_the_server_stops_waiting_for_is_abandoned(
         asyncio.run(link.request("connect", "h1", "/dev/x", 50, {}, None))
     (_, req, *_), abandon = pipe.sent
     assert abandon == ("abandon", req, "h1")
+
+
+def test_an_acknowledged_alarm_stays_so_while_its_condition_lasts(configure: Any) -> None:
+    """A stale moment clears the no-movement alarm and raises it again for the same
+    standstill: still acknowledged. A new standstill (after a step) is news again."""
+    from pdr.server.handset import HandsetFacts
+    from pdr.server.live import LiveManager, _Watch
+
+    config = configure(no_movement_s=10.0, stale_after_s=2.0, offline_after_s=60.0)
+    manager = LiveManager(Hub(LocalBroker(), queue_size=64), config)
+    watch = _Watch(HandsetFacts(name="h1", port="/dev/x", connected_at=0.0, last_step_at=5.0,
+                                last_sample_at=20.0))
+    manager._watched["h1"] = watch
+    manager.check(watch, 20.5)
+    assert manager.state("h1").alarms == ["no_movement"]
+    assert manager.acknowledge("h1", "no_movement").acknowledged == ["no_movement"]
+    manager.check(watch, 23.0)  # stale: the alarm clears
+    assert manager.state("h1").alarms == []
+    watch.facts = dataclasses.replace(watch.facts, last_sample_at=23.5)
+    manager.check(watch, 24.0)  # online again, the same standstill since 5 s
+    assert manager.state("h1").acknowledged == ["no_movement"]
+    watch.facts = dataclasses.replace(watch.facts, last_step_at=30.0, last_sample_at=41.0)
+    manager.check(watch, 30.5)  # it walked: cleared
+    manager.check(watch, 41.5)  # and stands again since 30 s: not acknowledged
+    state = manager.state("h1")
+    assert state.alarms == ["no_movement"] and state.acknowledged == []

@@ -200,6 +200,9 @@ class _Watch:
     facts: HandsetFacts
     status: HandsetStatus = "connecting"
     alarms: dict[AlarmKind, float] = dataclasses.field(default_factory=dict)
+    # the alarms an operator acknowledged, by when their condition began: one that clears
+    # and is raised again for the same condition (a stale moment) stays acknowledged
+    acknowledged: dict[AlarmKind, float] = dataclasses.field(default_factory=dict)
     emulator: Emulator | None = None
     fixes: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
 
@@ -413,7 +416,10 @@ class LiveManager:
         for kind in set(watch.alarms) - set(alarms):
             self._alarm(watch.facts.name, kind, False, watch.alarms[kind])
         for kind in set(alarms) - set(watch.alarms):
-            self._alarm(watch.facts.name, kind, True, alarms[kind])
+            if watch.acknowledged.get(kind) != alarms[kind]:
+                watch.acknowledged.pop(kind, None)  # a new condition is news again
+            self._alarm(watch.facts.name, kind, True, alarms[kind],
+                        acknowledged=kind in watch.acknowledged)
         watch.alarms = alarms
         self._publish_state(watch, now)
 
@@ -439,12 +445,25 @@ class LiveManager:
             alarms["no_movement"] = watch.alarms.get("no_movement", moved)
         return alarms
 
-    def _alarm(self, name: str, kind: AlarmKind, active: bool, since: float) -> None:
+    def acknowledge(self, name: str, kind: AlarmKind) -> HandsetState:
+        """An operator has seen the handset's raised ``kind`` alarm: every viewer is told
+        (409 when it is not raised)."""
+        watch = self._watch_of(name)
+        if kind not in watch.alarms:
+            raise ApiError(409, f"the handset {name!r} has no {kind} alarm raised")
+        if watch.acknowledged.get(kind) != watch.alarms[kind]:
+            watch.acknowledged[kind] = watch.alarms[kind]
+            self._alarm(name, kind, True, watch.alarms[kind], acknowledged=True)
+            self._publish_state(watch, time.time(), force=True)
+        return _state(watch)
+
+    def _alarm(self, name: str, kind: AlarmKind, active: bool, since: float, *,
+               acknowledged: bool = False) -> None:
         what = {"silent": "sends nothing", "no_movement": "has not moved"}[kind]
         text = f"{name} {what}" if active else f"{name}: {kind} cleared"
         self.hub.publish(TOPIC, Envelope.of(AlarmMessage(
-            handset=name, kind=kind, active=active, since=since, message=text),
-            droppable=False))
+            handset=name, kind=kind, active=active, since=since, acknowledged=acknowledged,
+            message=text), droppable=False))
 
     def _publish_state(self, watch: _Watch, now: float, *, force: bool = False) -> None:
         """A ``handset`` message when the status, alarms or run changed, or when only the
@@ -467,7 +486,10 @@ def _state(watch: _Watch) -> HandsetState:
         heading_deg=f.heading_deg, steps=f.steps, distance_m=f.distance_m, t=f.t,
         last_sample_at=f.last_sample_at, last_step_at=f.last_step_at,
         connected_at=f.connected_at, samples=f.samples, lost_frames=f.lost_frames,
-        alarms=sorted(watch.alarms), recording=log_name(f))
+        alarms=sorted(watch.alarms),
+        acknowledged=sorted(k for k, since in watch.alarms.items()
+                            if watch.acknowledged.get(k) == since),
+        recording=log_name(f))
 
 
 def _same(a: HandsetState, b: HandsetState) -> bool:

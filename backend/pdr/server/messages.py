@@ -213,6 +213,9 @@ class HandsetState(BaseModel):
     samples: int
     lost_frames: int
     alarms: list[AlarmKind]
+    acknowledged: list[AlarmKind] = Field(
+        default_factory=list, description="Its raised alarms an operator has acknowledged "
+        "(for every viewer; a cleared alarm raised again is not).")
     recording: str | None = Field(default=None, description="Name of the log being recorded.")
 
 
@@ -250,13 +253,15 @@ class FixMessage(_Message):
 
 
 class AlarmMessage(_Message):
-    """An alarm was raised (``active``) or cleared."""
+    """An alarm was raised (``active``), acknowledged (``acknowledged``) or cleared."""
 
     type: Literal["alarm"] = "alarm"
     handset: str
     kind: AlarmKind
     active: bool
     since: float = Field(description="Wall clock (Unix s) when the condition began.")
+    acknowledged: bool = Field(default=False, description="An operator acknowledged it: "
+                               "sent again, still active, with this set.")
     message: str
 
 

@@ -315,6 +315,11 @@ export class Client {
     return this.request("POST", `/api/devices/${encodeURIComponent(name)}/fix`, body, "fix the position");
   }
 
+  /** An operator has seen the handset's raised alarm: acknowledged for every viewer. */
+  acknowledge(name: string, kind: string): Promise<HandsetState> {
+    return this.request("POST", `/api/devices/${encodeURIComponent(name)}/alarms/${encodeURIComponent(kind)}/acknowledge`, undefined, "acknowledge the alarm");
+  }
+
   disconnect(name: string): Promise<unknown> {
     return this.request("DELETE", `/api/devices/${encodeURIComponent(name)}`, undefined, "disconnect");
   }

@@ -3,8 +3,10 @@
 
 export const SCHEMA_VERSION = 1;
 
-/** An alarm was raised (``active``) or cleared. */
+/** An alarm was raised (``active``), acknowledged (``acknowledged``) or cleared. */
 export interface AlarmMessage {
+  /** An operator acknowledged it: sent again, still active, with this set. */
+  readonly acknowledged: boolean;
   readonly active: boolean;
   readonly handset: string;
   readonly kind: "no_movement" | "silent";
@@ -62,6 +64,8 @@ export interface HandsetMessage {
 
 /** What is known about one live handset now. */
 export interface HandsetState {
+  /** Its raised alarms an operator has acknowledged (for every viewer; a cleared alarm raised again is not). */
+  readonly acknowledged?: ("no_movement" | "silent")[];
   readonly alarms: ("no_movement" | "silent")[];
   readonly connected_at: number;
   readonly distance_m: number;

@@ -21,12 +21,12 @@ describe("reduceMonitor", () => {
     // the alarm message that follows (or a second snapshot) does not list it twice
     const again = reduceMonitor(s, [msg(1, { type: "snapshot", version: 1, handsets: [hs("a", 0), stopped] })]);
     expect(again.alarms.length).toBe(1);
-    const cleared = reduceMonitor(again, [msg(2, { type: "alarm", version: 1, handset: "b", kind: "no_movement", active: false, since: 40, message: "b: no_movement cleared" })]);
+    const cleared = reduceMonitor(again, [msg(2, { type: "alarm", version: 1, handset: "b", kind: "no_movement", active: false, since: 40, acknowledged: false, message: "b: no_movement cleared" })]);
     expect(unacknowledged(cleared)).toEqual([]);
   });
   it("a disconnected handset leaves the list, and is no longer followed", () => {
     let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0), hs("b", 1)] }), { kind: "follow", handset: "b" }]);
-    s = reduceMonitor(s, [msg(1, { type: "alarm", version: 1, handset: "b", kind: "silent", active: true, since: 1, message: "b sends nothing" })]);
+    s = reduceMonitor(s, [msg(1, { type: "alarm", version: 1, handset: "b", kind: "silent", active: true, since: 1, acknowledged: false, message: "b sends nothing" })]);
     expect(unacknowledged(s).length).toBe(1);
     s = reduceMonitor(s, [msg(2, { type: "handset", version: 1, state: hs("b", 1, "closed") })]);
     expect(Object.keys(s.handsets)).toEqual(["a"]);
@@ -71,7 +71,7 @@ describe("reduceMonitor", () => {
     expect(s.handsets.a!.trail.map((p) => p.x)).toEqual([2]);
   });
   it("an alarm is raised, acknowledged, and a new one needs acknowledging again", () => {
-    const alarm = (active: boolean, since: number): ServerMessage => ({ type: "alarm", version: 1, handset: "a", kind: "no_movement", active, since, message: "no step for 30 s" });
+    const alarm = (active: boolean, since: number): ServerMessage => ({ type: "alarm", version: 1, handset: "a", kind: "no_movement", active, since, acknowledged: false, message: "no step for 30 s" });
     let s = reduceMonitor(initialMonitor, [msg(0, alarm(true, 5))]);
     expect(unacknowledged(s).length).toBe(1);
     s = reduceMonitor(s, [{ kind: "acknowledge", key: "a/no_movement" }]);
@@ -81,6 +81,22 @@ describe("reduceMonitor", () => {
     expect(s.alarms[0]!.active).toBe(false);
     s = reduceMonitor(s, [msg(2, alarm(true, 50))]);
     expect(unacknowledged(s).length).toBe(1);
+  });
+  it("an acknowledgement by another operator reaches this one, by message or by state", () => {
+    const raised: ServerMessage = { type: "alarm", version: 1, handset: "a", kind: "no_movement", active: true, since: 5, acknowledged: false, message: "a has not moved" };
+    const seen: ServerMessage = { ...raised, acknowledged: true, message: "a: no_movement acknowledged" };
+    let s = reduceMonitor(initialMonitor, [msg(0, raised), msg(1, seen)]);
+    expect(unacknowledged(s)).toEqual([]);
+    expect(s.alarms[0]!.message).toBe("a has not moved"); // the alarm's own words stay
+    // a page opened later: the snapshot's state says which raised alarms were acknowledged
+    const stopped = { ...hs("b", 1, "online", ["no_movement", "silent"]), acknowledged: ["no_movement" as const] };
+    s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [stopped] })]);
+    expect(unacknowledged(s).map((a) => a.key)).toEqual(["b/silent"]);
+    // an alarm this page knows, acknowledged elsewhere and told by the handset's state
+    s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("c", 0)] }), msg(1, { ...raised, handset: "c" })]);
+    expect(unacknowledged(s).length).toBe(1);
+    s = reduceMonitor(s, [msg(2, { type: "handset", version: 1, state: { ...hs("c", 0, "online", ["no_movement"]), acknowledged: ["no_movement"] } })]);
+    expect(unacknowledged(s)).toEqual([]);
   });
   it("follows a handset", () => {
     expect(reduceMonitor(initialMonitor, [{ kind: "follow", handset: "a" }]).followed).toBe("a");

@@ -87,7 +87,13 @@ function fromState(state: HandsetState, previous?: Handset): Handset {
 function alarmOfState(st: HandsetState, kind: Alarm["kind"]): Alarm {
   const since = kind === "no_movement" ? (st.last_step_at ?? st.connected_at) : (st.last_sample_at ?? st.connected_at);
   const what = kind === "no_movement" ? "has not moved" : "sends nothing";
-  return { key: alarmKey(st.name, kind), handset: st.name, kind, message: `${st.name} ${what}`, since, active: true, acknowledged: false };
+  return { key: alarmKey(st.name, kind), handset: st.name, kind, message: `${st.name} ${what}`, since, active: true, acknowledged: st.acknowledged?.includes(kind) ?? false };
+}
+
+/** The active alarms a handset's state says an operator acknowledged (another viewer, or
+ * before this one connected), marked so. */
+function acknowledgedBy(alarms: readonly Alarm[], handsets: Readonly<Record<string, Handset>>): Alarm[] {
+  return alarms.map((a) => (a.active && !a.acknowledged && handsets[a.handset]?.state.acknowledged?.includes(a.kind) ? { ...a, acknowledged: true } : a));
 }
 
 function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState {
@@ -102,7 +108,7 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
       // alarms raised before this client connected are known only from the handsets' states
       const known = new Set(alarms.filter((a) => a.active).map((a) => a.key));
       const raised = m.handsets.flatMap((st) => st.alarms.filter((kind) => !known.has(alarmKey(st.name, kind))).map((kind) => alarmOfState(st, kind)));
-      return { ...s, handsets, alarms: [...raised, ...alarms].slice(0, MAX_ALARMS), version: s.version + 1 };
+      return { ...s, handsets, alarms: acknowledgedBy([...raised, ...alarms], handsets).slice(0, MAX_ALARMS), version: s.version + 1 };
     }
     case "handset": {
       const st = m.state;
@@ -113,7 +119,8 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
         return { ...s, handsets, alarms, followed: s.followed === st.name ? null : s.followed, version: s.version + 1 };
       }
       const h = fromState(st, s.handsets[st.name]);
-      return { ...s, handsets: { ...s.handsets, [st.name]: withPoint(h, at, st.x, st.y, s.trailMinutes) }, version: s.version + 1 };
+      const handsets = { ...s.handsets, [st.name]: withPoint(h, at, st.x, st.y, s.trailMinutes) };
+      return { ...s, handsets, alarms: st.acknowledged?.length ? acknowledgedBy(s.alarms, handsets) : s.alarms, version: s.version + 1 };
     }
     case "position":
     case "step": {
@@ -143,10 +150,11 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
         key,
         handset: m.handset,
         kind: m.kind,
-        message: m.message,
+        // an acknowledgement keeps the words of the alarm it acknowledges
+        message: m.acknowledged && previous ? previous.message : m.message,
         since: m.since,
         active: m.active,
-        acknowledged: m.active ? (previous?.active && previous.since === m.since ? previous.acknowledged : false) : (previous?.acknowledged ?? false),
+        acknowledged: m.acknowledged || (m.active ? (previous?.active && previous.since === m.since ? previous.acknowledged : false) : (previous?.acknowledged ?? false)),
       };
       return { ...s, alarms: [alarm, ...rest].slice(0, MAX_ALARMS), version: s.version + 1 };
     }

@@ -5,6 +5,7 @@
 // position, step, fix and alarm messages); the connect form starts a board on a port or an
 // emulated one.
 import { wsUrl } from "../api/client";
+import type { AlarmMessage } from "../api/messages";
 import { SocketStream, type StreamState } from "../api/stream";
 import type { Context } from "../context";
 import { HandsetLayer, STATUS_COLOURS } from "../map/layers";
@@ -285,7 +286,7 @@ export class MonitorView {
           { className: `alarm${a.acknowledged ? " acknowledged" : ""}`, "data-alarm": a.key },
           h("strong", {}, `${a.handset}: ${a.kind.replace("_", " ")}`),
           h("span", {}, ` ${a.message} (since ${new Date(a.since * 1000).toLocaleTimeString()})`),
-          a.acknowledged ? h("span", { className: "muted" }, " acknowledged") : button("Acknowledge", () => this.store.dispatch({ kind: "acknowledge", key: alarmKey(a.handset, a.kind) }), { "aria-label": `Acknowledge ${a.kind.replace("_", " ")} alarm of ${a.handset}` }),
+          a.acknowledged ? h("span", { className: "muted" }, " acknowledged") : button("Acknowledge", () => void this.acknowledge(a.handset, a.kind), { "aria-label": `Acknowledge ${a.kind.replace("_", " ")} alarm of ${a.handset}` }),
         ),
       ),
     );
@@ -301,6 +302,16 @@ export class MonitorView {
       this.trailArrays.set(trail, arrays);
     }
     return arrays;
+  }
+
+  /** Acknowledged on the server, for every operator (and after a reload). */
+  private async acknowledge(handset: string, kind: AlarmMessage["kind"]): Promise<void> {
+    try {
+      await this.ctx.client.acknowledge(handset, kind);
+      this.store.dispatch({ kind: "acknowledge", key: alarmKey(handset, kind) });
+    } catch (e) {
+      notify(`Not acknowledged: ${describe(e)}`, "error");
+    }
   }
 
   private async disconnect(name: string): Promise<void> {

@@ -44,7 +44,7 @@ from ..analysis import (
 from ..auth import Operator
 from ..catalog import check_readable, dumps
 from ..handset import HandsetFacts, HandsetSetup
-from ..messages import HandsetState
+from ..messages import AlarmKind, HandsetState
 from ..problems import ApiError, responses
 from ..services import AppServices, Services
 from ..settings_input import parse_settings
@@ -236,6 +236,15 @@ async def fix(services: Services, _: Operator, name: str, body: FixBody) -> Hand
         _checkpoint(services, facts, body.checkpoint, body.map)
     assert x is not None and y is not None
     return await services.live.fix(name, x, y, body.checkpoint)
+
+
+@router.post("/{name}/alarms/{kind}/acknowledge", summary="An operator has seen an alarm",
+             responses=responses(401, 404, 409))
+def acknowledge(services: Services, _: Operator, name: str, kind: AlarmKind) -> HandsetState:
+    """The handset's raised alarm ``kind`` is acknowledged for every viewer (an ``alarm``
+    message with ``acknowledged`` goes out); 409 when it is not raised. Raised again after
+    it cleared, it needs a new acknowledgement."""
+    return services.live.acknowledge(name, kind)
 
 
 def _checkpoint(services: AppServices, facts: HandsetFacts, name: str,
