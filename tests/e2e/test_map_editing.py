@@ -194,3 +194,50 @@ def test_a_new_georeference_keeps_a_drawing_not_yet_saved(
     assert abs(px - 300) < 1.5 and abs(row - 200) < 1.5, (px, row)
     expect(scale).to_contain_text("1 checkpoints")
     assert page_errors == []
+
+
+def test_walls_are_drawn_and_what_is_drawn_can_be_erased(
+        page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
+    view = upload_plan(page, server, tmp_path, "e2e-plan-walls")
+    scale = view.get_by_label("Map scale", exact=True)
+    page.wait_for_timeout(300)
+    click_image_pixel(page, 100, 100)  # the scale tool is chosen after an upload
+    click_image_pixel(page, 500, 100)
+    view.get_by_label("Distance between the points (m)", exact=True).fill("20")
+    view.get_by_role("button", name="Save georeference").click()
+    expect(page.get_by_role("status").filter(has_text="Georeferenced e2e-plan-walls")) \
+        .to_be_visible()
+    # a wall along the plan's bottom edge, and a checkpoint
+    view.get_by_role("radio", name="Wall").check()
+    view.get_by_label("Wall kind", exact=True).select_option("outer")
+    click_image_pixel(page, 100, 300)
+    click_image_pixel(page, 500, 300)
+    view.get_by_role("button", name="Finish shape").click()
+    expect(scale).to_contain_text("1 walls")
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill("door")
+    click_image_pixel(page, 300, 200)
+    view.get_by_role("button", name="Save drawing").click()
+    expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+    entry = next(m for m in server.api("GET", "/api/maps") if m["name"] == "e2e-plan-walls")
+    doc = server.api("GET", f"/api/maps/{entry['id']}")["map"]
+    (wall,) = doc["walls"]
+    assert wall["kind"] == "outer" and len(wall["points"]) == 2, wall
+    (x0, y0), (x1, y1) = wall["points"]
+    assert abs(abs(x1 - x0) - 20) < 0.2 and abs(y1 - y0) < 0.2, wall  # 400 px at 0.05 m/px
+    shot("wall")
+    # erased: a click on the wall's middle, then on the checkpoint (nothing there: a notice)
+    view.get_by_role("radio", name="Erase").check()
+    click_image_pixel(page, 300, 302)
+    expect(scale).to_contain_text("0 walls")
+    click_image_pixel(page, 450, 150)
+    expect(page.get_by_role("status").filter(has_text="Nothing drawn there")).to_be_visible()
+    click_image_pixel(page, 301, 200)
+    expect(scale).to_contain_text("0 checkpoints")
+    view.get_by_role("button", name="Undo last").click()  # the checkpoint comes back
+    expect(scale).to_contain_text("1 checkpoints · 0 zones · 0 walls")
+    view.get_by_role("button", name="Save drawing").click()
+    expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+    doc = server.api("GET", f"/api/maps/{entry['id']}")["map"]
+    assert doc["walls"] == [] and [c["name"] for c in doc["checkpoints"]] == ["door"]
+    assert page_errors == []

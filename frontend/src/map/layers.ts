@@ -241,6 +241,8 @@ export class FloorPlanLayer implements Layer {
   showRoutes = false;
   /** Draw in image pixels (y = −py) instead of metres, for a plan not yet georeferenced. */
   pixelFrame = false;
+  /** Draw the map's walls over its image too (the editor: which walls map matching knows). */
+  wallsOverImage = false;
 
   private pt(p: Point): Point {
     if (!this.pixelFrame || !this.doc) return p;
@@ -285,10 +287,10 @@ export class FloorPlanLayer implements Layer {
       ctx.stroke();
       ctx.setLineDash([]);
     }
-    if (!imageReady) {
+    if (!imageReady || this.wallsOverImage) {
       for (const w of d.walls ?? []) {
-        ctx.strokeStyle = w.kind === "glass" ? "#7fb3d5" : "#374151";
-        ctx.lineWidth = (w.kind === "outer" ? 2.5 : 1.5) * vp.dpr;
+        ctx.strokeStyle = imageReady ? "rgba(124, 58, 237, 0.85)" : w.kind === "glass" ? "#7fb3d5" : "#374151";
+        ctx.lineWidth = (w.kind === "outer" ? 2.5 : 1.5) * vp.dpr * (imageReady ? 1.6 : 1);
         line(w.points);
         ctx.stroke();
       }

@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type { MapDoc } from "../api/types";
-import { bearingDeg, blankDoc, fromPixel, safeName, scaleFromTwoPoints, toPixel, uniqueName } from "./geo";
+import { bearingDeg, blankDoc, fromPixel, nearestDrawn, safeName, scaleFromTwoPoints, toPixel, uniqueName, withoutDrawn } from "./geo";
 
 describe("georeferencing", () => {
   const doc: MapDoc = { ...blankDoc("plan", "plan.png", [1000, 500]), metres_per_pixel: 0.1, origin_px: [100, 400] };
@@ -24,5 +24,27 @@ describe("georeferencing", () => {
     expect(safeName("!!!")).toBe("item");
     expect(safeName("Étage 2 — ouest")).toBe("Etage-2-ouest");
     expect(uniqueName("cp", ["cp", "cp-2"])).toBe("cp-3");
+  });
+});
+
+describe("erasing what is drawn", () => {
+  const doc: Pick<MapDoc, "checkpoints" | "disturbance_zones" | "walls"> = {
+    checkpoints: [{ name: "door", x: 10, y: 10 }],
+    walls: [{ points: [[0, 0], [20, 0], [20, 20]] }],
+    disturbance_zones: [
+      { shape: "circle", id: "pillar", center: [5, 5], radius_m: 1, strength_uT: 20 },
+      { shape: "polygon", id: "lift", points: [[30, 0], [40, 0], [40, 10], [30, 10]], strength_uT: 20 },
+    ],
+  };
+  it("finds the nearest item within the tolerance, zones by their edge and inside", () => {
+    expect(nearestDrawn(doc, [10.3, 10], 0.5)).toMatchObject({ kind: "checkpoints", index: 0 });
+    expect(nearestDrawn(doc, [20.2, 10], 0.5)).toMatchObject({ kind: "walls", index: 0 });
+    expect(nearestDrawn(doc, [6.2, 5], 0.5)).toMatchObject({ kind: "disturbance_zones", index: 0 });
+    expect(nearestDrawn(doc, [35, 5], 0.5)).toMatchObject({ kind: "disturbance_zones", index: 1, label: "zone lift" });
+    expect(nearestDrawn(doc, [10, 15], 0.5)).toBeNull();
+  });
+  it("takes one item out of its list", () => {
+    expect(withoutDrawn(doc, { kind: "disturbance_zones", index: 0, label: "" })).toEqual({ disturbance_zones: [doc.disturbance_zones![1]] });
+    expect(withoutDrawn(doc, { kind: "walls", index: 0, label: "" })).toEqual({ walls: [] });
   });
 });

@@ -46,3 +46,56 @@ export function uniqueName(base: string, taken: readonly string[]): string {
 export function blankDoc(name: string, image: string, size: [number, number]): MapDoc {
   return { format: "pdr-map", version: 1, name, title: name, image, image_size_px: size, metres_per_pixel: 0.05, origin_px: [0, size[1]], north_deg: 0, declination_deg: 0, walls: [], disturbance_zones: [], checkpoints: [], routes: [] };
 }
+
+/** Something drawn on a map: a checkpoint, a zone or a wall, by its place in the list. */
+export interface DrawnItem {
+  readonly kind: "checkpoints" | "disturbance_zones" | "walls";
+  readonly index: number;
+  readonly label: string;
+}
+
+/** Distance (m) from ``p`` to the segment ``a``-``b``. */
+function toSegment(p: Point, a: Point, b: Point): number {
+  const [dx, dy] = [b[0] - a[0], b[1] - a[1]];
+  const len2 = dx * dx + dy * dy;
+  const t = len2 > 0 ? Math.max(0, Math.min(1, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2)) : 0;
+  return Math.hypot(p[0] - (a[0] + t * dx), p[1] - (a[1] + t * dy));
+}
+
+function inside(p: Point, polygon: readonly Point[]): boolean {
+  let odd = false;
+  for (let i = 0, j = polygon.length - 1; i < polygon.length; j = i++) {
+    const [xi, yi] = polygon[i]!;
+    const [xj, yj] = polygon[j]!;
+    if (yi > p[1] !== yj > p[1] && p[0] < ((xj - xi) * (p[1] - yi)) / (yj - yi) + xi) odd = !odd;
+  }
+  return odd;
+}
+
+function toPolyline(p: Point, points: readonly Point[], closed: boolean): number {
+  let best = Infinity;
+  const n = points.length;
+  for (let i = 0; i + 1 < n + (closed ? 1 : 0); i++) best = Math.min(best, toSegment(p, points[i]!, points[(i + 1) % n]!));
+  return n === 1 ? Math.hypot(p[0] - points[0]![0], p[1] - points[0]![1]) : best;
+}
+
+/** The drawn item nearest to map point ``p`` (m) within ``tolerance`` (m), or null: a
+ * checkpoint by its distance, a zone by its edge (0 inside it), a wall by its line. Of
+ * items equally near, a checkpoint before a wall before a zone (the smaller thing). */
+export function nearestDrawn(doc: Pick<MapDoc, "checkpoints" | "disturbance_zones" | "walls">, p: Point, tolerance: number): DrawnItem | null {
+  const found: { item: DrawnItem; d: number; rank: number }[] = [];
+  (doc.checkpoints ?? []).forEach((c, index) => found.push({ item: { kind: "checkpoints", index, label: `checkpoint ${c.name}` }, d: Math.hypot(p[0] - c.x, p[1] - c.y), rank: 0 }));
+  (doc.walls ?? []).forEach((w, index) => found.push({ item: { kind: "walls", index, label: `wall ${index + 1}` }, d: toPolyline(p, w.points, false), rank: 1 }));
+  (doc.disturbance_zones ?? []).forEach((z, index) => {
+    const d = z.shape === "circle" ? Math.max(0, Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) - z.radius_m) : inside(p, z.points) ? 0 : toPolyline(p, z.points, true);
+    found.push({ item: { kind: "disturbance_zones", index, label: `zone ${z.id}` }, d, rank: 2 });
+  });
+  const near = found.filter((f) => f.d <= tolerance).sort((a, b) => a.d - b.d || a.rank - b.rank);
+  return near[0]?.item ?? null;
+}
+
+/** The map's list that held ``item``, without it (a change for the drawing). */
+export function withoutDrawn(doc: Pick<MapDoc, "checkpoints" | "disturbance_zones" | "walls">, item: DrawnItem): Partial<MapDoc> {
+  const list = (doc[item.kind] ?? []) as readonly unknown[];
+  return { [item.kind]: list.filter((_, i) => i !== item.index) } as Partial<MapDoc>;
+}

@@ -1,5 +1,6 @@
 // Maps: upload a floor plan image, georeference it by clicking two points and typing
-// their distance, set the origin and north, and draw checkpoints and disturbance zones.
+// their distance, set the origin and north, and draw checkpoints, disturbance zones and
+// walls (which map matching keeps the track out of), or erase what is drawn.
 // The canvas works in image pixels (x right, y = −row) so a plan can be drawn on before it
 // has a scale; what is drawn is stored in map metres (backend/pdr/maps.py).
 import type { Georeference } from "../api/client";
@@ -7,11 +8,11 @@ import type { MapDoc, MapEntry, Point, Zone } from "../api/types";
 import type { Context } from "../context";
 import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
-import { bearingDeg, fromPixel, safeName, scaleFromTwoPoints, uniqueName } from "../state/geo";
+import { bearingDeg, fromPixel, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
 import { button, describe, fmt, h, labelled, loadImage, notify, options } from "../ui/dom";
 import { mapLabel } from "./common";
 
-type Tool = "pan" | "scale" | "origin" | "north" | "checkpoint" | "circle" | "polygon";
+type Tool = "pan" | "scale" | "origin" | "north" | "checkpoint" | "circle" | "polygon" | "wall" | "erase";
 
 const TOOLS: [Tool, string][] = [
   ["pan", "Pan and zoom"],
@@ -21,7 +22,13 @@ const TOOLS: [Tool, string][] = [
   ["checkpoint", "Checkpoint"],
   ["circle", "Circle zone"],
   ["polygon", "Polygon zone"],
+  ["wall", "Wall"],
+  ["erase", "Erase"],
 ];
+/** The tools that place things (the Draw panel's); the others georeference. */
+const DRAWING: readonly Tool[] = ["checkpoint", "circle", "polygon", "wall", "erase"];
+/** How near (screen pixels) a click must be to what it erases. */
+const ERASE_REACH_PX = 12;
 
 export class MapsView {
   readonly element: HTMLElement;
@@ -43,6 +50,7 @@ export class MapsView {
   private north = h("input", { type: "text", inputmode: "decimal", size: 8, value: "0" });
   private checkpointName = h("input", { type: "text", value: "checkpoint", maxlength: 80 });
   private strength = h("input", { type: "text", inputmode: "decimal", size: 6, value: "20" });
+  private wallKind = h("select", {});
   private picked = h("output", { "aria-label": "Picked points" }, "–");
   private info = h("p", { className: "muted", "aria-label": "Map scale" });
   private dirty = false;
@@ -55,6 +63,7 @@ export class MapsView {
     const host = h("div", { className: "map-host" });
     this.view = new CanvasView(host, { label: "Floor plan editor", onClick: (x, y) => this.click([x, -y]) });
     this.plan.pixelFrame = true;
+    this.plan.wallsOverImage = true;
     this.view.layers = [this.plan, this.picks, this.scaleBar];
     const fill = (): void => options(this.select, [{ value: "", label: "(choose a map)" }, ...ctx.maps.map((m) => ({ value: m.id, label: mapLabel(m) }))], this.entry?.id);
     ctx.on("maps", fill);
@@ -90,15 +99,19 @@ export class MapsView {
         progress.hidden = true;
       }
     };
-    const tools = h(
-      "div",
-      { role: "radiogroup", "aria-label": "Tool", className: "tools" },
-      ...TOOLS.map(([id, label]) => {
-        const radio = h("input", { type: "radio", name: "map-tool", value: id, id: `tool-${id}`, checked: id === "pan" });
-        radio.addEventListener("change", () => this.setTool(id));
-        return h("label", { for: `tool-${id}`, className: "tool" }, radio, label);
-      }),
-    );
+    options(this.wallKind, [
+      { value: "inner", label: "inner" },
+      { value: "outer", label: "outer" },
+      { value: "glass", label: "glass" },
+    ]);
+    // one set of radios, shown in two groups: georeferencing, and drawing
+    const radio = ([id, label]: [Tool, string]): HTMLElement => {
+      const input = h("input", { type: "radio", name: "map-tool", value: id, id: `tool-${id}`, checked: id === "pan" });
+      input.addEventListener("change", () => this.setTool(id));
+      return h("label", { for: `tool-${id}`, className: "tool" }, input, label);
+    };
+    const tools = h("div", { role: "radiogroup", "aria-label": "Tool", className: "tools" }, ...TOOLS.filter(([id]) => !DRAWING.includes(id)).map(radio));
+    const drawTools = h("div", { role: "radiogroup", "aria-label": "Drawing tool", className: "tools" }, ...TOOLS.filter(([id]) => DRAWING.includes(id)).map(radio));
     const side = h(
       "aside",
       { className: "side" },
@@ -127,9 +140,12 @@ export class MapsView {
         "section",
         { className: "panel", "aria-label": "Draw" },
         h("h2", {}, "Draw"),
+        drawTools,
         labelled("Checkpoint name", this.checkpointName),
         labelled("Zone strength (µT)", this.strength),
-        h("div", { className: "row" }, button("Finish polygon", () => this.finishPolygon()), button("Undo last", () => this.undo()), this.saveButton),
+        labelled("Wall kind", this.wallKind),
+        h("small", { className: "muted" }, "Polygon zone and wall: click their corners, then Finish shape. Erase: click what to remove."),
+        h("div", { className: "row" }, button("Finish shape", () => this.finishShape()), button("Undo last", () => this.undo()), this.saveButton),
       ),
     );
     const pane = h("div", { className: "map-pane" }, host, zoomControls(this.view, () => this.fit()));
@@ -224,6 +240,7 @@ export class MapsView {
         const taken = (doc.checkpoints ?? []).map((c) => c.name);
         const name = uniqueName(safeName(this.checkpointName.value, "checkpoint"), taken);
         this.edit({ checkpoints: [...(doc.checkpoints ?? []), { name, x, y }] });
+        if (name !== this.checkpointName.value.trim()) notify(`Named it ${name}: a checkpoint's name is letters, digits, '-' and '_', and one of its own on the map.`);
         break;
       }
       case "circle":
@@ -236,8 +253,16 @@ export class MapsView {
         }
         break;
       case "polygon":
+      case "wall":
         this.polygon.push(px);
         break;
+      case "erase": {
+        const item = nearestDrawn(doc, fromPixel(doc, px[0], px[1]), (ERASE_REACH_PX / this.view.vp.ppm) * doc.metres_per_pixel);
+        if (!item) return notify("Nothing drawn there to erase: click on a checkpoint, a zone or a wall.");
+        this.edit(withoutDrawn(doc, item));
+        notify(`Erased ${item.label} (Undo last brings it back; Save drawing keeps the change)`);
+        break;
+      }
       default:
         return;
     }
@@ -255,10 +280,19 @@ export class MapsView {
     this.edit({ disturbance_zones: [...(doc.disturbance_zones ?? []), { ...zone, id: uniqueName("zone", taken) }] });
   }
 
-  private finishPolygon(): void {
+  /** The polygon zone or the wall whose corners were clicked. */
+  private finishShape(): void {
     const doc = this.doc;
-    if (!doc || this.polygon.length < 3) return notify("A polygon zone needs at least three clicked points.", "error");
-    this.addZone({ shape: "polygon", id: "zone", points: this.polygon.map((p) => fromPixel(doc, p[0], p[1])), strength_uT: this.zoneStrength() });
+    if (!doc) return;
+    const points = this.polygon.map((p) => fromPixel(doc, p[0], p[1]));
+    if (this.tool === "wall") {
+      if (points.length < 2) return notify("A wall needs at least two clicked points.", "error");
+      const kind = this.wallKind.value as "inner" | "outer" | "glass";
+      this.edit({ walls: [...(doc.walls ?? []), { points, kind }] });
+    } else {
+      if (points.length < 3) return notify("A polygon zone needs at least three clicked points (choose Polygon zone or Wall).", "error");
+      this.addZone({ shape: "polygon", id: "zone", points, strength_uT: this.zoneStrength() });
+    }
     this.polygon = [];
     this.updatePicks();
   }
@@ -297,7 +331,12 @@ export class MapsView {
     if (this.origin) pts.push({ p: d(this.origin), label: "origin", colour: "#1f6fb2" });
     if (this.northA) pts.push({ p: d(this.northA), label: "north from", colour: "#7c3aed" });
     if (this.circleCentre) pts.push({ p: d(this.circleCentre), label: "centre", colour: "#e69a00" });
-    this.polygon.forEach((p, i) => pts.push({ p: d(p), label: String(i + 1), colour: "#e69a00" }));
+    // a shape in progress: its corners and its edges so far
+    const colour = this.tool === "wall" ? "#374151" : "#e69a00";
+    this.polygon.forEach((p, i) => {
+      pts.push({ p: d(p), label: String(i + 1), colour });
+      if (i > 0) lines.push({ a: d(this.polygon[i - 1]!), b: d(p), colour });
+    });
     this.picks.points = pts;
     this.picks.lines = lines;
     const text = (p: Point | null): string => (p ? `(${fmt(p[0], 1)}, ${fmt(p[1], 1)}) px` : "–");
@@ -307,7 +346,7 @@ export class MapsView {
     this.scaleBar.unitsPerMetre = doc ? 1 / doc.metres_per_pixel : 1;
     this.scaleBar.north_deg = doc?.north_deg ?? 0;
     this.info.textContent = doc
-      ? `${doc.image_size_px[0]}×${doc.image_size_px[1]} px · ${fmt(doc.metres_per_pixel, 4)} m/px${this.entry?.georeferenced ? "" : " (provisional: not georeferenced)"} · north ${fmt(doc.north_deg, 1)}° · ${doc.checkpoints?.length ?? 0} checkpoints · ${doc.disturbance_zones?.length ?? 0} zones`
+      ? `${doc.image_size_px[0]}×${doc.image_size_px[1]} px · ${fmt(doc.metres_per_pixel, 4)} m/px${this.entry?.georeferenced ? "" : " (provisional: not georeferenced)"} · north ${fmt(doc.north_deg, 1)}° · ${doc.checkpoints?.length ?? 0} checkpoints · ${doc.disturbance_zones?.length ?? 0} zones · ${doc.walls?.length ?? 0} walls`
       : "";
     this.element.dataset.mpp = doc ? String(doc.metres_per_pixel) : "";
     this.view.invalidate();
@@ -334,7 +373,7 @@ export class MapsView {
       // the new scale and origin, so it stays on its pixels
       const drawing = this.dirty;
       if (drawing) {
-        const stored = await this.ctx.client.editMap(entry.id, { checkpoints: doc.checkpoints ?? [], disturbance_zones: doc.disturbance_zones ?? [] }, entry.revision);
+        const stored = await this.ctx.client.editMap(entry.id, drawingOf(doc), entry.revision);
         // the drawing is saved whatever becomes of the georeference: the editor knows it
         this.entry = stored;
         this.drawn = [];
@@ -356,7 +395,7 @@ export class MapsView {
     const doc = this.doc;
     if (!entry || !doc || !this.dirty) return;
     try {
-      await this.ctx.client.editMap(entry.id, { checkpoints: doc.checkpoints ?? [], disturbance_zones: doc.disturbance_zones ?? [] }, entry.revision);
+      await this.ctx.client.editMap(entry.id, drawingOf(doc), entry.revision);
       notify(`Saved the drawing of ${entry.name}`);
       await this.ctx.refreshMaps();
       await this.open(entry.id);
@@ -364,4 +403,9 @@ export class MapsView {
       notify(`The drawing was not saved: ${describe(e)}`, "error");
     }
   }
+}
+
+/** What the editor draws, as the map's PATCH takes it. */
+function drawingOf(doc: MapDoc): Pick<MapDoc, "checkpoints" | "disturbance_zones" | "walls"> {
+  return { checkpoints: doc.checkpoints ?? [], disturbance_zones: doc.disturbance_zones ?? [], walls: doc.walls ?? [] };
 }
