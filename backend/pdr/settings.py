@@ -16,10 +16,11 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import SettingsError
 from .jsonfile import JsonFileError, read_json
+from .pipeline.mounting import MOUNTINGS
 
 
 class _Frozen(BaseModel):
@@ -41,6 +42,10 @@ Row = tuple[AxisElement, AxisElement, AxisElement]
 SoftIronRow = tuple[SoftIronElement, SoftIronElement, SoftIronElement]
 
 
+#: What ``mounting.preset`` may name: the recording's own, a matrix, or a named mounting.
+MOUNTING_CHOICES = ("auto", "matrix", *MOUNTINGS)
+
+
 class Mounting(_Frozen):
     """How the device's axes sit on the body (body frame: x forward, y right, z up)."""
 
@@ -48,12 +53,20 @@ class Mounting(_Frozen):
         default="auto",
         description="Named device-to-body mounting, or 'auto' to use "
         "what the recording declares, or 'matrix' to use `matrix`.",
+        json_schema_extra={"enum": list(MOUNTING_CHOICES)},
     )
     matrix: tuple[Row, Row, Row] | None = Field(
         default=None,
         description="Device-to-body rotation or reflection (rows: body x, y, z in device "
         "axes, |det| = 1); used when preset is 'matrix'.",
     )
+
+    @field_validator("preset")
+    @classmethod
+    def _known_preset(cls, value: str) -> str:
+        if value not in MOUNTING_CHOICES:
+            raise ValueError(f"unknown mounting {value!r}; one of {', '.join(MOUNTING_CHOICES)}")
+        return value
 
     @model_validator(mode="after")
     def _usable_matrix(self) -> Mounting:

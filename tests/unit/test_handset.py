@@ -41,8 +41,11 @@ def test_settings_the_tracker_refuses_keep_the_current_run() -> None:
     handset = live_handset(line)
     pump_for(handset, line, 0.5)
     before = handset.facts.samples
-    # valid settings that this handset cannot use (a mounting name nobody knows)
-    handset.apply_settings(settings_mod.from_dict({"mounting": {"preset": "sideways"}}))
+    # settings that this handset cannot use (a mounting name nobody knows; the settings
+    # refuse it now, so it is put in without their checks)
+    unusable = settings_mod.from_dict({}).model_copy(update={
+        "mounting": settings_mod.Mounting.model_construct(preset="sideways", matrix=None)})
+    handset.apply_settings(unusable)
     messages = pump_for(handset, line, 0.5)
     refused = problems(messages, "settings_refused")
     assert len(refused) == 1 and "unknown mounting 'sideways'" in refused[0]["message"]

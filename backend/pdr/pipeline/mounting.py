@@ -10,11 +10,15 @@ right, the sign of the heading in eq. 3.2.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import SettingsError
 from ..samples import FloatArray
-from ..settings import Mounting
+
+if TYPE_CHECKING:  # the settings name these mountings: they import this module
+    from ..settings import Mounting
 
 #: Named mountings: rows are the body's forward, right and up axes written in device axes.
 #: Devices are right-handed (as every accelerometer/gyro/magnetometer triad is).
