@@ -33,8 +33,14 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
     backend = compass.fit_ellipsoid(field)
     open_dashboard(page, server, "calibration")
     view = page.get_by_role("region", name="Calibration")
-    view.get_by_label("Calibration recording", exact=True).select_option(
-        server.recording_id(TURN.name))
+    # it opens on the calibration recording, not on the first walk
+    picker = view.get_by_label("Calibration recording", exact=True)
+    expect(picker).to_have_value(server.recording_id(TURN.name))
+    # a straight walk is no calibration, and the view says so
+    picker.select_option(server.recording_id("k-man-waist.txt"))
+    expect(view.get_by_role("alert").filter(has_text="not the Earth's")).to_be_visible()
+    picker.select_option(server.recording_id(TURN.name))
+    expect(view.get_by_role("alert")).to_have_count(0)
     view.get_by_label("Method", exact=True).select_option("ellipsoid")
     hard = view.get_by_label("Hard iron", exact=True)
     expect(hard).to_have_text(re.compile(r"^-?\d"))

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { applyFit, asSettings, fitCaruso, fitEllipse, parseMagCsv, solve, sqrt2x2 } from "./fit";
+import { applyFit, asSettings, fitCaruso, fitEllipse, fitWarnings, parseMagCsv, solve, sqrt2x2 } from "./fit";
 
 // a level turn through 360° in a 40 µT horizontal field, stretched (soft iron) and shifted (hard iron)
 function turn(n = 360, hard: [number, number] = [12, -7], sx = 1.3, sy = 0.8, rot = 0.3) {
@@ -81,5 +81,19 @@ describe("3-D ellipsoid fit", () => {
     expect(m.x[0]).toBeCloseTo(4.7);
     expect(m.y[0]).toBeCloseTo(13.4);
     expect(m.z[0]).toBeCloseTo(-37.6);
+  });
+});
+
+describe("fit warnings", () => {
+  const circle = (r: number, degrees: number) => {
+    const a = Array.from({ length: 200 }, (_, i) => ((i / 199) * degrees * Math.PI) / 180);
+    return { x: a.map((t) => r * Math.cos(t)), y: a.map((t) => r * Math.sin(t)) };
+  };
+  it("a full turn in the Earth's field is fine", () => {
+    expect(fitWarnings("ellipse", 20, circle(20, 360))).toEqual([]);
+  });
+  it("a straight walk's few µT or a part of the circle is said", () => {
+    expect(fitWarnings("ellipsoid", 2.3, circle(2.3, 360))[0]).toMatch(/2\.3 µT, not the Earth's/);
+    expect(fitWarnings("caruso", 20, circle(20, 90))[0]).toMatch(/cover 100° of the circle/);
   });
 });

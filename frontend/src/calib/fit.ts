@@ -274,3 +274,24 @@ export function applyFit3(fit: Fit3D, m: MagSamples): MagSamples {
   }
   return out;
 }
+
+/** The calibrated field's plausible radius (µT), as backend/pdr/pipeline/compass.py checks
+ * it: the Earth's field is 22-67 µT; a level turn sees only its horizontal part. */
+export const FIELD_RANGE_UT = { ellipsoid: [15, 150], ellipse: [3, 150], caruso: [3, 150] } as const;
+/** A calibration must sweep this much of the circle (degrees, in 10° bins). */
+export const MIN_TURN_DEG = 270;
+
+/** Why a fit should not be trusted (empty: none): a field that is not the Earth's, or a
+ * turn that did not go round (a straight walk fits an ellipse of a few µT). */
+export function fitWarnings(method: keyof typeof FIELD_RANGE_UT, radius: number, calibrated: { x: number[]; y: number[] }): string[] {
+  const out: string[] = [];
+  const [low, high] = FIELD_RANGE_UT[method];
+  if (!(radius >= low && radius <= high)) {
+    out.push(`The fitted field is ${radius.toFixed(1)} µT, not the Earth's (${low}-${high} µT): the device did not turn through a full circle, or sat next to iron.`);
+  }
+  const bins = new Set<number>();
+  calibrated.x.forEach((x, i) => bins.add(Math.floor((Math.atan2(calibrated.y[i]!, x) * 180) / Math.PI / 10 + 18) % 36));
+  const swept = 10 * bins.size;
+  if (swept < MIN_TURN_DEG) out.push(`The samples cover ${swept}° of the circle, less than ${MIN_TURN_DEG}°: turn the device through a full circle.`);
+  return out;
+}

@@ -4,7 +4,7 @@
 // The fit runs in the browser (calib/fit.ts) on the recording's file (pdr-csv or iNEMO
 // GUI log): the 3-D ellipsoid (device turned through all orientations) or, for a level
 // turn, the 2-D ellipse or Caruso's method; the plot shows one plane at a time.
-import { applyFit, applyFit3, asSettings, type Fit2D, type Fit3D, fitCaruso, fitEllipse, fitEllipsoid, type MagSamples, parseMagCsv } from "../calib/fit";
+import { applyFit, applyFit3, asSettings, type Fit2D, type Fit3D, fitCaruso, fitEllipse, fitEllipsoid, fitWarnings, type MagSamples, parseMagCsv } from "../calib/fit";
 import type { Context } from "../context";
 import { drawCross } from "../map/layers";
 import { boundsOf, type Viewport, toDevice } from "../map/scale";
@@ -121,7 +121,13 @@ export class CalibrationView {
   }
 
   show(): void {
-    if (this.ctx.recordingId && [...this.recording.options].some((o) => o.value === this.ctx.recordingId) && !this.loaded) this.recording.value = this.ctx.recordingId;
+    if (!this.loaded) {
+      // the recording chosen elsewhere if it may be a calibration, else one named so
+      const offered = [...this.recording.options].map((o) => ({ id: o.value, name: o.textContent ?? "" }));
+      const current = offered.find((o) => o.id === this.ctx.recordingId);
+      const chosen = (current && /calib/i.test(current.name) ? current : undefined) ?? offered.find((o) => /calib/i.test(o.name)) ?? current;
+      if (chosen) this.recording.value = chosen.id;
+    }
     void this.load();
     this.view.invalidate();
   }
@@ -179,6 +185,7 @@ export class CalibrationView {
             h("table", { className: "matrix", "aria-label": "Soft iron" }, h("tbody", {}, ...soft.map((row) => h("tr", {}, ...row.map((v) => h("td", {}, fmt(v, 4))))))),
             h("p", {}, "Field radius: ", h("output", { "aria-label": "Field radius" }, fmt(f.radius, 2, "µT"))),
             h("p", { className: "muted small" }, `${s.x.length} samples; m_cal = W (m − b); ${f.method}`),
+            ...fitWarnings(f.method, f.radius, cal).map((w) => h("p", { className: "error", role: "alert" }, w)),
           ]
         : []),
     );

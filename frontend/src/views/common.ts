@@ -39,6 +39,9 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
       ),
     );
     if (!ctx.recordings.length) list.append(h("li", { className: "muted" }, "No recordings yet."));
+    // the one shown stays in sight in the scrolled list (a new upload is at its end)
+    const shown = list.querySelector<HTMLElement>('[aria-pressed="true"]');
+    if (shown && list.scrollHeight > list.clientHeight) list.scrollTop = Math.max(0, shown.offsetTop - list.offsetTop - list.clientHeight / 2);
   };
   const upload = async (file: File): Promise<void> => {
     error.textContent = "";
