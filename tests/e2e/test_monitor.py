@@ -95,6 +95,11 @@ def test_emulated_handsets_move_and_a_stopped_one_raises_an_alarm(
     walker = view.get_by_role("list", name="Handsets").locator('[data-handset="walker"]')
     stopper = view.get_by_role("list", name="Handsets").locator('[data-handset="stopper"]')
     # disconnected from the list: it leaves the list, and its session is kept as a recording
+    # asked first: cancelled, it stays; confirmed, it goes
+    page.once("dialog", lambda d: d.dismiss())
+    walker.get_by_role("button", name="Disconnect walker").click()
+    expect(walker).to_have_count(1)
+    page.once("dialog", lambda d: (d.message.startswith("Disconnect walker?") and d.accept()))
     walker.get_by_role("button", name="Disconnect walker").click()
     expect(walker).to_have_count(0)
     expect(stopper).to_have_count(1)

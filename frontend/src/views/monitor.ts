@@ -315,6 +315,8 @@ export class MonitorView {
   }
 
   private async disconnect(name: string): Promise<void> {
+    // one tap under the handset on a phone: asked first, its live tracking stops
+    if (!window.confirm(`Disconnect ${name}? Its live tracking stops; its recording is kept.`)) return;
     try {
       await this.ctx.client.disconnect(name);
       notify(`Disconnected ${name}; its recording is kept`);
