@@ -95,6 +95,15 @@ def test_images_are_checked(client: TestClient, auth: dict[str, str]) -> None:
     assert same.status_code == 404
 
 
+def test_an_svg_in_an_encoding_that_cannot_be_read(client: TestClient,
+                                                   auth: dict[str, str]) -> None:
+    for encoding in ("bogus", "euc-jp", "hex", "idna"):
+        svg = f'<?xml version="1.0" encoding="{encoding}"?><svg width="8" height="8"/>'
+        answer = upload(client, auth, "encoded", svg.encode())
+        assert answer.status_code == 422, (encoding, answer.text)
+        assert answer.json()["field"] == "image" and "UTF-8" in answer.json()["detail"]
+
+
 def test_georeference_needs_two_distinct_points(client: TestClient, auth: dict[str, str]) -> None:
     map_id = upload(client, auth, "lab-3", SVG).json()["id"]
     answer = client.post(f"/api/maps/{map_id}/georeference", headers=auth, json={

@@ -74,6 +74,9 @@ def _svg(data: bytes) -> ImageInfo:
         line, column = error.position
         raise ApiError(422, f"the SVG is not well-formed XML: {error}", field="image",
                        line=line, column=column + 1) from None
+    except (LookupError, ValueError) as error:  # its declaration names an encoding expat lacks
+        raise ApiError(422, f"the SVG's encoding cannot be read ({error}); save it as UTF-8",
+                       field="image") from None
     if not root.tag.endswith("svg"):
         raise ApiError(422, "the XML's root element is not <svg>", field="image")
     width, height = _svg_length(root.get("width")), _svg_length(root.get("height"))
