@@ -224,6 +224,29 @@ def test_stored_names_keep_accented_letters_without_their_accents() -> None:
     assert safe_name("../../etc/passwd") == "passwd" and safe_name("...") == "file"
 
 
+def test_a_large_svg_is_checked_without_building_its_tree() -> None:
+    """An SVG of 4 MB of elements took 90 MB to read two attributes of its root (a tree of
+    every element; seconds on the event loop for one of 16 MB); the parser's buffer is left."""
+    import tracemalloc
+
+    from pdr.server.images import inspect_image
+    from pdr.server.problems import ApiError
+
+    data = b'<svg xmlns="http://www.w3.org/2000/svg" width="30" height="20">' + \
+        b"<g/>" * 1_000_000 + b"</svg>"
+    tracemalloc.start()
+    try:
+        info = inspect_image(data)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert (info.width, info.height) == (30, 20)
+    assert peak < 8 * 2**20, f"{peak / 2**20:.0f} MB to read a {len(data) / 2**20:.0f} MB SVG"
+    with pytest.raises(ApiError) as cut:  # still checked to its end
+        inspect_image(data[:-3])
+    assert cut.value.problem.line == 1 and "not well-formed" in cut.value.problem.detail
+
+
 def test_controls_that_wait_for_the_end_of_a_replay_all_apply_in_order() -> None:
     """Sent while the end is processed (the clock done, the last batches not), a settings
     change and a seek both wait, and apply in the order they came."""

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 import re
 import struct
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from xml.parsers import expat
 
 from .problems import ApiError
 
@@ -60,28 +60,20 @@ def _jpeg(data: bytes) -> ImageInfo:
     raise ApiError(422, "a JPEG whose size cannot be found (no frame header)", field="image")
 
 
+_DECLARATION = re.compile(rb"<!(doctype|entity)", re.IGNORECASE)
 _LENGTH = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*(px)?\s*$")
 
 
 def _svg(data: bytes) -> ImageInfo:
-    lowered = data.lower()
-    if b"<!doctype" in lowered or b"<!entity" in lowered:
+    if _DECLARATION.search(data):
         raise ApiError(422, "SVG with a DOCTYPE or entity declarations is not accepted",
                        field="image")
-    try:
-        root = ET.fromstring(data)
-    except ET.ParseError as error:
-        line, column = error.position
-        raise ApiError(422, f"the SVG is not well-formed XML: {error}", field="image",
-                       line=line, column=column + 1) from None
-    except (LookupError, ValueError) as error:  # its declaration names an encoding expat lacks
-        raise ApiError(422, f"the SVG's encoding cannot be read ({error}); save it as UTF-8",
-                       field="image") from None
-    if not root.tag.endswith("svg"):
+    tag, attributes = _svg_root(data)
+    if not tag.endswith("svg"):
         raise ApiError(422, "the XML's root element is not <svg>", field="image")
-    width, height = _svg_length(root.get("width")), _svg_length(root.get("height"))
+    width, height = _svg_length(attributes.get("width")), _svg_length(attributes.get("height"))
     if width is None or height is None:
-        box = (root.get("viewBox") or "").replace(",", " ").split()
+        box = (attributes.get("viewBox") or "").replace(",", " ").split()
         try:
             width, height = float(box[2]), float(box[3])
         except (IndexError, ValueError):
@@ -91,6 +83,31 @@ def _svg(data: bytes) -> ImageInfo:
         raise ApiError(422, f"the SVG's size ({width} x {height}) is not a pair of finite "
                        "numbers", field="image")
     return _sized("image/svg+xml", "svg", round(width), round(height))
+
+
+def _svg_root(data: bytes) -> tuple[str, dict[str, str]]:
+    """The root element's name and attributes of a well-formed XML document. The whole
+    document is checked, but no tree is built: one of 16 MB of elements would take some
+    20 times its size and seconds (expat is told of the first element only)."""
+    parser = expat.ParserCreate(namespace_separator="}")
+    root: list[tuple[str, dict[str, str]]] = []
+
+    def start(name: str, attributes: dict[str, str]) -> None:
+        root.append((name, attributes))
+        parser.StartElementHandler = None  # the rest is only checked
+
+    parser.StartElementHandler = start
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as error:
+        raise ApiError(422, f"the SVG is not well-formed XML: {error}", field="image",
+                       line=error.lineno, column=error.offset + 1) from None
+    except (LookupError, ValueError) as error:  # its declaration names an encoding expat lacks
+        raise ApiError(422, f"the SVG's encoding cannot be read ({error}); save it as UTF-8",
+                       field="image") from None
+    if not root:  # cannot be: a well-formed document has a root element
+        raise ApiError(422, "the SVG has no root element", field="image")
+    return root[0]
 
 
 def _svg_length(text: str | None) -> float | None:

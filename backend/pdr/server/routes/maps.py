@@ -10,6 +10,7 @@ refused with 409 when someone else changed it first).
 
 from __future__ import annotations
 
+import asyncio
 import math
 from typing import Annotated, Any
 
@@ -163,7 +164,8 @@ async def upload_map(services: Services, _: Operator,
     try:
         target = folder / "upload"
         await save_upload(image, target, services.config.max_image_bytes)
-        info = inspect_image(target.read_bytes())
+        # in a thread: a large SVG takes a while to check, and the event loop serves all
+        info = await asyncio.to_thread(lambda: inspect_image(target.read_bytes()))
         image_name = f"image.{info.extension}"
         doc = _validated({
             "format": maps.FORMAT, "version": maps.VERSION, "name": name, "title": title,
