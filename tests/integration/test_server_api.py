@@ -182,6 +182,15 @@ def test_invalid_settings_name_the_field_and_range(client: TestClient, demo_id: 
     assert extra.status_code == 422 and extra.json()["field"] == "body.setings"
 
 
+def test_settings_nested_too_deeply_are_a_422(client: TestClient, demo_id: str) -> None:
+    nested: dict[str, Any] = {"min_interval_s": 0.3}
+    for _ in range(300):
+        nested = {"steps": nested}
+    answer = client.post(f"/api/recordings/{demo_id}/analysis", json={"settings": nested})
+    assert answer.status_code == 422, answer.text
+    assert answer.json()["detail"] == "settings: nested too deeply to be a settings tree"
+
+
 def test_analysis_of_a_missing_recording(client: TestClient) -> None:
     assert client.post("/api/recordings/0123456789abcdef/analysis").status_code == 404
     assert client.post("/api/recordings/not-an-id/analysis").status_code == 404

@@ -179,6 +179,9 @@ async def cached_analysis(catalog: Catalog, rec_id: str, body: AnalysisBody
 
 def _cached(catalog: Catalog, rec_id: str, body: AnalysisBody) -> str | None:
     catalog.row(rec_id)  # 404 for a recording that is not there
+    # 422 for settings that are not a settings tree, before they are written into the key
+    # (a tree nested 256 deep cannot be: a 500)
+    base_settings(catalog.store, body)
     return catalog.store.cached_analysis(rec_id, request_key(catalog.store, body))
 
 

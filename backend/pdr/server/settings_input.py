@@ -40,8 +40,12 @@ def _settings_problem(error: ValidationError) -> ApiError:
     for item in error.errors():
         loc = tuple(str(p) for p in item["loc"])
         where = ".".join(("settings", *loc))
-        message = "unknown setting" if item["type"] == "extra_forbidden" else \
-            settings_mod.error_message(item)
+        if item["type"] == "extra_forbidden":
+            message = "unknown setting"
+        elif item["type"] == "json_invalid":  # the tree is JSON of JSON: only its depth fails
+            message = "nested too deeply to be a settings tree"
+        else:
+            message = settings_mod.error_message(item)
         problems.append(FieldProblem(field=where, message=message, range=field_range(loc)))
     first = problems[0]
     suffix = f" (allowed: {first.range})" if first.range else ""
