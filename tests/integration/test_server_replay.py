@@ -131,6 +131,24 @@ def test_a_seek_back_to_the_start_is_confirmed_at_once(
     run(scenario())
 
 
+def test_controls_sent_at_once_on_connecting_apply_after_the_session(
+        live_server: Any, auth: dict[str, str], demo_path: Path) -> None:
+    """A seek sent before the session came found no clock yet and was lost; and a control's
+    status came before the session."""
+    async def scenario() -> None:
+        rec_id = await upload(live_server, auth, demo_path)
+        async with connect(f"{live_server.ws}/ws/replay/{rec_id}") as ws:
+            await ws.send(json.dumps({"type": "speed", "value": 2}))
+            await ws.send(json.dumps({"type": "seek", "t": 60.0}))
+            seen: list[Message] = []
+            status = await until(ws, lambda m: m["type"] == "status" and m["t"] >= 59.9, seen,
+                                 timeout=5.0)
+            assert seen[0]["type"] == "session" and seen[1]["type"] == "run"
+            assert (status["state"], status["speed"]) == ("paused", 2.0)
+
+    run(scenario())
+
+
 def test_new_settings_start_a_new_run_and_keep_the_old_one(
         live_server: Any, auth: dict[str, str], demo_path: Path) -> None:
     changes = {"step_length": {"k": 0.5}, "steps": {"min_amplitude": 1.2}}

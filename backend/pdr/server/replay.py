@@ -141,8 +141,12 @@ class ReplaySession:
 
     # --- life -------------------------------------------------------------------------------
 
-    async def serve(self) -> None:
-        """Run until cancelled: send the session, then stream events as the clock says."""
+    def open(self) -> None:
+        """Send the session and its first run and start the clock, once. Before the client's
+        first control: one taken before found no clock (a seek was lost) and was answered
+        before the session."""
+        if self._replay is not None:
+            return
         self._send(SessionMessage(
             recording=self.summary, run=self.run.number,
             settings=self.run.settings.model_dump(mode="json"), start=self.start,
@@ -152,6 +156,10 @@ class ReplaySession:
                    droppable=False)
         self._start_replay(0.0)
         self._status(force=True)
+
+    async def serve(self) -> None:
+        """Run until cancelled: open (if not yet), then stream events as the clock says."""
+        self.open()
         try:
             while True:
                 event = await self._inbox.get()

@@ -82,8 +82,12 @@ async def replay_endpoint(
                                                 else "invalid", message=error.problem.detail,
                                                 field=error.problem.field), code)
         return
-    await _serve(websocket, session.queue, session.serve(), _replay_controls(session),
-                 services.hub.disconnected)
+    session.open()  # before the client's controls are read
+    try:
+        await _serve(websocket, session.queue, session.serve(), _replay_controls(session),
+                     services.hub.disconnected)
+    finally:
+        session.close()  # also when serve() was cancelled before it began
 
 
 class ReplayQuery(BaseModel):
