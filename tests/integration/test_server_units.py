@@ -284,6 +284,62 @@ def test_controls_that_wait_for_the_end_of_a_replay_all_apply_in_order() -> None
     assert session._playing is False
 
 
+def test_a_settings_change_keeps_the_place_a_seek_asked_for() -> None:
+    """A settings change took the last sample fed for where the client was: during a seek's
+    catch-up, the replay stopped where the catch-up had got to; before a seek back's Rewind
+    came, it went back to where it had been before the seek."""
+    from pdr.analysis_inputs import Inputs
+    from pdr.server.messages import (
+        PauseControl,
+        RecordingSummary,
+        SeekControl,
+        SettingsControl,
+    )
+    from pdr.server.replay import ReplaySession
+    from pdr.synthetic import walk
+
+    rec = walk(duration_s=60.0).recording
+    summary = RecordingSummary(id="0123456789abcdef", name="w.csv", format="pdr-csv",
+                               t0=0.0, duration_s=rec.duration_s, sample_rate_hz=50.0,
+                               sensors=["acc", "gyro", "mag"], samples=len(rec))
+    change = SettingsControl(type="settings", settings={"step_length": {"k": 0.6}})
+
+    async def handle(session: ReplaySession, events: int | None = None) -> None:
+        """Handle ``events`` of the clock's events one by one (None: until it pauses)."""
+        while events is None or events > 0:
+            try:
+                event = await asyncio.wait_for(session._inbox.get(), 0.5)
+            except TimeoutError:
+                return
+            await session._handle(event)
+            events = None if events is None else events - 1
+
+    async def scenario(autoplay: bool) -> ReplaySession:
+        session = ReplaySession(rec, summary, Inputs(preset("default"), (0.0, 0.0), None),
+                                ClientQueue(100_000, 60.0), speed=float("inf"),
+                                autoplay=autoplay)
+        session.open()
+        if autoplay:  # as fast as possible; the clock runs ahead of what is fed
+            await handle(session, 100)
+            session.control(PauseControl(type="pause"))
+            session.control(SeekControl(type="seek", t=5.0))  # back: a Rewind is to come
+            await handle(session, 3)
+            assert session.t > 10.0  # samples from before the seek
+        else:
+            session.control(SeekControl(type="seek", t=50.0))
+            await handle(session, 5)
+            assert session.t < 1.0  # the catch-up has begun
+        session.control(change)
+        await handle(session)
+        session.close()
+        return session
+
+    paused = asyncio.run(scenario(autoplay=False))
+    assert paused.run.number == 2 and paused.t == pytest.approx(50.0, abs=0.1)
+    back = asyncio.run(scenario(autoplay=True))
+    assert back.run.number == 2 and back.t == pytest.approx(5.0, abs=0.1)
+
+
 def test_a_replay_takes_the_recordings_fixes_as_its_analysis_does() -> None:
     from pdr.analysis_inputs import Inputs
     from pdr.pipeline.analyze import analyze

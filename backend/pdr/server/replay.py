@@ -134,9 +134,10 @@ class ReplaySession:
         self._ended = False  # the end of the recording was processed
         self._exhausted = False  # the clock has yielded its EndOfStream
         self._deferred: list[Callable[[], None]] = []  # controls waiting for the end, in order
-        self._catch_up_to = recording.t[0].item()
+        self._catch_up_to: float = recording.t[0].item()  # where the client last asked to be
+        self._rewinds_due = 0  # Rewinds the clock has still to deliver
         self._fed = False  # a batch was fed since the run (re)started
-        self.t = recording.t[0].item()  # time of the last sample fed
+        self.t: float = recording.t[0].item()  # time of the last sample fed
         self._last_status = -math.inf
 
     # --- life -------------------------------------------------------------------------------
@@ -227,7 +228,7 @@ class ReplaySession:
         if self._ended:
             self._restart(offset, None)
         elif self._replay is not None:
-            self._replay.seek(offset)
+            self._rewinds_due += self._replay.seek(offset)
 
     def _set_speed(self, value: float) -> None:
         speed = AS_FAST_AS_POSSIBLE if value == 0 else value
@@ -243,8 +244,8 @@ class ReplaySession:
         self._tracker(settings)  # a mounting the recording cannot use fails here, not later
         if self._after_end(lambda: self._change_settings(changes)):
             return
-        offset = self.t - self._source.t0
-        self._catch_up_to = self.t
+        offset = self._position() - self._source.t0
+        self._catch_up_to = self._source.t0 + offset
         if self._ended:
             self._restart(offset, settings, ended=True)
         elif not self._fed:
@@ -252,8 +253,16 @@ class ReplaySession:
         else:
             assert self._replay is not None
             self._pending_settings = settings
-            self._replay.seek(0.0)  # a Rewind first ...
+            self._rewinds_due += self._replay.seek(0.0)  # a Rewind first ...
             self._replay.seek(offset)  # ... then catch-up to where the client is
+
+    def _position(self) -> float:
+        """Where the client is: the place a seek or a new run is caught up to until the
+        samples fed reach it, then the last sample fed. While a Rewind is still to come,
+        the samples fed are from before the seek."""
+        if self._rewinds_due:
+            return self._catch_up_to
+        return max(self.t, self._catch_up_to)
 
     # --- the clock --------------------------------------------------------------------------
 
@@ -266,6 +275,7 @@ class ReplaySession:
             replay.seek(offset)
         self._replay = replay
         self._ended = self._exhausted = False
+        self._rewinds_due = 0
         self._pump = asyncio.get_running_loop().create_task(self._pump_events(replay))
 
     async def _pump_events(self, replay: Replay) -> None:
@@ -280,6 +290,7 @@ class ReplaySession:
             self._new_run(settings)
         else:
             self._rewind_run()
+        self.t = self._source.t0  # as after a Rewind: nothing of the new clock is fed yet
         self._playing = self._playing and not ended
         self._start_replay(offset)
 
@@ -328,6 +339,7 @@ class ReplaySession:
             await self._feed(event)
         elif isinstance(event, Rewind):
             self.t = self._source.t0  # nothing of the new start is fed yet
+            self._rewinds_due = max(self._rewinds_due - 1, 0)
             if self._pending_settings is not None:
                 settings, self._pending_settings = self._pending_settings, None
                 self._new_run(settings)

@@ -103,18 +103,22 @@ class Replay:
             self._paused = False
             self._wake()
 
-    def seek(self, offset_s: float) -> None:
-        """Go to ``offset_s`` seconds from the start (clamped to the recording)."""
+    def seek(self, offset_s: float) -> bool:
+        """Go to ``offset_s`` seconds from the start (clamped to the recording). Returns
+        whether a Rewind is added to the stream (one still waiting stands for both)."""
         if not math.isfinite(offset_s):
             raise SourceError(f"cannot seek to {offset_s}")
         offset_s = min(max(offset_s, 0.0), self.duration_s)
         target = self._source.chunks_until(offset_s)
+        added = False
         if target < self._next:
+            added = self._rewind is None
             self._rewind = Rewind(self._source.t0 + offset_s)
             self._next = 0
         self._catch_up_until = max(target, self._next)
         self._base_position, self._base_wall = offset_s, self._clock()
         self._wake()
+        return added
 
     def close(self) -> None:
         """End the stream (the iterator yields EndOfStream("closed"))."""
