@@ -99,7 +99,13 @@ def test_an_unknown_format_and_an_empty_file(client: TestClient, auth: dict[str,
     answer = upload(client, auth, "notes.txt", b"hello\nworld\n")
     assert answer.status_code == 422
     assert "cannot tell the format" in answer.json()["detail"]
-    assert upload(client, auth, "empty.csv", b"").status_code == 422
+    empty = upload(client, auth, "empty.csv", b"")
+    assert empty.status_code == 422 and empty.json()["field"] == "file"
+    with_truth = client.post("/api/recordings", headers=auth, files={
+        "file": ("walk.csv", b"t_s,acc_x,acc_y,acc_z\n0,0,0,9.8\n0.02,0,0,9.8\n", "text/csv"),
+        "truth": ("walk.truth.json", b"", "application/json")})
+    assert with_truth.status_code == 422 and with_truth.json()["field"] == "truth"
+    assert with_truth.json()["detail"] == "the uploaded truth is empty"
     forced = upload(client, auth, "x.csv", b"a,b\n", format="no-such-format")
     assert forced.status_code == 422 and "unknown format" in forced.json()["detail"]
 

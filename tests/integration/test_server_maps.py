@@ -79,6 +79,8 @@ def test_images_are_checked(client: TestClient, auth: dict[str, str]) -> None:
         == [64, 32]
     assert upload(client, auth, "raster", png(8, 8), "plan.png").status_code == 409
     assert upload(client, auth, "text", b"hello", "plan.svg").status_code == 415
+    empty = upload(client, auth, "empty", b"")
+    assert empty.status_code == 422 and empty.json()["field"] == "image"
     entity = b'<?xml version="1.0"?><!DOCTYPE svg [<!ENTITY a "b">]><svg width="1" height="1"/>'
     assert upload(client, auth, "bomb", entity).status_code == 422
     broken = upload(client, auth, "broken", b"<svg width='10' height='10'><g></svg>")

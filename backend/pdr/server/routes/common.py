@@ -33,9 +33,9 @@ def stored_file(path: Path, what: str) -> Path:
     return path
 
 
-async def save_upload(upload: UploadFile, target: Path, limit: int) -> int:
-    """Copy ``upload`` to ``target``; 413 beyond ``limit`` bytes, 422 when it is empty,
-    507 when the server's disk is full."""
+async def save_upload(upload: UploadFile, target: Path, limit: int, field: str) -> int:
+    """Copy ``upload`` (the form's ``field``) to ``target``; 413 beyond ``limit`` bytes, 422
+    when it is empty, 507 when the server's disk is full."""
     size = 0
     try:
         with target.open("wb") as out:
@@ -50,5 +50,5 @@ async def save_upload(upload: UploadFile, target: Path, limit: int) -> int:
             raise
         raise ApiError(507, "the server's disk is full: the upload was not stored") from None
     if size == 0:
-        raise ApiError(422, "the uploaded file is empty", field="file")
+        raise ApiError(422, f"the uploaded {field} is empty", field=field)
     return size

@@ -163,7 +163,7 @@ async def upload_map(services: Services, _: Operator,
     folder = staging_dir(services.store)
     try:
         target = folder / "upload"
-        await save_upload(image, target, services.config.max_image_bytes)
+        await save_upload(image, target, services.config.max_image_bytes, "image")
         # in a thread: a large SVG takes a while to check, and the event loop serves all
         info = await asyncio.to_thread(lambda: inspect_image(target.read_bytes()))
         image_name = f"image.{info.extension}"

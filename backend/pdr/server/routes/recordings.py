@@ -91,13 +91,13 @@ async def upload_recording(services: Services, _: Operator,
         place.mkdir()
         target = place / name
         limit = services.config.max_upload_bytes
-        await save_upload(file, target, limit)
+        await save_upload(file, target, limit, "file")
         truth_file = None
         if truth is not None:
             # a hidden folder: safe_name never makes a recording's name start with a dot
             truth_file = staging / ".truth" / "upload.truth.json"
             truth_file.parent.mkdir()
-            await save_upload(truth, truth_file, limit)
+            await save_upload(truth, truth_file, limit, "truth")
         row = await asyncio.to_thread(services.catalog.import_file, target, name=name,
                                       format=format, truth=truth_file)
     finally:
