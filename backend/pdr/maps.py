@@ -31,7 +31,14 @@ from pathlib import Path
 from typing import Annotated, Any, Final, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+)
 
 from .errors import PdrError
 from .jsonfile import JsonFileError, read_json
@@ -189,16 +196,17 @@ class Map(_Frozen):
             raise ValueError(f"the image size must be positive, got {value}")
         return value
 
-    @model_validator(mode="after")
-    def _unique_names(self) -> Map:
-        for what, names in (("route", [r.name for r in self.routes]),
-                            ("checkpoint", [c.name for c in self.checkpoints]),
-                            ("disturbance zone", [z.id for z in self.disturbance_zones]),
-                            ("building", [b.name for b in self.buildings])):
-            repeated = sorted(n for n, count in Counter(names).items() if count > 1)
-            if repeated:
-                raise ValueError(f"repeated {what} names: {', '.join(repeated)}")
-        return self
+    @field_validator("routes", "checkpoints", "disturbance_zones", "buildings")
+    @classmethod
+    def _unique_names(cls, value: tuple[Any, ...], info: ValidationInfo) -> tuple[Any, ...]:
+        what = {"routes": "route", "checkpoints": "checkpoint", "buildings": "building",
+                "disturbance_zones": "disturbance zone"}[str(info.field_name)]
+        names = [item.id if isinstance(item, CircleZone | PolygonZone) else item.name
+                 for item in value]
+        repeated = sorted(n for n, count in Counter(names).items() if count > 1)
+        if repeated:
+            raise ValueError(f"repeated {what} names: {', '.join(repeated)}")
+        return value
 
     def route(self, name: str) -> Route:
         """The route called ``name`` (MapError listing the known routes otherwise)."""
@@ -263,11 +271,12 @@ def wall_crossings(map_: Map, points: Sequence[Point]) -> list[tuple[int, int]]:
     return sorted(found)
 
 
-def _describe(error: ValidationError) -> str:
+def describe(error: ValidationError) -> str:
+    """A map's validation errors in one line, each after the field it is about."""
     parts = []
     for item in error.errors():
         where = ".".join(str(p) for p in item["loc"]) or "(top level)"
-        parts.append(f"{where}: {item['msg']}")
+        parts.append(f"{where}: {str(item['msg']).removeprefix('Value error, ')}")
     return "; ".join(parts[:5]) + (f" (and {len(parts) - 5} more)" if len(parts) > 5 else "")
 
 
@@ -280,7 +289,7 @@ def parse_map(data: object, *, source: str = "map") -> Map:
     try:
         return Map.model_validate(data)
     except ValidationError as error:
-        raise MapError(f"{source}: invalid map: {_describe(error)}") from None
+        raise MapError(f"{source}: invalid map: {describe(error)}") from None
 
 
 def load_map(path: str | Path, *, check_image: bool = True) -> Map:

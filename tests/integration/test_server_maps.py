@@ -65,7 +65,10 @@ def test_upload_georeference_edit_delete(client: TestClient, auth: dict[str, str
     assert stale.status_code == 409
     twice = client.patch(f"/api/maps/{map_id}", headers=auth, json={
         "checkpoints": [{"name": "a", "x": 0, "y": 0}, {"name": "a", "x": 1, "y": 1}]})
-    assert twice.status_code == 422 and "repeated checkpoint" in twice.json()["detail"]
+    assert twice.status_code == 422 and twice.json() == {
+        "detail": "checkpoints: repeated checkpoint names: a", "field": "checkpoints"}
+    untitled = client.patch(f"/api/maps/{map_id}", headers=auth, json={"title": None})
+    assert untitled.status_code == 422 and untitled.json()["field"] == "title"
     short = client.patch(f"/api/maps/{map_id}", headers=auth,
                          json={"walls": [{"points": [[0, 0]]}]})
     assert short.status_code == 422

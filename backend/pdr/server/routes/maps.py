@@ -16,7 +16,7 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, UploadFile, status
 from fastapi.responses import FileResponse
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ... import maps
 from ..auth import Operator
@@ -123,10 +123,13 @@ def _save(services: Services, row: MapRow, doc: dict[str, Any], *, georeferenced
 
 
 def _validated(doc: dict[str, Any]) -> dict[str, Any]:
+    """The document as a whole map; 422 naming the field when it is not one (a repeated
+    checkpoint name, a title set to null)."""
     try:
-        valid: dict[str, Any] = maps.parse_map(doc).model_dump(mode="json")
-    except maps.MapError as error:
-        raise ApiError(422, str(error)) from None
+        valid: dict[str, Any] = maps.Map.model_validate(doc).model_dump(mode="json")
+    except ValidationError as error:
+        where = ".".join(str(p) for p in error.errors()[0]["loc"]) or None
+        raise ApiError(422, maps.describe(error), field=where) from None
     return valid
 
 
