@@ -49,6 +49,8 @@ from .samples import FloatArray
 FORMAT: Final = "pdr-map"
 #: The version of the format this module reads and writes.
 VERSION: Final = 1
+#: The coarsest scale of a map (m per px).
+MAX_METRES_PER_PIXEL: Final = 100.0
 
 Point = tuple[float, float]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -178,7 +180,7 @@ class Map(_Frozen):
     floor: str = Field(default="", max_length=40)
     image: str = Field(min_length=1, description="Image file name, relative to the JSON file.")
     image_size_px: tuple[int, int] = Field(description="Image width and height (px).")
-    metres_per_pixel: float = Field(gt=0.0, le=100.0)
+    metres_per_pixel: float = Field(gt=0.0, le=MAX_METRES_PER_PIXEL)
     origin_px: tuple[Finite, Finite] = Field(description="Pixel of the map's (0, 0).")
     north_deg: float = Field(ge=-360.0, le=360.0, description="True north, clockwise from +y.")
     declination_deg: float = Field(ge=-180.0, le=180.0, description="East positive (deg).")

@@ -116,6 +116,22 @@ def test_georeference_needs_two_distinct_points(client: TestClient, auth: dict[s
     assert answer.status_code == 422 and answer.json()["field"] == "points_px"
 
 
+def test_a_georeference_beyond_the_scales_says_which_value(client: TestClient,
+                                                          auth: dict[str, str]) -> None:
+    map_id = upload(client, auth, "lab-4", SVG).json()["id"]
+    far = client.post(f"/api/maps/{map_id}/georeference", headers=auth, json={
+        "points_px": [[0, 0], [100, 0]], "distance_m": 50_000.0})
+    assert far.status_code == 422 and far.json()["field"] == "distance_m"
+    assert far.json()["detail"] == "50000 m over 100.0 px is 500 m per pixel; a map has at " \
+        "most 100"
+    for text in ("NaN", "Infinity"):
+        odd = client.post(f"/api/maps/{map_id}/georeference", headers={
+            **auth, "content-type": "application/json"},
+            content='{"points_px": [[0, 0], [100, 0]], "distance_m": ' + text + "}")
+        assert odd.status_code == 422 and odd.json()["field"] == "body.distance_m"
+        assert "finite" in odd.json()["detail"], odd.text
+
+
 def test_analysis_with_an_uploaded_map(client: TestClient, auth: dict[str, str],
                                        demo_id: str) -> None:
     map_id = upload(client, auth, "site", SVG).json()["id"]

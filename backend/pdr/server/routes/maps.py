@@ -73,7 +73,8 @@ class Georeference(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     points_px: tuple[Pixel, Pixel] = Field(description="Two clicked image points (px).")
-    distance_m: float = Field(gt=0.0, le=1e5, description="Their distance on the ground (m).")
+    distance_m: float = Field(gt=0.0, le=1e5, allow_inf_nan=False,
+                              description="Their distance on the ground (m).")
     origin_px: Pixel | None = Field(default=None, description="Image point of the map's (0, "
                                     "0); default: the first point.")
     north_deg: float | None = Field(default=None, ge=-360.0, le=360.0,
@@ -198,8 +199,13 @@ def georeference(services: Services, _: Operator, map_id: StoreIdPath,
     if pixels < 1.0:
         raise ApiError(422, "the two points must be at least one pixel apart",
                        field="points_px")
+    scale = body.distance_m / pixels
+    if scale > maps.MAX_METRES_PER_PIXEL:
+        raise ApiError(422, f"{body.distance_m:g} m over {pixels:.1f} px is {scale:.4g} m per "
+                       f"pixel; a map has at most {maps.MAX_METRES_PER_PIXEL:g}",
+                       field="distance_m")
     # what is drawn stays on its pixels
-    doc = maps.redrawn(row.doc, body.distance_m / pixels, body.origin_px or body.points_px[0])
+    doc = maps.redrawn(row.doc, scale, body.origin_px or body.points_px[0])
     if body.north_deg is not None:
         doc["north_deg"] = body.north_deg
     if body.declination_deg is not None:
