@@ -82,6 +82,8 @@ def test_images_are_checked(client: TestClient, auth: dict[str, str]) -> None:
         == [64, 32]
     assert upload(client, auth, "raster", png(8, 8), "plan.png").status_code == 409
     assert upload(client, auth, "text", b"hello", "plan.svg").status_code == 415
+    marked = upload(client, auth, "marked", b"\xef\xbb\xbf" + SVG)  # a UTF-8 byte-order mark
+    assert marked.status_code == 201 and marked.json()["image_size_px"] == [800, 400]
     empty = upload(client, auth, "empty", b"")
     assert empty.status_code == 422 and empty.json()["field"] == "image"
     entity = b'<?xml version="1.0"?><!DOCTYPE svg [<!ENTITY a "b">]><svg width="1" height="1"/>'

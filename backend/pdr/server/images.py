@@ -30,7 +30,7 @@ def inspect_image(data: bytes) -> ImageInfo:
         return _png(data)
     if data.startswith(b"\xff\xd8"):
         return _jpeg(data)
-    head = data[:2048].lstrip().lower()
+    head = data[:2048].removeprefix(b"\xef\xbb\xbf").lstrip().lower()  # a UTF-8 BOM may lead
     if head.startswith((b"<?xml", b"<svg", b"<!--")) and b"<svg" in data[:65536].lower():
         return _svg(data)
     raise ApiError(415, "the image must be SVG, PNG or JPEG", field="image")
