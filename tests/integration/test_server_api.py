@@ -216,6 +216,10 @@ def test_profiles_crud(client: TestClient, auth: dict[str, str], demo_id: str) -
     assert client.get(f"/api/profiles/{pid}").json() == profile
     twice = client.post("/api/profiles", headers=auth, json={"name": "Anna"})
     assert twice.status_code == 409
+    for alike in ("Anna ", "Anna\t", "Anna B "):  # would read as another profile's name
+        spaced = client.post("/api/profiles", headers=auth, json={"name": alike})
+        assert spaced.status_code == 422 and spaced.json()["field"] == "body.name", alike
+    assert client.post("/api/profiles", headers=auth, json={"name": "A"}).status_code == 201
     changed = client.put(f"/api/profiles/{pid}", headers=auth, json={
         "name": "Anna B", "settings": {"preset": "thesis"}}).json()
     assert changed["name"] == "Anna B" and changed["settings"]["preset"] == "thesis"

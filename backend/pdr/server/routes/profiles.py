@@ -18,8 +18,10 @@ from .common import StoreIdPath, check_id
 
 router = APIRouter(tags=["settings"])
 
+#: Letters, digits, spaces, '_', '.' and '-', with no space at either end ("Anna " beside
+#: "Anna" would be two profiles that read the same).
 ProfileName = Annotated[str, Field(min_length=1, max_length=80,
-                                   pattern=r"^[A-Za-z0-9][A-Za-z0-9 _.\-]*$")]
+                                   pattern=r"^[A-Za-z0-9]([A-Za-z0-9 _.\-]*[A-Za-z0-9_.\-])?$")]
 
 
 class ProfileBody(BaseModel):
