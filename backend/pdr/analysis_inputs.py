@@ -13,7 +13,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,7 +21,7 @@ import numpy as np
 from . import maps
 from .pipeline.analyze import analyze, to_json
 from .samples import FloatArray, Recording
-from .settings import Settings, with_changes
+from .settings import Settings, merge, with_changes
 from .simulate.truth import GroundTruth
 
 
@@ -35,6 +35,9 @@ class Inputs:
     walls: FloatArray | None = None  # wall segments (x0, y0, x1, y1) of the map, metres
     truth: GroundTruth | None = None
     fixes: tuple[tuple[float, float, float], ...] = ()  # known positions (t, x, y)
+    #: What the truth and the map set over the caller's settings (north, declination,
+    #: mounting): a later change of the settings keeps them, as its analysis would.
+    site: dict[str, Any] = field(default_factory=dict)
 
 
 def declared_waypoints(recording: Recording) -> FloatArray | None:
@@ -54,19 +57,23 @@ def resolve(settings: Settings, recording: Recording, *, start: tuple[float, flo
     waypoints = declared_waypoints(recording)
     if start is None and waypoints is not None:
         start = (float(waypoints[0, 1]), float(waypoints[0, 2]))
+    site: dict[str, Any] = {}
     if truth is not None:
         from .simulate.score import site_settings, start_of
 
-        settings = with_changes(settings, site_settings(truth))
+        site = site_settings(truth)
         true_start, true_heading = start_of(truth)
         start = start or true_start
         heading_deg = true_heading if heading_deg is None else heading_deg
     walls = None
     if floor is not None:
-        settings = with_changes(settings, maps.site_settings(floor))
+        site = merge(site, maps.site_settings(floor))
         walls = maps.wall_segments(floor) if floor.walls else None
+    if site:
+        settings = with_changes(settings, site)
     # as given: the tracker orders them by time (of two at one time, the later given wins)
-    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth, tuple(fixes))
+    return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth, tuple(fixes),
+                  site)
 
 
 def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:

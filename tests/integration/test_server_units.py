@@ -340,6 +340,33 @@ def test_a_settings_change_keeps_the_place_a_seek_asked_for() -> None:
     assert back.run.number == 2 and back.t == pytest.approx(5.0, abs=0.1)
 
 
+def test_a_replays_new_settings_keep_what_the_map_sets_as_an_analysis_does() -> None:
+    """A settings change over a replay on a map (or of a simulated walk) took the preset it
+    named, or the north it set, without the map's north and declination: a track the
+    analysis of the same settings and map does not give."""
+    from pdr import maps
+    from pdr.analysis_inputs import resolve
+    from pdr.server.messages import RecordingSummary, SettingsControl
+    from pdr.server.replay import ReplaySession
+    from pdr.synthetic import walk
+
+    rec = walk(duration_s=10.0).recording
+    floor = maps.parse_map({"format": "pdr-map", "version": 1, "name": "lab", "image": "a.svg",
+                            "image_size_px": [100, 100], "metres_per_pixel": 0.1,
+                            "origin_px": [0, 100], "north_deg": 30.0, "declination_deg": 3.0})
+    summary = RecordingSummary(id="0123456789abcdef", name="w.csv", format="pdr-csv",
+                               t0=0.0, duration_s=rec.duration_s, sample_rate_hz=50.0,
+                               sensors=["acc", "gyro", "mag"], samples=len(rec))
+    inputs = resolve(preset("default"), rec, start=None, heading_deg=None, floor=floor)
+    for changes in ({"preset": "thesis"}, {"tracking": {"north_deg": 80.0}}):
+        session = ReplaySession(rec, summary, inputs, ClientQueue(1000, 60.0))
+        session.control(SettingsControl(type="settings", settings=changes))
+        analysed = resolve(preset(str(changes.get("preset", "default"))), rec, start=None,
+                           heading_deg=None, floor=floor).settings
+        assert session.run.number == 2 and session.run.settings == analysed, changes
+        assert (analysed.tracking.north_deg, analysed.compass.declination_deg) == (30.0, 3.0)
+
+
 def test_a_replay_takes_the_recordings_fixes_as_its_analysis_does() -> None:
     from pdr.analysis_inputs import Inputs
     from pdr.pipeline.analyze import analyze

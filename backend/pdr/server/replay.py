@@ -32,7 +32,7 @@ from ..errors import PdrError
 from ..pipeline.analyze import make_tracker
 from ..pipeline.tracker import Event, Tracker
 from ..samples import Recording
-from ..settings import Settings
+from ..settings import Settings, with_changes
 from ..sources.base import (
     EndOfStream,
     Rewind,
@@ -241,6 +241,8 @@ class ReplaySession:
 
     def _change_settings(self, changes: dict[str, object]) -> None:
         settings = parse_settings(changes, self.run.settings)
+        if self.inputs.site:  # the map's north and the truth's mounting hold, as in analysis
+            settings = with_changes(settings, self.inputs.site)
         self._tracker(settings)  # a mounting the recording cannot use fails here, not later
         if self._after_end(lambda: self._change_settings(changes)):
             return
