@@ -72,9 +72,12 @@ class Mounting(_Frozen):
     def _usable_matrix(self) -> Mounting:
         if self.preset == "matrix" and self.matrix is None:
             raise ValueError("preset is 'matrix' but matrix is not set")
-        if self.matrix is not None and not np.isclose(abs(np.linalg.det(self.matrix)), 1.0,
-                                                      rtol=0.0, atol=1e-6):
-            raise ValueError("matrix must be a rotation or reflection (|det| = 1)")
+        # |det| = 1 is not enough: a shear has it too, and would stretch the body's axes
+        if self.matrix is not None and not np.allclose(
+                np.matmul(self.matrix, np.transpose(self.matrix)), np.eye(3), rtol=0.0,
+                atol=1e-6):
+            raise ValueError("matrix must be a rotation or reflection (orthonormal rows, "
+                             "|det| = 1)")
         return self
 
 

@@ -33,7 +33,10 @@ def test_out_of_range_value_names_field_and_bound():
     ({"compass": {"soft_iron": [[1e308, 0, 0], [0, 1, 0], [0, 0, 1]]}},
      r"compass\.soft_iron\.0\.0: .*less than or equal to 100"),
     ({"mounting": {"preset": "matrix", "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 0]]}},
-     r"mounting: .*rotation or reflection \(\|det\| = 1\)"),
+     r"mounting: .*rotation or reflection \(orthonormal rows, \|det\| = 1\)"),
+    # a shear: |det| = 1, but body x would be device x + y, 1.4 times too long
+    ({"mounting": {"preset": "matrix", "matrix": [[1, 1, 0], [0, 1, 0], [0, 0, 1]]}},
+     r"mounting: .*rotation or reflection"),
     ({"mounting": {"preset": "matrix"}}, r"mounting: .*matrix is not set"),
     ({"compass": {"soft_iron": [[0, 0, 0], [0, 0, 0], [0, 0, 0]]}},
      r"soft_iron must be invertible"),
