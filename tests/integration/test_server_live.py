@@ -313,3 +313,36 @@ def test_an_emulated_simulated_walk_starts_where_the_walk_started(
         assert (told.json()["x"], told.json()["y"]) == (1.0, 2.0)
         for name in ("own", "told"):
             assert client.delete(f"/api/devices/{name}", headers=auth).status_code == 200
+
+
+def test_new_settings_for_a_handset_on_a_map_keep_the_maps_north(
+        configure: Any, auth: dict[str, str]) -> None:
+    """A preset in new settings replaced the whole tree, the map's north and declination
+    with it; they hold, as at connect."""
+    from fastapi.testclient import TestClient
+
+    from pdr.server.app import create_app
+
+    root = Path(__file__).parents[2]
+    walk = root / "recordings" / "exp1-building-b.txt"
+    config = configure(bundled_maps=root / "maps")
+    with TestClient(create_app(config), base_url="http://127.0.0.1") as client:
+        campus = next(m for m in client.get("/api/maps").json() if m["name"] == "ascom-campus")
+        uploaded = client.post("/api/recordings", headers=auth, files={
+            "file": (walk.name, walk.read_bytes(), "text/plain")})
+        made = client.post("/api/devices", headers=auth, json={
+            "name": "guard", "emulate": uploaded.json()["id"], "record": False,
+            "map": campus["id"]})
+        assert made.status_code == 201, made.text
+        live = client.app.state.services.live  # type: ignore[attr-defined]
+        assert live.facts("guard").settings["tracking"]["north_deg"] == 20.0
+        changed = client.put("/api/devices/guard/settings", headers=auth,
+                             json={"settings": {"preset": "default", "smoothing": {"window_s": 0.3}}})
+        assert changed.status_code == 200, changed.text
+        deadline = time.monotonic() + 10
+        while live.facts("guard").run < 2:
+            assert time.monotonic() < deadline, "the new settings were not applied"
+            time.sleep(0.05)
+        settings = live.facts("guard").settings
+        assert settings["tracking"]["north_deg"] == 20.0 and settings["smoothing"]["window_s"] == 0.3
+        assert client.delete("/api/devices/guard", headers=auth).status_code == 200

@@ -25,6 +25,7 @@ from fastapi import APIRouter, Body, status
 from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ... import maps
 from ...analysis_inputs import Inputs, analysis_json
 from ...inemo.emulator import Emulator
 from ...maps import MapError
@@ -220,6 +221,9 @@ async def change_settings(services: Services, _: Operator, name: str,
                           body: SettingsBody) -> HandsetState:
     facts = services.live.facts(name)
     settings = parse_settings(body.settings, validate_tree(facts.settings))
+    site = await asyncio.to_thread(_site_of, services, facts)
+    if site:  # the map's north and declination hold, as at connect (a preset dropped them)
+        settings = with_changes(settings, site)
     mounting_matrix(settings.mounting, facts.mounting)  # refused here (422), not at a step
     await services.live.apply_settings(name, settings.model_dump(mode="json"))
     return services.live.state(name)
@@ -245,6 +249,18 @@ def acknowledge(services: Services, _: Operator, name: str, kind: AlarmKind) -> 
     message with ``acknowledged`` goes out); 409 when it is not raised. Raised again after
     it cleared, it needs a new acknowledgement."""
     return services.live.acknowledge(name, kind)
+
+
+def _site_of(services: AppServices, facts: HandsetFacts) -> dict[str, object]:
+    """What the handset's map sets for the pipeline (its north, the site's declination);
+    nothing when it has no map, or its map is gone or unreadable."""
+    row = services.store.map(facts.map_id) if facts.map_id is not None else None
+    if row is None:
+        return {}
+    try:
+        return maps.site_settings(map_of(row))
+    except ApiError:
+        return {}
 
 
 def _checkpoint(services: AppServices, facts: HandsetFacts, name: str,
