@@ -116,6 +116,8 @@ export class TimePlot {
     const { left, top, width, height } = u.bbox;
     ctx.save();
     ctx.lineWidth = uPlot.pxRatio;
+    // labels side by side when their lines are close (two scales' thresholds can meet)
+    const placed: { y: number; right: number }[] = [];
     for (const th of this.thresholds) {
       if (!u.scales[th.scale]) continue;
       const y = u.valToPos(th.value, th.scale, true);
@@ -132,7 +134,10 @@ export class TimePlot {
       // uPlot leaves the alignment of its last axis (right-aligned for a left axis)
       ctx.textAlign = "left";
       ctx.textBaseline = "alphabetic";
-      ctx.fillText(th.label, left + 4 * uPlot.pxRatio, y - 3 * uPlot.pxRatio);
+      const gap = 12 * uPlot.pxRatio;
+      const x = Math.max(left + 4 * uPlot.pxRatio, ...placed.filter((p) => Math.abs(p.y - y) < gap).map((p) => p.right + 8 * uPlot.pxRatio));
+      ctx.fillText(th.label, x, y - 3 * uPlot.pxRatio);
+      placed.push({ y, right: x + ctx.measureText(th.label).width });
     }
     if (this.cursorT != null) {
       const x = u.valToPos(this.cursorT, "x", true);
