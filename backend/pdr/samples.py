@@ -11,6 +11,7 @@ assumption the reader made.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -60,10 +61,11 @@ class Recording:
     def duration_s(self) -> float:
         return float(self.t[-1] - self.t[0]) if len(self.t) > 1 else 0.0
 
-    @property
+    @cached_property
     def sample_rate_hz(self) -> float:
         """Median sample rate; robust to the jitter of phone time stamps, and to 9
-        significant digits (the same rate whatever the clock's origin)."""
+        significant digits (the same rate whatever the clock's origin). Computed once (a
+        replay asks at every settings change)."""
         if len(self.t) < 2:
             return 0.0
         return float(f"{1.0 / np.median(np.diff(self.t)):.9g}")

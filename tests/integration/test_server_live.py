@@ -336,13 +336,15 @@ def test_new_settings_for_a_handset_on_a_map_keep_the_maps_north(
         assert made.status_code == 201, made.text
         live = client.app.state.services.live  # type: ignore[attr-defined]
         assert live.facts("guard").settings["tracking"]["north_deg"] == 20.0
+        changes = {"preset": "default", "smoothing": {"window_s": 0.3}}
         changed = client.put("/api/devices/guard/settings", headers=auth,
-                             json={"settings": {"preset": "default", "smoothing": {"window_s": 0.3}}})
+                             json={"settings": changes})
         assert changed.status_code == 200, changed.text
         deadline = time.monotonic() + 10
         while live.facts("guard").run < 2:
             assert time.monotonic() < deadline, "the new settings were not applied"
             time.sleep(0.05)
         settings = live.facts("guard").settings
-        assert settings["tracking"]["north_deg"] == 20.0 and settings["smoothing"]["window_s"] == 0.3
+        assert settings["tracking"]["north_deg"] == 20.0
+        assert settings["smoothing"]["window_s"] == 0.3
         assert client.delete("/api/devices/guard", headers=auth).status_code == 200

@@ -72,7 +72,8 @@ class MapMatcher:
         n, spread = self._s.particles, self._s.start_spread_m
         x = at[0] + self._rng.normal(0.0, spread, n)
         y = at[1] + self._rng.normal(0.0, spread, n)
-        behind = crosses(np.full(n, at[0]), np.full(n, at[1]), x, y, self._walls)
+        x0, y0 = np.full(n, at[0]), np.full(n, at[1])
+        behind = crosses(x0, y0, x, y, self._near(x0, y0, x, y))
         x[behind], y[behind] = at
         return x, y
 
