@@ -28,6 +28,11 @@ describe("exports", () => {
     expect(lines[2]!.split(",")[9]).toBe("");  // compass_deg null
     expect(lines[2]!.split(",")[5]).toBe("");  // no dr_x in this fake step
   });
+  it("CSV numbers carry no binary noise", () => {
+    const noisy = { ...a, steps: [{ ...a.steps[0]!, x: 3.0220000000000002, y: 0.1 + 0.2 }] } as unknown as Analysis;
+    const row = trackCsv(noisy).trim().split("\n")[2]!.split(",");
+    expect(row.slice(3, 5)).toEqual(["3.022", "0.3"]);
+  });
   it("file names are safe", () => {
     expect(baseName("my walk (1).csv")).toBe("my_walk_1_");
   });

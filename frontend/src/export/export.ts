@@ -31,7 +31,8 @@ export function trackGeoJson(a: Analysis, mapName: string | null = null): object
 
 function csvCell(v: unknown): string {
   if (v == null) return "";
-  const text = String(v);
+  // twelve significant digits: 3.022, not the binary noise of 3.0220000000000002
+  const text = typeof v === "number" && Number.isFinite(v) ? String(Number(v.toPrecision(12))) : String(v);
   return /[",\n]/.test(text) ? `"${text.replace(/"/g, '""')}"` : text;
 }
 
