@@ -64,3 +64,14 @@ def test_a_committed_walk_is_regenerated_byte_for_byte(tmp_path):
     assert path.read_bytes() == committed.read_bytes(), \
         "recordings/ is stale: run python -m pdr.simulate.demo"
     assert truth_file.read_bytes() == truth_path(committed).read_bytes()
+
+
+def test_experiment_1_walked_again_without_the_disturbance_zones_is_scored():
+    from pdr.simulate.demo import disturbance_free_table
+
+    header, rule, row = disturbance_free_table(ROOT, EXPERIMENTS[:1])
+    assert header.startswith("| exp. |") and rule.startswith("|---")
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[0] == "1" and cells[1].startswith("exp1-building-b")
+    # the walk the zones disturbed least: within the 3 % without them
+    assert float(cells[2].rstrip(" %")) <= 3.0 and float(cells[4].rstrip(" %")) <= 3.0

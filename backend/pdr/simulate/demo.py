@@ -2,6 +2,7 @@
 
     python -m pdr.simulate.demo            # rewrite maps/ and recordings/, print the table
     python -m pdr.simulate.demo --table    # only score the existing recordings
+    python -m pdr.simulate.demo --disturbance-free   # the experiments without the zones
 
 What is made (``recordings/README.md`` lists it with sizes):
 
@@ -250,6 +251,32 @@ def table(repo: Path) -> list[str]:
     return rows
 
 
+def disturbance_free_table(repo: Path, specs: Sequence[WalkSpec] = EXPERIMENTS) -> list[str]:
+    """Markdown rows: the five experiments walked again (same walkers, seeds, board and
+    route) on the campus without its disturbance zones, written to a temporary folder and
+    scored as the bundled ones are: how the pipeline does in disturbance-free areas."""
+    import tempfile
+
+    clean = campus_map().model_copy(update={"disturbance_zones": ()})
+    rows = ["| exp. | walk | distance error | max position error | max error rate | "
+            "rate detector false alarms |", "|---|---|---|---|---|---|"]
+    with tempfile.TemporaryDirectory() as folder:
+        for spec in specs:
+            i = EXPERIMENTS.index(spec) + 1 if spec in EXPERIMENTS else 0
+            sim = simulate(clean, spec.route, PERSONS[spec.person], spec.placement,
+                           spec.seed, board=make_board(DEMO_BOARD), name=spec.name)
+            out = Path(folder) / f"{spec.name}{SUFFIXES[default_format()]}"
+            write_walk(sim.recording, sim.truth, out, default_format())
+            result = score_walk(out, repo / "recordings" / "profiles" / f"{spec.profile}.json")
+            t = result.table
+            rows.append(f"| {i} | {spec.name} ({spec.person}, {spec.placement}) | "
+                        f"{100 * t['distance_error_rate']:.1f} % | "
+                        f"{t['max_position_error_m']:.1f} m | "
+                        f"{100 * t['max_position_error_rate']:.1f} % | "
+                        f"{_rates(result.rate).split(' / ')[1]} |")
+    return rows
+
+
 def recording_file(folder: Path, name: str) -> Path:
     """The bundled recording ``name`` in whichever format it was written."""
     for suffix in SUFFIXES.values():
@@ -271,7 +298,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--format", default=None, help="recording format (default: the "
                         "iNEMO log)")
     parser.add_argument("--table", action="store_true", help="only score the recordings")
+    parser.add_argument("--disturbance-free", action="store_true",
+                        help="score the experiments walked again without the campus's "
+                        "disturbance zones (nothing is written)")
     args = parser.parse_args(argv)
+    if args.disturbance_free:
+        print("\n".join(disturbance_free_table(args.repo)))
+        return 0
     if not args.table:
         fmt = args.format or default_format()
         write_maps(args.repo)
