@@ -488,3 +488,37 @@ def test_an_acknowledged_alarm_stays_so_while_its_condition_lasts(configure: Any
     manager.check(watch, 41.5)  # and stands again since 30 s: not acknowledged
     state = manager.state("h1")
     assert state.alarms == ["no_movement"] and state.acknowledged == []
+
+
+def test_an_acknowledgement_is_published_on_the_event_loop(
+        client: Any, auth: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """The hub's queues belong to the event loop: the route ran in a worker thread (a sync
+    route), so the viewers' queues were set from another thread (their senders not woken,
+    a set of clients changing under the fan-out) and it raced the monitor."""
+    import time
+
+    from pdr.server.handset import HandsetFacts
+    from pdr.server.live import _Watch
+
+    services = client.app.state.services
+    now = time.time()
+    watch = _Watch(HandsetFacts(name="h1", port="/dev/x", connected_at=now - 100.0,
+                                last_sample_at=now + 60.0, last_step_at=now - 100.0),
+                   status="online", alarms={"no_movement": now - 100.0})
+    services.live._watched["h1"] = watch
+    on_loop: list[bool] = []
+    publish = services.hub.publish
+
+    def watched(topic: str, envelope: Any) -> None:
+        try:
+            asyncio.get_running_loop()
+            on_loop.append(True)
+        except RuntimeError:
+            on_loop.append(False)
+        publish(topic, envelope)
+
+    monkeypatch.setattr(services.hub, "publish", watched)
+    answer = client.post("/api/devices/h1/alarms/no_movement/acknowledge", headers=auth)
+    assert answer.status_code == 200, answer.text
+    assert answer.json()["acknowledged"] == ["no_movement"]
+    assert on_loop and all(on_loop), on_loop

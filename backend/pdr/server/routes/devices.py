@@ -244,10 +244,12 @@ async def fix(services: Services, _: Operator, name: str, body: FixBody) -> Hand
 
 @router.post("/{name}/alarms/{kind}/acknowledge", summary="An operator has seen an alarm",
              responses=responses(401, 404, 409))
-def acknowledge(services: Services, _: Operator, name: str, kind: AlarmKind) -> HandsetState:
+async def acknowledge(services: Services, _: Operator, name: str,
+                      kind: AlarmKind) -> HandsetState:
     """The handset's raised alarm ``kind`` is acknowledged for every viewer (an ``alarm``
     message with ``acknowledged`` goes out); 409 when it is not raised. Raised again after
-    it cleared, it needs a new acknowledgement."""
+    it cleared, it needs a new acknowledgement. On the event loop (async), as the monitor
+    and the hub's queues are."""
     return services.live.acknowledge(name, kind)
 
 
