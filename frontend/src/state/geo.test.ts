@@ -43,6 +43,15 @@ describe("erasing what is drawn", () => {
     expect(nearestDrawn(doc, [35, 5], 0.5)).toMatchObject({ kind: "disturbance_zones", index: 1, label: "zone lift" });
     expect(nearestDrawn(doc, [10, 15], 0.5)).toBeNull();
   });
+  it("erases a checkpoint or a wall inside a zone, not the zone around it", () => {
+    const inZone: typeof doc = { ...doc, checkpoints: [{ name: "lift-door", x: 35, y: 5 }], walls: [{ points: [[32, 2], [32, 8]] }] };
+    expect(nearestDrawn(inZone, [35.2, 5], 0.5)).toMatchObject({ kind: "checkpoints", index: 0 });
+    expect(nearestDrawn(inZone, [32.1, 6], 0.5)).toMatchObject({ kind: "walls", index: 0 });
+    expect(nearestDrawn({ ...doc, checkpoints: [{ name: "p", x: 5.2, y: 5 }] }, [5.3, 5], 0.5)).toMatchObject({ kind: "checkpoints" });
+    // nothing else near: the zone itself, inside it or at its edge
+    expect(nearestDrawn(inZone, [38, 5], 0.5)).toMatchObject({ kind: "disturbance_zones", index: 1 });
+    expect(nearestDrawn(inZone, [40.1, 5], 0.5)).toMatchObject({ kind: "disturbance_zones", index: 1 });
+  });
   it("takes one item out of its list", () => {
     expect(withoutDrawn(doc, { kind: "disturbance_zones", index: 0, label: "" })).toEqual({ disturbance_zones: [doc.disturbance_zones![1]] });
     expect(withoutDrawn(doc, { kind: "walls", index: 0, label: "" })).toEqual({ walls: [] });

@@ -80,14 +80,18 @@ function toPolyline(p: Point, points: readonly Point[], closed: boolean): number
 }
 
 /** The drawn item nearest to map point ``p`` (m) within ``tolerance`` (m), or null: a
- * checkpoint by its distance, a zone by its edge (0 inside it), a wall by its line. Of
+ * checkpoint by its distance, a zone by its edge, a wall by its line. A point inside a zone
+ * is at most ``tolerance`` from it: the zone is found when nothing drawn in it is nearer
+ * (a checkpoint or a wall inside a zone can be erased without erasing the zone first). Of
  * items equally near, a checkpoint before a wall before a zone (the smaller thing). */
 export function nearestDrawn(doc: Pick<MapDoc, "checkpoints" | "disturbance_zones" | "walls">, p: Point, tolerance: number): DrawnItem | null {
   const found: { item: DrawnItem; d: number; rank: number }[] = [];
   (doc.checkpoints ?? []).forEach((c, index) => found.push({ item: { kind: "checkpoints", index, label: `checkpoint ${c.name}` }, d: Math.hypot(p[0] - c.x, p[1] - c.y), rank: 0 }));
   (doc.walls ?? []).forEach((w, index) => found.push({ item: { kind: "walls", index, label: `wall ${index + 1}` }, d: toPolyline(p, w.points, false), rank: 1 }));
   (doc.disturbance_zones ?? []).forEach((z, index) => {
-    const d = z.shape === "circle" ? Math.max(0, Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) - z.radius_m) : inside(p, z.points) ? 0 : toPolyline(p, z.points, true);
+    const edge = z.shape === "circle" ? Math.abs(Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) - z.radius_m) : toPolyline(p, z.points, true);
+    const within = z.shape === "circle" ? Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) <= z.radius_m : inside(p, z.points);
+    const d = within ? Math.min(edge, tolerance) : edge;
     found.push({ item: { kind: "disturbance_zones", index, label: `zone ${z.id}` }, d, rank: 2 });
   });
   const near = found.filter((f) => f.d <= tolerance).sort((a, b) => a.d - b.d || a.rank - b.rank);
