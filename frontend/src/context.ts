@@ -111,9 +111,10 @@ export class Context {
     return this.mapId ?? this.maps.find((m) => m.georeferenced)?.id ?? null;
   }
 
-  /** The analysis of a recording (cached per request). */
+  /** The analysis of a recording (cached per request, and per what its map and profile
+   * hold: a profile saved again under its name is another analysis). */
   analysis(id: string, request: AnalysisRequest = {}): Promise<Analysis> {
-    const key = `${id} ${JSON.stringify(request)} ${this.mapRevision(request.map)}`;
+    const key = `${id} ${JSON.stringify(request)} ${this.mapRevision(request.map)} ${this.profileKey(request.profile)}`;
     let p = this.analyses.get(key);
     if (!p) {
       p = this.client.analysis(id, request);
@@ -142,6 +143,13 @@ export class Context {
   /** The revision of map ``id`` as last listed (null: none, or not listed). */
   mapRevision(id: string | null | undefined = this.mapId): number | null {
     return this.maps.find((m) => m.id === id)?.revision ?? null;
+  }
+
+  /** What profile ``id`` holds as last listed (null: none, or not listed), for the keys
+   * of analyses made with it. */
+  profileKey(id: string | null | undefined = this.profileId): string | null {
+    const p = id ? this.profiles.find((x) => x.id === id) : undefined;
+    return p ? JSON.stringify(p.settings) : null;
   }
 
   forgetMap(id: string): void {

@@ -176,7 +176,7 @@ export class ReplayView {
 
   private async load(): Promise<void> {
     const id = this.ctx.recordingId;
-    const key = `${id} ${this.ctx.mapId} ${this.ctx.mapRevision()} ${JSON.stringify(this.ctx.request())}`;
+    const key = `${id} ${this.ctx.mapId} ${this.ctx.mapRevision()} ${JSON.stringify(this.ctx.request())} ${this.ctx.profileKey()}`;
     if (key === this.loaded) return;
     this.loaded = key;
     const token = ++this.loadToken;

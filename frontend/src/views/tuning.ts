@@ -165,7 +165,7 @@ export class TuningView {
 
   private async loadBaseline(force = false): Promise<void> {
     const id = this.ctx.recordingId;
-    const key = `${id} ${this.ctx.mapId} ${this.ctx.mapRevision()} ${this.profile.value}`;
+    const key = `${id} ${this.ctx.mapId} ${this.ctx.mapRevision()} ${this.profile.value} ${this.ctx.profileKey(this.selectedProfile()?.id)}`;
     if (!force && key === this.loadedKey) return;
     this.loadedKey = key;
     void this.pane.setMap(this.ctx.mapId);

@@ -1,0 +1,29 @@
+import { describe, expect, it } from "vitest";
+import type { Client } from "./api/client";
+import type { Analysis, ProfileRow } from "./api/types";
+import { Context } from "./context";
+
+describe("the analysis cache", () => {
+  it("analyses again once the profile it ran with was changed (saved again in Tuning)", async () => {
+    let profiles: ProfileRow[] = [{ id: "p1", name: "man-waist", settings: { step_length: { k: 0.5 } } }];
+    const asked: unknown[] = [];
+    const client = {
+      profiles: () => Promise.resolve(profiles),
+      analysis: (_id: string, request: unknown) => {
+        asked.push(request);
+        return Promise.resolve({ run: asked.length } as unknown as Analysis);
+      },
+    } as unknown as Client;
+    const ctx = new Context(client);
+    await ctx.refreshProfiles();
+    await ctx.analysis("r1", { profile: "p1" });
+    await ctx.analysis("r1", { profile: "p1" });
+    expect(asked).toHaveLength(1);
+    const key = ctx.profileKey("p1");
+    profiles = [{ ...profiles[0]!, settings: { step_length: { k: 0.6 } } }];
+    await ctx.refreshProfiles();
+    expect(ctx.profileKey("p1")).not.toBe(key);
+    expect(await ctx.analysis("r1", { profile: "p1" })).toEqual({ run: 2 });
+    expect(asked).toHaveLength(2);
+  });
+});
