@@ -20,6 +20,9 @@ services:
       PDR_PORT: "8000"
       PDR_OPERATOR_TOKEN: ${PDR_OPERATOR_TOKEN:-}
       PDR_CORS_ORIGINS: ${PDR_CORS_ORIGINS:-}
+      # the port is published on the host's loopback only: answer only to its names (DNS
+      # rebinding); set the names it is reached by when publishing it elsewhere
+      PDR_ALLOWED_HOSTS: "${PDR_ALLOWED_HOSTS:-localhost,127.0.0.1,[::1]}"
       PDR_BUNDLED_MAPS: /app/maps
       PDR_BUNDLED_RECORDINGS: /app/recordings
       PDR_FRONTEND_DIST: /app/frontend/dist

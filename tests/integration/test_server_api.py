@@ -293,6 +293,22 @@ def test_allowed_hosts_open_the_server_to_the_names_set(configure: Any,
     assert anywhere.get("/api/health", headers={"Host": "10.1.2.3:8000"}).status_code == 200
 
 
+def test_the_compose_server_published_on_loopback_answers_only_to_loopback_names(
+        configure: Any) -> None:
+    """docker-compose listens on 0.0.0.0 in the container (so any name was answered) but
+    publishes the port on the host's 127.0.0.1 only: a page renaming itself to 127.0.0.1
+    reached it as it would a loopback server."""
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "docker-compose.yml").read_text()
+    assert re.search(r'^\s*- "127\.0\.0\.1:8000:8000"', text, re.M), "published elsewhere"
+    env = dict(re.findall(r"^\s+(PDR_[A-Z_]+): *(.*)$", text, re.M))
+    default = re.sub(r"\$\{\w+:-([^}]*)\}", r"\1", env.get("PDR_ALLOWED_HOSTS", "")).strip('"')
+    config = configure(host=env["PDR_HOST"], allowed_hosts=default)
+    assert "*" not in config.trusted_hosts()
+    assert {"localhost", "127.0.0.1"} <= set(config.trusted_hosts())  # the healthcheck's
+
+
 @pytest.mark.parametrize("pattern", ["a*.example", "*example", "*.", ""])
 def test_an_allowed_host_pattern_that_cannot_match_is_refused(configure: Any,
                                                               pattern: str) -> None:
