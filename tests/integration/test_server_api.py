@@ -309,6 +309,17 @@ def test_the_compose_server_published_on_loopback_answers_only_to_loopback_names
     assert {"localhost", "127.0.0.1"} <= set(config.trusted_hosts())  # the healthcheck's
 
 
+@pytest.mark.parametrize(("raw", "hosts"), [
+    ("[::1],pdr.example.org", ("[::1]", "pdr.example.org")),
+    ("[::1]", ("[::1]",)),
+    ('["[::1]", "a.example"]', ("[::1]", "a.example")),
+])
+def test_allowed_hosts_may_begin_with_an_ipv6_literal(configure: Any, raw: str,
+                                                      hosts: tuple[str, ...]) -> None:
+    # a list starting with '[' was read as JSON: '[::1],pdr.example.org' stopped the server
+    assert configure(allowed_hosts=raw).allowed_hosts == hosts
+
+
 @pytest.mark.parametrize("pattern", ["a*.example", "*example", "*.", ""])
 def test_an_allowed_host_pattern_that_cannot_match_is_refused(configure: Any,
                                                               pattern: str) -> None:

@@ -103,13 +103,19 @@ class ServerConfig(BaseSettings):
     @field_validator("cors_origins", "allowed_hosts", mode="before")
     @classmethod
     def _split_list(cls, value: object) -> object:
-        """Accept ``a,b`` and ``["a", "b"]`` from the environment as well as a list."""
+        """Accept ``a,b`` and ``["a", "b"]`` from the environment as well as a list (``[::1],a``
+        is a list of two: an IPv6 host is written in brackets)."""
         if isinstance(value, str):
             text = value.strip()
             if text.startswith("["):
                 import json
 
-                return tuple(json.loads(text))
+                try:
+                    listed = json.loads(text)
+                except ValueError:
+                    listed = None
+                if isinstance(listed, list):
+                    return tuple(listed)
             return tuple(part.strip() for part in text.split(",") if part.strip())
         return value
 
