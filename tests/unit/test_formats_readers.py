@@ -436,3 +436,21 @@ def test_a_counter_that_steps_back_is_a_reordered_frame_not_65534_lost_ones(tmp_
     assert len(recording) == len(counters)
     assert recording.t[-1] == pytest.approx(599 / 50.0)  # not 1310 s later
     assert any("Sorted the samples by time" in note for note in recording.notes)
+
+
+@pytest.mark.parametrize("timed", [True, False])
+def test_a_counter_that_jumps_ahead_over_half_its_range_is_a_long_gap(tmp_path, timed):
+    # 39,900 frames lost (13 min at 50 Hz, 100 s at 400 Hz): read as a step back by 25,636,
+    # the log without a time column was refused ("time stamps go backwards") and the one
+    # with it counted 25,436 lost frames
+    from pdr.formats import read_recording
+
+    counters = [*range(0, 100), *range(40000, 40100)]
+    head = "Time[ms],Counter" if timed else "Counter"
+    rows = [f"{head},AccX[mg],AccY[mg],AccZ[mg]"]
+    rows += [f"{f'{c * 20},' if timed else ''}{c},{i % 7},0,1000" for i, c in enumerate(counters)]
+    log = tmp_path / "gap.txt"
+    log.write_text("\n".join(rows) + "\n")
+    recording = read_recording(log, "inemo-log")
+    assert recording.meta["lost_frames"] == 39900
+    assert recording.t[-1] - recording.t[0] == pytest.approx(40099 / 50.0)

@@ -450,11 +450,20 @@ def _unwrap(counter: FloatArray) -> FloatArray:
     return out
 
 
+#: The longest step back of the sample counter read as one (frames): a frame repeated or
+#: reordered steps back by a few. Longer ones are a wrap-around after a long gap (up to
+#: 65,536 less this many frames lost, some 21 min at 50 Hz; half the range, 82 s at 400 Hz,
+#: is a dropout a log may well hold).
+MAX_COUNTER_STEP_BACK = 1024.0
+
+
 def _counter_steps(counter: FloatArray) -> FloatArray:
-    """The steps of a 16-bit counter across its wrap-around, signed: a step back by less
-    than half the range is a step back (a repeated or reordered frame, which the cleaning
-    sorts or refuses), not a wrap over some 65,000 lost frames."""
-    steps: FloatArray = np.mod(np.diff(counter) + 32768.0, 65536.0) - 32768.0
+    """The steps of a 16-bit counter across its wrap-around: a small step back (at most
+    :data:`MAX_COUNTER_STEP_BACK`) is a step back (a repeated or reordered frame, which the
+    cleaning sorts or refuses), not a wrap over some 65,000 lost frames; any other step is
+    forward."""
+    steps: FloatArray = np.mod(np.diff(counter) + MAX_COUNTER_STEP_BACK, 65536.0) \
+        - MAX_COUNTER_STEP_BACK
     return steps
 
 
