@@ -98,6 +98,16 @@ describe("reduceMonitor", () => {
     s = reduceMonitor(s, [msg(2, { type: "handset", version: 1, state: { ...hs("c", 0, "online", ["no_movement"]), acknowledged: ["no_movement"] } })]);
     expect(unacknowledged(s)).toEqual([]);
   });
+  it("a snapshot after a reconnect says whether a raised alarm is acknowledged", () => {
+    // acknowledged here; while this page was cut off, the handset walked and stood again:
+    // the server's new alarm is not acknowledged, and the snapshot says so
+    const raised: ServerMessage = { type: "alarm", version: 1, handset: "a", kind: "no_movement", active: true, since: 5, acknowledged: false, message: "a has not moved" };
+    let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [hs("a", 0)] }), msg(1, raised), { kind: "acknowledge", key: "a/no_movement" }]);
+    expect(unacknowledged(s)).toEqual([]);
+    const again = { ...hs("a", 0, "online", ["no_movement"]), last_step_at: 60, acknowledged: [] };
+    s = reduceMonitor(s, [msg(2, { type: "snapshot", version: 1, handsets: [again] })]);
+    expect(unacknowledged(s).map((a) => a.key)).toEqual(["a/no_movement"]);
+  });
   it("follows a handset", () => {
     expect(reduceMonitor(initialMonitor, [{ kind: "follow", handset: "a" }]).followed).toBe("a");
   });

@@ -104,7 +104,14 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
         const h = fromState(st, s.handsets[st.name]);
         handsets[st.name] = withPoint(h, at, st.x, st.y, s.trailMinutes);
       }
-      const alarms = s.alarms.filter((a) => !a.active || handsets[a.handset]?.state.alarms.includes(a.kind));
+      // the raised alarms kept, acknowledged as the server says (on a reconnect: one raised
+      // again while this page was cut off is news, whatever was acknowledged here before)
+      const alarms = s.alarms
+        .filter((a) => !a.active || handsets[a.handset]?.state.alarms.includes(a.kind))
+        .map((a) => {
+          const told = a.active ? handsets[a.handset]?.state.acknowledged : undefined;
+          return told && told.includes(a.kind) !== a.acknowledged ? { ...a, acknowledged: told.includes(a.kind) } : a;
+        });
       // alarms raised before this client connected are known only from the handsets' states
       const known = new Set(alarms.filter((a) => a.active).map((a) => a.key));
       const raised = m.handsets.flatMap((st) => st.alarms.filter((kind) => !known.has(alarmKey(st.name, kind))).map((kind) => alarmOfState(st, kind)));
