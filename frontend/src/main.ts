@@ -67,6 +67,7 @@ function main(): void {
       if (verdict === "wrong") notify("The server refused this operator token: it is the one `pdr serve` printed at start, or PDR_OPERATOR_TOKEN.", "error");
     });
   };
+  if (token.get()) saveToken(); // one kept from before this page (a reload) is checked too
   tokenInput.addEventListener("change", saveToken);
   tokenInput.addEventListener("keydown", (e) => {
     if (e.key === "Enter") saveToken();

@@ -241,3 +241,18 @@ def test_walls_are_drawn_and_what_is_drawn_can_be_erased(
     doc = server.api("GET", f"/api/maps/{entry['id']}")["map"]
     assert doc["walls"] == [] and [c["name"] for c in doc["checkpoints"]] == ["door"]
     assert page_errors == []
+
+
+def test_a_wall_in_progress_stays_a_wall_whatever_tool_finishes_it(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    view = upload_plan(page, server, tmp_path, "e2e-plan-finish")
+    scale = view.get_by_label("Map scale", exact=True)
+    page.wait_for_timeout(300)
+    view.get_by_role("radio", name="Wall").check()
+    click_image_pixel(page, 100, 300)
+    click_image_pixel(page, 300, 300)
+    click_image_pixel(page, 500, 300)
+    view.get_by_role("radio", name="Erase").check()  # then another tool, then Finish
+    view.get_by_role("button", name="Finish shape").click()
+    expect(scale).to_contain_text("0 zones · 1 walls")
+    assert page_errors == []

@@ -75,6 +75,8 @@ def test_a_wrong_operator_token_is_found_when_it_is_set(
     open_dashboard(page, server)  # the right one: "accepted"
     token = page.get_by_label("Operator token", exact=True)
     state = page.get_by_label("Operator token state", exact=True)
+    page.reload()  # the token kept for the tab is checked again, not just said "set"
+    expect(state).to_have_text("accepted")
     token.fill("not-the-token")
     page.get_by_role("button", name="Save operator token").click()
     expect(state).to_have_text("wrong token")

@@ -44,6 +44,8 @@ export class MapsView {
   private origin: Point | null = null;
   private northA: Point | null = null;
   private polygon: Point[] = [];
+  /** What the corners in ``polygon`` are of. */
+  private shapeKind: "wall" | "polygon" = "polygon";
   private circleCentre: Point | null = null;
   private select = h("select", {});
   private distance = h("input", { type: "text", inputmode: "decimal", size: 8 });
@@ -254,6 +256,8 @@ export class MapsView {
         break;
       case "polygon":
       case "wall":
+        if (this.polygon.length && this.shapeKind !== this.tool) this.polygon = []; // another shape
+        this.shapeKind = this.tool;
         this.polygon.push(px);
         break;
       case "erase": {
@@ -285,7 +289,8 @@ export class MapsView {
     const doc = this.doc;
     if (!doc) return;
     const points = this.polygon.map((p) => fromPixel(doc, p[0], p[1]));
-    if (this.tool === "wall") {
+    // the shape whose corners were clicked, whichever tool is chosen now
+    if (this.shapeKind === "wall") {
       if (points.length < 2) return notify("A wall needs at least two clicked points.", "error");
       const kind = this.wallKind.value as "inner" | "outer" | "glass";
       this.edit({ walls: [...(doc.walls ?? []), { points, kind }] });
@@ -332,7 +337,7 @@ export class MapsView {
     if (this.northA) pts.push({ p: d(this.northA), label: "north from", colour: "#7c3aed" });
     if (this.circleCentre) pts.push({ p: d(this.circleCentre), label: "centre", colour: "#e69a00" });
     // a shape in progress: its corners and its edges so far
-    const colour = this.tool === "wall" ? "#374151" : "#e69a00";
+    const colour = this.shapeKind === "wall" ? "#374151" : "#e69a00";
     this.polygon.forEach((p, i) => {
       pts.push({ p: d(p), label: String(i + 1), colour });
       if (i > 0) lines.push({ a: d(this.polygon[i - 1]!), b: d(p), colour });
