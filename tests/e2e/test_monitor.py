@@ -199,6 +199,11 @@ def test_a_handset_connected_at_a_checkpoint_starts_there(
     form = view.get_by_role("region", name="Connect a handset")
     form.get_by_label("Handset name", exact=True).fill("porter")
     form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    # the serial ports the server sees are offered for the port field
+    ports = [p["device"] for p in server.api("GET", "/api/devices/ports")]
+    offered = form.locator("datalist#serial-ports option")
+    expect(offered).to_have_count(len(ports))
+    assert offered.evaluate_all("(os) => os.map((o) => o.value)") == ports
     start_at = form.get_by_label("Start at", exact=True)
     expect(start_at.locator("option", has_text="A-lobby")).to_have_count(1)
     start_at.select_option("A-lobby")

@@ -315,6 +315,11 @@ export class Client {
     return this.request("POST", `/api/devices/${encodeURIComponent(name)}/fix`, body, "fix the position");
   }
 
+  /** The serial ports the server sees (device path, description). */
+  async ports(): Promise<{ device: string; description: string }[]> {
+    return listOf<{ device: string; description: string }>(await this.request("GET", "/api/devices/ports", undefined, "serial ports"));
+  }
+
   /** An operator has seen the handset's raised alarm: acknowledged for every viewer. */
   acknowledge(name: string, kind: string): Promise<HandsetState> {
     return this.request("POST", `/api/devices/${encodeURIComponent(name)}/alarms/${encodeURIComponent(kind)}/acknowledge`, undefined, "acknowledge the alarm");

@@ -31,6 +31,7 @@ export class MonitorView {
   private fixHandset = h("select", {});
   private fixCheckpoint = h("select", {});
   private startCheckpoint = h("select", {});
+  private portList = h("datalist", { id: "serial-ports" });
   private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
   private fixNames: string | null = null;  // the names the picker was built for
   /** The handset the view offered (not the operator's pick): it gives way to the followed. */
@@ -53,7 +54,7 @@ export class MonitorView {
     });
     this.store.subscribe((s, prev) => this.render(s, prev));
     const name = h("input", { type: "text", value: "handset-1", pattern: HANDSET_NAME.source.slice(1, -1), maxlength: 40 });
-    const port = h("input", { type: "text", placeholder: "/dev/ttyACM0" });
+    const port = h("input", { type: "text", placeholder: "/dev/ttyACM0", list: "serial-ports" });
     const emulate = h("select", {});
     const fillRecordings = (): void => options(emulate, [{ value: "", label: "(a serial port instead)" }, ...ctx.recordings.map((r) => ({ value: r.id, label: r.name }))]);
     ctx.on("recordings", fillRecordings);
@@ -87,7 +88,8 @@ export class MonitorView {
       h("h2", {}, "Connect a handset"),
       labelled("Handset name", name),
       labelled("Emulate recording", emulate, "plays a stored recording on an emulated iNEMO board"),
-      labelled("Serial port", port),
+      labelled("Serial port", port, "the ports the server sees are offered"),
+      this.portList,
       labelled("Start at", this.startCheckpoint, "a checkpoint of the map shown; else an emulated walk's own start, or the origin"),
       button("Connect", () => void connect(), { className: "primary" }),
     );
@@ -134,6 +136,7 @@ export class MonitorView {
   show(): void {
     this.active = true;
     void this.showMap();
+    void this.listPorts();
     this.connect();
     this.pruneTimer = window.setInterval(() => this.store.dispatch({ kind: "prune", at: Date.now() }), 5000);
     this.pane.view.invalidate();
@@ -302,6 +305,16 @@ export class MonitorView {
       this.trailArrays.set(trail, arrays);
     }
     return arrays;
+  }
+
+  /** The server's serial ports, offered in the Connect form (nothing when it cannot say). */
+  private async listPorts(): Promise<void> {
+    try {
+      const ports = await this.ctx.client.ports();
+      this.portList.replaceChildren(...ports.map((p) => h("option", { value: p.device }, p.description || p.device)));
+    } catch {
+      this.portList.replaceChildren();
+    }
   }
 
   /** Acknowledged on the server, for every operator (and after a reload). */
