@@ -37,6 +37,7 @@ def upload_plan(page: Any, server: Server, tmp_path: Path, name: str) -> Any:
     view.get_by_label("Map name", exact=True).fill(name)
     view.get_by_role("button", name="Upload map").click()
     expect(view.get_by_label("Map scale", exact=True)).to_contain_text("800×400 px")
+    page.wait_for_timeout(300)  # the plan drawn, before a test clicks on it
     return view
 
 
@@ -45,7 +46,6 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
                                                      page_errors: list[str]) -> None:
     view = upload_plan(page, server, tmp_path, "e2e-plan")
     expect(view.get_by_label("Map scale", exact=True)).to_contain_text("not georeferenced")
-    page.wait_for_timeout(300)
     # the scale tool is chosen after an upload: click A and B, 400 px apart, 20 m apart
     expect(view.get_by_role("radio", name="Scale: two points")).to_be_checked()
     click_image_pixel(page, 100, 100)
@@ -174,7 +174,6 @@ def test_a_new_georeference_keeps_a_drawing_not_yet_saved(
         page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
     view = upload_plan(page, server, tmp_path, "e2e-plan-drawn")
     scale = view.get_by_label("Map scale", exact=True)
-    page.wait_for_timeout(300)
     view.get_by_role("radio", name="Checkpoint").check()
     view.get_by_label("Checkpoint name", exact=True).fill("door")
     click_image_pixel(page, 300, 200)
@@ -200,7 +199,6 @@ def test_walls_are_drawn_and_what_is_drawn_can_be_erased(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
     view = upload_plan(page, server, tmp_path, "e2e-plan-walls")
     scale = view.get_by_label("Map scale", exact=True)
-    page.wait_for_timeout(300)
     click_image_pixel(page, 100, 100)  # the scale tool is chosen after an upload
     click_image_pixel(page, 500, 100)
     view.get_by_label("Distance between the points (m)", exact=True).fill("20")
@@ -247,7 +245,6 @@ def test_a_wall_in_progress_stays_a_wall_whatever_tool_finishes_it(
         page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
     view = upload_plan(page, server, tmp_path, "e2e-plan-finish")
     scale = view.get_by_label("Map scale", exact=True)
-    page.wait_for_timeout(300)
     view.get_by_role("radio", name="Wall").check()
     click_image_pixel(page, 100, 300)
     click_image_pixel(page, 300, 300)

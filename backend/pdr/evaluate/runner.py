@@ -215,8 +215,9 @@ def _step_rotations(track: groundtruth.OpticalTrack,
     """The optical attitude averaged over each step (NaN for a step without mocap rows)."""
     out = np.full((len(steps), 3, 3), np.nan)
     t = track.t_phone_s
-    for i, step in enumerate(steps):
-        lo, hi = np.searchsorted(t, (step.t_start, step.t), side="left")
+    starts = np.searchsorted(t, [s.t_start for s in steps], side="left")
+    ends = np.searchsorted(t, [s.t for s in steps], side="left")
+    for i, (lo, hi) in enumerate(zip(starts, ends, strict=True)):
         if hi > lo:
             out[i] = track.rotation[lo:hi].mean(axis=0)
     return out

@@ -206,6 +206,12 @@ class _Watch:
     emulator: Emulator | None = None
     fixes: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
 
+    def acknowledges(self, kind: AlarmKind, since: float | None = None) -> bool:
+        """Whether the alarm ``kind`` raised since ``since`` (default: the one raised now)
+        is acknowledged: one acknowledged for an earlier condition is not."""
+        since = self.alarms.get(kind) if since is None else since
+        return since is not None and self.acknowledged.get(kind) == since
+
 
 async def _answered(reply: Coroutine[Any, Any, Any]) -> Any:
     """The worker's reply to a request about a handset; a worker that does not answer in
@@ -416,10 +422,8 @@ class LiveManager:
         for kind in set(watch.alarms) - set(alarms):
             self._alarm(watch.facts.name, kind, False, watch.alarms[kind])
         for kind in set(alarms) - set(watch.alarms):
-            if watch.acknowledged.get(kind) != alarms[kind]:
-                watch.acknowledged.pop(kind, None)  # a new condition is news again
             self._alarm(watch.facts.name, kind, True, alarms[kind],
-                        acknowledged=kind in watch.acknowledged)
+                        acknowledged=watch.acknowledges(kind, alarms[kind]))
         watch.alarms = alarms
         self._publish_state(watch, now)
 
@@ -451,7 +455,7 @@ class LiveManager:
         watch = self._watch_of(name)
         if kind not in watch.alarms:
             raise ApiError(409, f"the handset {name!r} has no {kind} alarm raised")
-        if watch.acknowledged.get(kind) != watch.alarms[kind]:
+        if not watch.acknowledges(kind):
             watch.acknowledged[kind] = watch.alarms[kind]
             self._alarm(name, kind, True, watch.alarms[kind], acknowledged=True)
             self._publish_state(watch, time.time(), force=True)
@@ -487,8 +491,7 @@ def _state(watch: _Watch) -> HandsetState:
         last_sample_at=f.last_sample_at, last_step_at=f.last_step_at,
         connected_at=f.connected_at, samples=f.samples, lost_frames=f.lost_frames,
         alarms=sorted(watch.alarms),
-        acknowledged=sorted(k for k, since in watch.alarms.items()
-                            if watch.acknowledged.get(k) == since),
+        acknowledged=sorted(k for k in watch.alarms if watch.acknowledges(k)),
         recording=log_name(f))
 
 

@@ -34,7 +34,7 @@ from typing import Any
 from .. import settings as settings_mod
 from ..calibration import calibrate_compass, calibrate_step_length
 from ..formats import read_recording
-from ..maps import to_json
+from ..maps import Map, to_json
 from ..pipeline.analyze import analyze
 from .campus import NAME as CAMPUS
 from .campus import campus_map
@@ -109,11 +109,16 @@ def write_maps(repo: Path) -> Path:
     return path
 
 
-def _walk(spec: WalkSpec, folder: Path, fmt: str, rel: str) -> Path:
+def _walk(spec: WalkSpec, folder: Path, fmt: str, *, site: Map | None = None,
+          bundled_in: str | None = None) -> Path:
+    """Walk ``spec`` on ``site`` (default: the campus) and write it and its truth; a walk
+    bundled under ``recordings/<bundled_in>`` notes in its truth how it was made."""
     out = folder / f"{spec.name}{SUFFIXES[fmt]}"
-    sim = simulate(campus_map(), spec.route, PERSONS[spec.person], spec.placement, spec.seed,
-                   board=make_board(DEMO_BOARD), name=spec.name,
-                   map_file=f"maps/{CAMPUS}.json", made_by=_command(spec, rel + out.name, fmt))
+    note = {} if bundled_in is None else {
+        "map_file": f"maps/{CAMPUS}.json",
+        "made_by": _command(spec, f"recordings/{bundled_in}{out.name}", fmt)}
+    sim = simulate(site or campus_map(), spec.route, PERSONS[spec.person], spec.placement,
+                   spec.seed, board=make_board(DEMO_BOARD), name=spec.name, **note)
     write_walk(sim.recording, sim.truth, out, fmt)
     return out
 
@@ -189,11 +194,11 @@ def write_recordings(repo: Path, fmt: str) -> list[tuple[Path, str]]:
     made.append((turn, "compass calibration: the board turned through 360° level, on its "
                  "side and on its end (fit with `pdr calibrate --compass`)"))
     for spec in _calibration_walks():
-        straight = _walk(spec, folder / "calibration", fmt, "recordings/calibration/")
+        straight = _walk(spec, folder / "calibration", fmt, bundled_in="calibration/")
         make_profile(turn, straight, folder / "profiles" / f"{spec.profile}.json")
         made.append((straight, spec.about))
     for spec in (*EXPERIMENTS, LONG_WALK):
-        made.append((_walk(spec, folder, fmt, "recordings/"), spec.about))
+        made.append((_walk(spec, folder, fmt, bundled_in=""), spec.about))
     return made
 
 
@@ -262,18 +267,15 @@ def disturbance_free_table(repo: Path, specs: Sequence[WalkSpec] = EXPERIMENTS) 
             "rate detector false alarms |", "|---|---|---|---|---|---|"]
     with tempfile.TemporaryDirectory() as folder:
         for spec in specs:
-            i = EXPERIMENTS.index(spec) + 1 if spec in EXPERIMENTS else 0
-            sim = simulate(clean, spec.route, PERSONS[spec.person], spec.placement,
-                           spec.seed, board=make_board(DEMO_BOARD), name=spec.name)
-            out = Path(folder) / f"{spec.name}{SUFFIXES[default_format()]}"
-            write_walk(sim.recording, sim.truth, out, default_format())
+            out = _walk(spec, Path(folder), default_format(), site=clean)
             result = score_walk(out, repo / "recordings" / "profiles" / f"{spec.profile}.json")
             t = result.table
-            rows.append(f"| {i} | {spec.name} ({spec.person}, {spec.placement}) | "
+            rows.append(f"| {EXPERIMENTS.index(spec) + 1} | {spec.name} ({spec.person}, "
+                        f"{spec.placement}) | "
                         f"{100 * t['distance_error_rate']:.1f} % | "
                         f"{t['max_position_error_m']:.1f} m | "
                         f"{100 * t['max_position_error_rate']:.1f} % | "
-                        f"{_rates(result.rate).split(' / ')[1]} |")
+                        f"{_false_alarms(result.rate)} |")
     return rows
 
 
@@ -287,8 +289,11 @@ def recording_file(folder: Path, name: str) -> Path:
 
 def _rates(rates: Rates) -> str:
     found = "–" if not rates.disturbed else f"{100 * rates.detection_rate:.0f} %"
-    false = "–" if not rates.clean else f"{100 * rates.false_alarm_rate:.1f} %"
-    return f"{found} / {false}"
+    return f"{found} / {_false_alarms(rates)}"
+
+
+def _false_alarms(rates: Rates) -> str:
+    return "–" if not rates.clean else f"{100 * rates.false_alarm_rate:.1f} %"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

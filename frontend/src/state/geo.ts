@@ -89,8 +89,9 @@ export function nearestDrawn(doc: Pick<MapDoc, "checkpoints" | "disturbance_zone
   (doc.checkpoints ?? []).forEach((c, index) => found.push({ item: { kind: "checkpoints", index, label: `checkpoint ${c.name}` }, d: Math.hypot(p[0] - c.x, p[1] - c.y), rank: 0 }));
   (doc.walls ?? []).forEach((w, index) => found.push({ item: { kind: "walls", index, label: `wall ${index + 1}` }, d: toPolyline(p, w.points, false), rank: 1 }));
   (doc.disturbance_zones ?? []).forEach((z, index) => {
-    const edge = z.shape === "circle" ? Math.abs(Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) - z.radius_m) : toPolyline(p, z.points, true);
-    const within = z.shape === "circle" ? Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) <= z.radius_m : inside(p, z.points);
+    const r = z.shape === "circle" ? Math.hypot(p[0] - z.center[0], p[1] - z.center[1]) : 0;
+    const edge = z.shape === "circle" ? Math.abs(r - z.radius_m) : toPolyline(p, z.points, true);
+    const within = z.shape === "circle" ? r <= z.radius_m : inside(p, z.points);
     const d = within ? Math.min(edge, tolerance) : edge;
     found.push({ item: { kind: "disturbance_zones", index, label: `zone ${z.id}` }, d, rank: 2 });
   });

@@ -115,7 +115,7 @@ function onMessage(s: MonitorState, at: number, m: ServerMessage): MonitorState 
       // alarms raised before this client connected are known only from the handsets' states
       const known = new Set(alarms.filter((a) => a.active).map((a) => a.key));
       const raised = m.handsets.flatMap((st) => st.alarms.filter((kind) => !known.has(alarmKey(st.name, kind))).map((kind) => alarmOfState(st, kind)));
-      return { ...s, handsets, alarms: acknowledgedBy([...raised, ...alarms], handsets).slice(0, MAX_ALARMS), version: s.version + 1 };
+      return { ...s, handsets, alarms: [...raised, ...alarms].slice(0, MAX_ALARMS), version: s.version + 1 };
     }
     case "handset": {
       const st = m.state;
