@@ -646,6 +646,30 @@ def test_a_zipped_recording_folder_can_be_uploaded(client: TestClient, auth: dic
     assert analysed.json()["recording"]["format"] == "tyrex-dir"
 
 
+@pytest.mark.parametrize(("fixture", "fmt"), [
+    ("phyphox/Walk_FrontPocket_2024-05-01", "phyphox"),
+    ("sensorlogger/Corridor_BackPocket-2024-05-01_10-00-00", "sensor-logger")])
+def test_a_phone_app_export_can_be_uploaded(client: TestClient, auth: dict[str, str],
+                                            tmp_path: Path, fixture: str, fmt: str) -> None:
+    """phyphox and Sensor Logger share their exports as zips of the sensor files at the
+    archive's root (phyphox's device facts in meta/)."""
+    import zipfile
+
+    folder = Path(__file__).resolve().parents[1] / "data" / "formats" / fixture
+    archive = tmp_path / "export.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
+        for file in sorted(folder.rglob("*")):
+            if file.is_file():
+                out.write(file, file.relative_to(folder).as_posix())
+    made = client.post("/api/recordings", headers=auth,
+                       files={"file": ("export.zip", archive.read_bytes(), "application/zip")})
+    assert made.status_code == 201, made.text
+    assert made.json()["format"] == fmt
+    analysed = client.post(f"/api/recordings/{made.json()['id']}/analysis", json={})
+    assert analysed.status_code == 200, analysed.text
+    assert analysed.json()["recording"]["samples"] == 6
+
+
 def test_an_uploaded_archive_is_unpacked_once(client: TestClient, auth: dict[str, str],
                                               tmp_path: Path,
                                               monkeypatch: pytest.MonkeyPatch) -> None:

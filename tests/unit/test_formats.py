@@ -18,6 +18,8 @@ FIXTURES = {
     "tyrex-dir": DATA / "tyrex" / "Test_Nexus5_Dist_BackPocket",
     "pdr-csv": DATA / "pdr" / "walk.csv",
     "inemo-log": DATA.parent / "inemo" / "iNemo_02092014_061806.tsv",
+    "phyphox": DATA / "phyphox" / "Walk_FrontPocket_2024-05-01",
+    "sensor-logger": DATA / "sensorlogger" / "Corridor_BackPocket-2024-05-01_10-00-00",
 }
 
 
@@ -55,6 +57,16 @@ def test_oxford_file_detected() -> None:
 
 def test_tyrex_member_file_detected() -> None:
     assert detect_format(FIXTURES["tyrex-dir"] / "gyroscope.txt") == "tyrex-dir"
+
+
+@pytest.mark.parametrize(("name", "member"), [("phyphox", "Gyroscope.csv"),
+                                              ("sensor-logger", "Gyroscope.csv"),
+                                              ("sensor-logger", "TotalAcceleration.csv")])
+def test_phone_logger_member_file_detected(name: str, member: str) -> None:
+    """A file of an export folder (phyphox and Sensor Logger both write Gyroscope.csv)
+    is told apart by its header, and reads as its folder."""
+    assert detect_format(FIXTURES[name] / member) == name
+    assert len(read_recording(FIXTURES[name] / member)) == 6
 
 
 @pytest.mark.parametrize("name", sorted(FIXTURES))

@@ -24,9 +24,18 @@ CASES = {
     "tyrex-dir": (DATA / "tyrex" / "Test_Nexus5_Dist_BackPocket", "accelerometer.txt"),
     "pdr-csv": (DATA / "pdr" / "walk.csv", None),
     "inemo-log": (DATA.parent / "inemo" / "iNemo_02092014_061806.tsv", None),
+    "phyphox": (DATA / "phyphox" / "Walk_FrontPocket_2024-05-01", "Accelerometer.csv"),
+    "sensor-logger": (DATA / "sensorlogger" / "Corridor_BackPocket-2024-05-01_10-00-00",
+                      "TotalAcceleration.csv"),
 }
-TYREX_MEMBERS = ("accelerometer.txt", "gyroscope.txt", "magnetometer-calibrated.txt",
-                 "timeAlignment.txt", "record.properties")
+#: The files of a folder format that get mutated, one at a time.
+MEMBERS = {
+    "tyrex-dir": ("accelerometer.txt", "gyroscope.txt", "magnetometer-calibrated.txt",
+                  "timeAlignment.txt", "record.properties"),
+    "phyphox": ("Accelerometer.csv", "Gyroscope.csv", "Magnetometer.csv", "meta/device.csv"),
+    "sensor-logger": ("TotalAcceleration.csv", "Gyroscope.csv", "Magnetometer.csv",
+                      "Metadata.csv"),
+}
 SETTINGS = settings(max_examples=100, deadline=None, database=None,
                     suppress_health_check=[HealthCheck.too_slow])
 PIECES = st.text(alphabet=st.sampled_from(list("0123456789.,-+e \t\n#:nafiTYPE_xé\r")),
@@ -59,8 +68,8 @@ def _mutated_text(draw: st.DrawFn, text: str) -> str:
 def _case(draw: st.DrawFn) -> tuple[str, str | None, str]:
     name = draw(st.sampled_from(sorted(CASES)))
     source, member = CASES[name]
-    if name == "tyrex-dir":
-        member = draw(st.sampled_from(TYREX_MEMBERS))
+    if name in MEMBERS:
+        member = draw(st.sampled_from(MEMBERS[name]))
     file = source / member if member else source
     return name, member, draw(_mutated_text(file.read_text(encoding="utf-8")))
 

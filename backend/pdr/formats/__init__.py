@@ -35,6 +35,8 @@ _FORMAT_MODULES: tuple[str, ...] = (
     "msft_txt",
     "oxford_csv",
     "tyrex_dir",
+    "phyphox",
+    "sensor_logger",
     "inemo_log",
 )
 

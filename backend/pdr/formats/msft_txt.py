@@ -43,7 +43,7 @@ from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .spec import FormatSpec, Probe
 from .textio import IntArray, parse_rows, read_text
-from .validate import align_stream, clean_stream, clean_waypoints, make_recording
+from .validate import clean_waypoints, make_recording, stream_onto
 
 NAME = "msft-txt"
 
@@ -173,12 +173,8 @@ def _stream_on(t: FloatArray, parsed: _Parsed, key: str, source: str,
         notes.append(f"No {kind} lines: no {sensor}.")
         return None
     table, lines = _table(parsed, key, source)
-    ts, values, repairs = clean_stream(sensor, table[:, 0] / 1000.0, table[:, 1:4],
-                                       path=source, lines=lines)
-    on_t, how = align_stream(t, ts, values)
-    notes.append(f"{sensor.capitalize()}: {kind} ({what}), {how}.")
-    notes.extend(repairs)
-    return on_t
+    return stream_onto(t, sensor, table[:, 0] / 1000.0, table[:, 1:4], what=f"{kind} ({what})",
+                       path=source, lines=lines, notes=notes)
 
 
 def _meta(path: Path, parsed: _Parsed, notes: list[str]) -> dict[str, Any]:

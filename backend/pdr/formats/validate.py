@@ -142,6 +142,18 @@ def align_stream(t: FloatArray, ts: FloatArray, values: FloatArray) -> tuple[Flo
     return on_t, how
 
 
+def stream_onto(t: FloatArray, label: str, ts: FloatArray, values: FloatArray, *,
+                what: str, path: str, lines: IntArray | None, notes: list[str]) -> FloatArray:
+    """A sensor stream (``label`` in messages) cleaned by rules 1-4 and put on the time base
+    ``t`` (:func:`align_stream`); ``notes`` get ``"<Label>: <what>, <how>."`` and the
+    repairs."""
+    ts, values, repairs = clean_stream(label, ts, values, path=path, lines=lines)
+    on_t, how = align_stream(t, ts, values)
+    notes.append(f"{label.capitalize()}: {what}, {how}.")
+    notes.extend(repairs)
+    return on_t
+
+
 def clean_waypoints(table: FloatArray) -> tuple[list[list[float]], list[str]]:
     """Waypoint rows ``[t_s, x_m, y_m]`` sorted by time (stably), without the rows holding NaN
     or infinity or lying beyond ±1e6 m or ±1e10 s; and a note on those dropped."""

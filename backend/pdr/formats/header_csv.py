@@ -1,0 +1,84 @@
+"""Delimited text files with one header line of column names: the per-sensor files that phone
+logger apps export (phyphox, Sensor Logger), read by column name.
+
+The separator is found from the header line: a tab, else a semicolon, else a comma. A
+semicolon-separated file may write its numbers with a decimal comma (phyphox's "semicolon,
+decimal comma" export); its commas are read as decimal points. Double quotes around names
+and values are dropped.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import FormatError
+from ..samples import FloatArray
+from .textio import Table, numbered_lines, parse_table, read_text
+
+#: How much of a file :func:`first_line` reads.
+FIRST_LINE_BYTES = 4096
+
+
+@dataclass(frozen=True)
+class HeaderTable:
+    """A file's column names and its rows of numbers."""
+
+    path: Path
+    names: tuple[str, ...]
+    table: Table
+
+    def find(self, name: str) -> int | None:
+        """The index of the column called ``name`` (any case), or None."""
+        lowered = name.lower()
+        return next((i for i, n in enumerate(self.names) if n.lower() == lowered), None)
+
+    def columns(self, indices: Sequence[int]) -> FloatArray:
+        """The values of the columns at ``indices``, as an ``(N, len(indices))`` array."""
+        values: FloatArray = self.table.values[:, list(indices)]
+        return values
+
+
+def separator(header: str) -> str:
+    """The field separator a header line uses."""
+    if "\t" in header:
+        return "\t"
+    return ";" if ";" in header else ","
+
+
+def header_names(header: str) -> tuple[str, ...]:
+    """A header line's column names, unquoted and stripped."""
+    return tuple(field.strip().strip('"').strip() for field in header.split(separator(header)))
+
+
+def read_header_csv(path: Path) -> HeaderTable:
+    """Every row of ``path`` as numbers, under the names of its header line.
+
+    Raises FormatError (naming the line and column) for a row that is short, long or not
+    numeric, and for a file with a header but no rows.
+    """
+    lines = numbered_lines(read_text(path))
+    header_no, header = lines[0]
+    sep = separator(header)
+    names = header_names(header)
+    rows = [(no, line.replace('"', "")) for no, line in lines[1:]]
+    if sep == ";":  # a decimal comma, if any, is a decimal point
+        rows = [(no, line.replace(",", ".")) for no, line in rows]
+    if not rows:
+        raise FormatError("the file holds a header line but no samples", path=str(path),
+                          line=header_no)
+    return HeaderTable(path, names, parse_table(rows, sep=sep, ncols=len(names),
+                                                path=str(path)))
+
+
+def first_line(path: Path) -> str | None:
+    """The first line of a file (for sniffing a file the probe did not read), or None when it
+    cannot be read."""
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(FIRST_LINE_BYTES)
+    except OSError:
+        return None
+    text = data.decode("utf-8-sig", errors="replace")
+    return text.split("\n", 1)[0].rstrip("\r")

@@ -1,0 +1,259 @@
+"""The phone-logger app exports: phyphox and Sensor Logger folders (tests/data/formats), their
+variants and their mistakes, and a walk read back through them."""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from pdr import synthetic
+from pdr.errors import FormatError
+from pdr.formats import read_recording
+from pdr.pipeline.analyze import analyze
+from pdr.samples import STANDARD_GRAVITY, Recording
+from pdr.settings import preset
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "formats"
+PHYPHOX = DATA / "phyphox" / "Walk_FrontPocket_2024-05-01"
+LOGGER = DATA / "sensorlogger" / "Corridor_BackPocket-2024-05-01_10-00-00"
+#: What both fixtures hold (the same numbers, written each app's way).
+ACC = [[0.1 + 0.01 * i, 0.2 + 0.01 * i, 9.8 + 0.01 * i] for i in range(6)]
+GYRO_FIRST = [[0.01, 0.0, -0.1], [0.015, 0.0, -0.15]]  # held, then interpolated
+MAG = [[10.0 + min(i, 4), 5.0, -40.0] for i in range(6)]  # the last held
+
+
+def _close(actual: object, expected: object) -> None:
+    assert_allclose(np.asarray(actual), np.asarray(expected), rtol=0, atol=1e-9)
+
+
+def _copy(source: Path, tmp_path: Path) -> Path:
+    target = tmp_path / source.name
+    shutil.copytree(source, target)
+    return target
+
+
+# --- phyphox ----------------------------------------------------------------------------
+
+def test_phyphox_export_folder() -> None:
+    rec = read_recording(PHYPHOX)
+    assert rec.format == "phyphox" and len(rec) == 6
+    _close(rec.t, [0.01 * i for i in range(6)])
+    _close(rec.acc, ACC)
+    assert rec.gyro is not None and rec.mag is not None
+    _close(rec.gyro[:2], GYRO_FIRST)
+    _close(rec.mag, MAG)
+    assert rec.meta["placement"] == "front-pocket" and rec.meta["mounting"] == "unknown"
+    assert rec.meta["device"] == {"deviceModel": "Pixel 7", "deviceBrand": "google",
+                                  "deviceRelease": "14"}
+    assert any("Gyroscope.csv (rad/s), interpolated" in note for note in rec.notes)
+
+
+def _rewrite(file: Path, sep: str, decimal_comma: bool) -> None:
+    lines = file.read_text(encoding="utf-8").splitlines()
+    out = []
+    for line in lines:
+        fields = line.split(",")
+        if decimal_comma:
+            fields = [field.replace(".", ",") for field in fields]
+        out.append(sep.join(fields))
+    file.write_text("\n".join(out) + "\n", encoding="utf-8")
+
+
+@pytest.mark.parametrize(("sep", "decimal_comma"), [("\t", False), (";", True), (";", False)])
+def test_phyphox_other_csv_dialects(tmp_path: Path, sep: str, decimal_comma: bool) -> None:
+    """phyphox exports with tabs, or semicolons and decimal commas, read the same."""
+    folder = _copy(PHYPHOX, tmp_path)
+    for name in ("Accelerometer.csv", "Gyroscope.csv", "Magnetometer.csv"):
+        _rewrite(folder / name, sep, decimal_comma)
+    rec, reference = read_recording(folder), read_recording(PHYPHOX)
+    _close(rec.acc, reference.acc)
+    _close(rec.gyro, reference.gyro)
+    _close(rec.mag, reference.mag)
+
+
+def test_phyphox_single_sensor_raw_data(tmp_path: Path) -> None:
+    """'Acceleration with g' exports one Raw Data.csv: read without gyro and compass."""
+    folder = tmp_path / "Acceleration with g 2024-05-01"
+    folder.mkdir()
+    shutil.copy(PHYPHOX / "Accelerometer.csv", folder / "Raw Data.csv")
+    rec = read_recording(folder)
+    assert rec.format == "phyphox" and rec.gyro is None and rec.mag is None
+    _close(rec.acc, ACC)
+    assert read_recording(folder / "Raw Data.csv").format == "phyphox"
+
+
+def test_phyphox_sensor_file_under_another_name(tmp_path: Path) -> None:
+    folder = _copy(PHYPHOX, tmp_path)
+    (folder / "Gyroscope.csv").rename(folder / "Rotation rate.csv")
+    rec = read_recording(folder)
+    _close(rec.gyro[:2], GYRO_FIRST)
+    assert any("Rotation rate.csv" in note for note in rec.notes)
+
+
+def test_phyphox_acceleration_without_gravity_is_refused(tmp_path: Path) -> None:
+    folder = tmp_path / "Acceleration without g"
+    folder.mkdir()
+    (folder / "Raw Data.csv").write_text(
+        '"Time (s)","Linear Acceleration x (m/s^2)","Linear Acceleration y (m/s^2)",'
+        '"Linear Acceleration z (m/s^2)"\n0,0.1,0.2,0.3\n0.01,0.1,0.2,0.3\n', encoding="utf-8")
+    with pytest.raises(FormatError, match=r"without gravity .*'Acceleration with g'"):
+        read_recording(folder)
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("Gyroscope z (rad/s)", "Gyroscope z (deg/s)", r"gyroscope z is in 'deg/s'; expected rad/s"),
+    ('"Gyroscope y (rad/s)",', "", "no gyroscope column for axis y"),
+])
+def test_phyphox_bad_columns(tmp_path: Path, old: str, new: str, message: str) -> None:
+    folder = _copy(PHYPHOX, tmp_path)
+    file = folder / "Gyroscope.csv"
+    lines = file.read_text(encoding="utf-8").splitlines()
+    header = lines[0].replace(old, new)
+    if not new:  # a column less: drop its values too
+        lines = [header] + [",".join(line.split(",")[:2] + line.split(",")[3:])
+                            for line in lines[1:]]
+    else:
+        lines[0] = header
+    file.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=message):
+        read_recording(folder)
+
+
+def test_phyphox_header_without_rows(tmp_path: Path) -> None:
+    folder = _copy(PHYPHOX, tmp_path)
+    header = (folder / "Magnetometer.csv").read_text(encoding="utf-8").splitlines()[0]
+    (folder / "Magnetometer.csv").write_text(header + "\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"Magnetometer.csv.*a header line but no samples"):
+        read_recording(folder)
+
+
+def test_zipped_exports_read_as_their_folders(tmp_path: Path) -> None:
+    """A browser uploads the app's zip; it reads as the folder it holds."""
+    for source in (PHYPHOX, LOGGER):
+        archive = tmp_path / f"{source.name}.zip"
+        with zipfile.ZipFile(archive, "w") as zipped:
+            for file in sorted(source.rglob("*")):
+                if file.is_file():
+                    zipped.write(file, file.relative_to(source).as_posix())
+        rec = read_recording(archive)
+        _close(rec.acc, ACC)
+
+
+# --- Sensor Logger ----------------------------------------------------------------------
+
+def test_sensor_logger_export_folder() -> None:
+    """Columns by name: the files' z, y, x order comes out as x, y, z."""
+    rec = read_recording(LOGGER)
+    assert rec.format == "sensor-logger" and len(rec) == 6
+    _close(rec.t, [0.01 * i for i in range(6)])
+    _close(rec.acc, ACC)
+    assert rec.gyro is not None and rec.mag is not None
+    _close(rec.gyro[:2], GYRO_FIRST)
+    _close(rec.mag, MAG)
+    assert rec.meta["platform"] == "android" and rec.meta["device"]["device name"] == "Pixel 7"
+    assert rec.meta["placement"] == "back-pocket" and rec.meta["mag_calibrated"] is True
+
+
+def test_sensor_logger_accelerometer_plus_gravity(tmp_path: Path) -> None:
+    """Without TotalAcceleration.csv: Accelerometer.csv (gravity removed) plus Gravity.csv."""
+    folder = _copy(LOGGER, tmp_path)
+    total = (folder / "TotalAcceleration.csv").read_text(encoding="utf-8").splitlines()
+    (folder / "TotalAcceleration.csv").unlink()
+    user, gravity = [total[0]], [total[0]]
+    for line in total[1:]:
+        time, elapsed, z, y, x = line.split(",")
+        user.append(f"{time},{elapsed},{float(z) - 9.8:.6f},{y},{x}")
+        gravity.append(f"{time},{elapsed},9.8,0,0")
+    (folder / "Accelerometer.csv").write_text("\n".join(user) + "\n", encoding="utf-8")
+    (folder / "Gravity.csv").write_text("\n".join(gravity) + "\n", encoding="utf-8")
+    rec = read_recording(folder)
+    _close(rec.acc, ACC)
+    assert any("Accelerometer.csv (without gravity) plus Gravity.csv" in n for n in rec.notes)
+    (folder / "Gravity.csv").unlink()
+    with pytest.raises(FormatError, match=r"without gravity .*record Total Acceleration"):
+        read_recording(folder)
+
+
+def test_sensor_logger_iphone_in_g_with_core_motion_sign(tmp_path: Path) -> None:
+    folder = _copy(LOGGER, tmp_path)
+    file = folder / "TotalAcceleration.csv"
+    lines = file.read_text(encoding="utf-8").splitlines()
+    ios = [lines[0]]
+    for line in lines[1:]:
+        time, elapsed, *zyx = line.split(",")
+        ios.append(",".join([time, elapsed, *(repr(-float(v) / STANDARD_GRAVITY)
+                                               for v in zyx)]))
+    file.write_text("\n".join(ios) + "\n", encoding="utf-8")
+    metadata = folder / "Metadata.csv"
+    metadata.write_text(metadata.read_text(encoding="utf-8").replace(",android,", ",ios,"),
+                        encoding="utf-8")
+    rec = read_recording(folder)
+    _close(rec.acc, ACC)
+    assert any("in g" in note and "negated" in note for note in rec.notes)
+
+
+def test_sensor_logger_time_from_unix_nanoseconds(tmp_path: Path) -> None:
+    folder = _copy(LOGGER, tmp_path)
+    for file in folder.glob("*.csv"):
+        if file.name == "Metadata.csv":
+            continue
+        rows = [line.split(",") for line in file.read_text(encoding="utf-8").splitlines()]
+        file.write_text("\n".join(",".join(r[:1] + r[2:]) for r in rows) + "\n",
+                        encoding="utf-8")
+    rec = read_recording(folder, "sensor-logger")
+    # Unix seconds in a float64 resolve a quarter of a microsecond
+    assert_allclose(rec.t - rec.t[0], [0.01 * i for i in range(6)], rtol=0, atol=1e-6)
+    assert abs(rec.t[0] - 1714557600.0) < 1e-6
+    assert_allclose(rec.gyro[:2], GYRO_FIRST, rtol=0, atol=1e-5)
+
+
+def test_sensor_logger_missing_axis(tmp_path: Path) -> None:
+    folder = _copy(LOGGER, tmp_path)
+    file = folder / "Gyroscope.csv"
+    file.write_text(file.read_text(encoding="utf-8").replace("z,y,x", "z,y,w"),
+                    encoding="utf-8")
+    with pytest.raises(FormatError, match=r"Gyroscope.csv: no x column"):
+        read_recording(folder)
+
+
+# --- a walk through both apps' files ----------------------------------------------------
+
+def _write_phyphox(rec: Recording, folder: Path) -> None:
+    folder.mkdir()
+    for file, quantity, unit, values in (
+            ("Accelerometer.csv", "Acceleration", "m/s^2", rec.acc),
+            ("Gyroscope.csv", "Gyroscope", "rad/s", rec.gyro),
+            ("Magnetometer.csv", "Magnetic field", "µT", rec.mag)):
+        header = ",".join(['"Time (s)"', *(f'"{quantity} {a} ({unit})"' for a in "xyz")])
+        rows = (",".join(repr(float(v)) for v in (t, *row))
+                for t, row in zip(rec.t, values, strict=True))
+        (folder / file).write_text("\n".join([header, *rows]) + "\n", encoding="utf-8")
+
+
+def _write_sensor_logger(rec: Recording, folder: Path) -> None:
+    folder.mkdir()
+    for file, values in (("TotalAcceleration.csv", rec.acc), ("Gyroscope.csv", rec.gyro),
+                         ("Magnetometer.csv", rec.mag)):
+        rows = (f"{round((1.7e9 + t) * 1e9)},{t!r},{z!r},{y!r},{x!r}"
+                for t, (x, y, z) in zip(rec.t.tolist(), values.tolist(), strict=True))
+        (folder / file).write_text("\n".join(["time,seconds_elapsed,z,y,x", *rows]) + "\n",
+                                   encoding="utf-8")
+
+
+@pytest.mark.parametrize("write", [_write_phyphox, _write_sensor_logger])
+def test_a_walk_read_back_gives_the_same_steps(tmp_path: Path, write) -> None:  # type: ignore[no-untyped-def]
+    walk = synthetic.walk(duration_s=30.0, rate_hz=100.0, turn_rate_dps=3.0, noise=0.05)
+    write(walk.recording, tmp_path / "walk")
+    settings = preset("default")
+    expected = analyze(walk.recording, settings)
+    read_back = read_recording(tmp_path / "walk")
+    assert read_back.gyro is not None and read_back.mag is not None
+    result = analyze(read_back, settings)
+    assert len(result.steps) == len(expected.steps) > 40
+    _close([s.t for s in result.steps], [s.t for s in expected.steps])
+    _close([s.heading_deg for s in result.steps], [s.heading_deg for s in expected.steps])
