@@ -15,7 +15,7 @@ from pdr import synthetic
 from pdr.errors import FormatError
 from pdr.formats import read_recording
 from pdr.pipeline.analyze import analyze
-from pdr.samples import STANDARD_GRAVITY, Recording
+from pdr.samples import Recording
 from pdr.settings import preset
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "formats"
@@ -179,22 +179,42 @@ def test_sensor_logger_accelerometer_plus_gravity(tmp_path: Path) -> None:
         read_recording(folder)
 
 
-def test_sensor_logger_iphone_in_g_with_core_motion_sign(tmp_path: Path) -> None:
+def _as_iphone(folder: Path, metadata_extra: str = "") -> None:
+    """The fixture as an iPhone writes it: Accelerometer.csv (without gravity) and
+    Gravity.csv, both in Core Motion's sign, and metadata.csv saying iOS."""
+    total = (folder / "TotalAcceleration.csv").read_text(encoding="utf-8").splitlines()
+    (folder / "TotalAcceleration.csv").unlink()
+    user, gravity = [total[0]], [total[0]]
+    for line in total[1:]:
+        time, elapsed, z, y, x = line.split(",")
+        user.append(f"{time},{elapsed},{-(float(z) - 9.8)!r},{-float(y)!r},{-float(x)!r}")
+        gravity.append(f"{time},{elapsed},-9.8,0,0")
+    (folder / "Accelerometer.csv").write_text("\n".join(user) + "\n", encoding="utf-8")
+    (folder / "Gravity.csv").write_text("\n".join(gravity) + "\n", encoding="utf-8")
+    metadata = (folder / "Metadata.csv").read_text(encoding="utf-8").splitlines()
+    (folder / "Metadata.csv").unlink()
+    header, row = metadata
+    (folder / "metadata.csv").write_text(
+        header + metadata_extra.split("|")[0] + "\n" + row.replace(",android,", ",iOS,")
+        + (metadata_extra.split("|")[1] if metadata_extra else "") + "\n", encoding="utf-8")
+
+
+def test_sensor_logger_iphone_export_in_core_motion_sign(tmp_path: Path) -> None:
     folder = _copy(LOGGER, tmp_path)
-    file = folder / "TotalAcceleration.csv"
-    lines = file.read_text(encoding="utf-8").splitlines()
-    ios = [lines[0]]
-    for line in lines[1:]:
-        time, elapsed, *zyx = line.split(",")
-        ios.append(",".join([time, elapsed, *(repr(-float(v) / STANDARD_GRAVITY)
-                                               for v in zyx)]))
-    file.write_text("\n".join(ios) + "\n", encoding="utf-8")
-    metadata = folder / "Metadata.csv"
-    metadata.write_text(metadata.read_text(encoding="utf-8").replace(",android,", ",ios,"),
-                        encoding="utf-8")
+    _as_iphone(folder)
     rec = read_recording(folder)
     _close(rec.acc, ACC)
-    assert any("in g" in note and "negated" in note for note in rec.notes)
+    assert rec.meta["platform"] == "iOS"
+    assert any("negated into Android's sign" in note for note in rec.notes)
+
+
+def test_sensor_logger_standardised_iphone_export_is_kept(tmp_path: Path) -> None:
+    """An export that says it was standardised is in Android's sign already."""
+    folder = _copy(LOGGER, tmp_path)
+    _as_iphone(folder, ",standardisation|,true")
+    rec = read_recording(folder)
+    _close(rec.acc, -np.asarray(ACC))
+    assert any("'standardisation' on" in note for note in rec.notes)
 
 
 def test_sensor_logger_time_from_unix_nanoseconds(tmp_path: Path) -> None:

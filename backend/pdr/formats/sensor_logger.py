@@ -11,20 +11,23 @@ recording started, the time base here (``time`` when it is missing). Columns are
 name. The files read:
 
 ``TotalAcceleration.csv``  acceleration with gravity: the time base
-``Accelerometer.csv``      acceleration *without* gravity on both platforms; used with
-                           ``Gravity.csv`` added (interpolated onto it) when there is no
-                           ``TotalAcceleration.csv``, or alone if it turns out to hold
-                           gravity (a median magnitude near 1 g)
+``Accelerometer.csv``      acceleration *without* gravity (an iPhone writes only this and
+                           ``Gravity.csv``); used with ``Gravity.csv`` added (interpolated
+                           onto it) when there is no ``TotalAcceleration.csv``, or alone if
+                           it turns out to hold gravity (some Android phones)
 ``Gyroscope.csv``          rad/s
 ``Magnetometer.csv``       µT, calibrated by the phone (else ``MagnetometerUncalibrated.csv``)
 ``Metadata.csv``           one row under a header (``platform``, ``device name`` …) ->
                            ``meta["device"]``, and ``meta["platform"]``
 
-Units: the app's "standardise units and frames" option writes m/s² in Android's axes on
-both platforms. Without it an iPhone writes accelerations in g, and Core Motion's sign
-(flat, screen up, z reads −1 g where Android reads +9.8 m/s²): a median magnitude near 1
-means g, converted to m/s², and negated when the platform is iOS. The phone's orientation
-on the body is not recorded (mounting ``unknown``).
+Units are m/s², rad/s and µT on both platforms. Axes: x right, y up the screen, z out of
+it on both, but an iPhone's accelerations and gravity carry Core Motion's sign (flat,
+screen up, gravity reads −z where Android reads +z), unless the app's "standardise units
+and frames" option was on. So on iOS (``platform`` in ``Metadata.csv``) the acceleration
+is negated, as the app's default export needs, except when ``Metadata.csv`` has a column
+naming that option with a true value. Files are found by name in any case
+(``metadata.csv`` too). The phone's orientation on the body is not recorded (mounting
+``unknown``).
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import FormatError
-from ..samples import STANDARD_GRAVITY, FloatArray, Recording
+from ..samples import FloatArray, Recording
 from .header_csv import HeaderTable, first_line, header_names, read_header_csv
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
@@ -49,9 +52,7 @@ GYRO_FILE = "Gyroscope.csv"
 MAG_FILES = ("Magnetometer.csv", "MagnetometerUncalibrated.csv")
 METADATA_FILE = "Metadata.csv"
 ELAPSED, UNIX_NS = "seconds_elapsed", "time"
-#: A median acceleration magnitude in this range (in the file's unit) is gravity in g.
-G_UNITS = (0.5, 2.0)
-#: ... and in this range (m/s²) an accelerometer file that holds gravity.
+#: A median magnitude in this range (m/s²): an accelerometer file that holds gravity.
 WITH_GRAVITY_MS2 = (6.0, 14.0)
 #: Most metadata entries kept, and the longest name or value.
 META_ENTRIES, META_VALUE_CHARS = 30, 100
@@ -60,17 +61,18 @@ META_ENTRIES, META_VALUE_CHARS = 30, 100
 def read(path: Path) -> Recording:
     """Read an export folder (or a file of one); see the module docstring."""
     folder = path if path.is_dir() else path.parent
-    device = _metadata(folder / METADATA_FILE)
+    files = _Files(folder)
+    device = _metadata(files.get(METADATA_FILE))
     platform = device.get("platform") or None
     notes: list[str] = []
-    acc_table, acc = _acceleration(folder, notes)
+    acc_table, acc = _acceleration(files, notes)
     t = _time(acc_table)
     column = ELAPSED if acc_table.find(ELAPSED) is not None else f"{UNIX_NS} (ns)"
     notes.insert(0, f"Time base: the {column} column of {acc_table.path.name} (seconds"
                  + (" since the recording started)." if column == ELAPSED else ")."))
-    acc = _in_ms2(acc, platform, notes)
-    gyro = _stream(folder, (GYRO_FILE,), t, "gyroscope", "rad/s", notes)
-    mag = _stream(folder, MAG_FILES, t, "magnetometer", "µT", notes)
+    acc = _android_sign(acc, device, notes)
+    gyro = _stream(files, (GYRO_FILE,), t, "gyroscope", "rad/s", notes)
+    mag = _stream(files, MAG_FILES, t, "magnetometer", "µT", notes)
     meta: dict[str, Any] = {"name": folder.name, "placement": placement_from_name(folder.name),
                             "mounting": "unknown"}
     if platform:
@@ -79,7 +81,7 @@ def read(path: Path) -> Recording:
         meta["device"] = device
         notes.append(f"Device: {METADATA_FILE} ({len(device)} entries, in meta['device']).")
     if mag is not None:
-        meta["mag_calibrated"] = (folder / MAG_FILES[0]).is_file()
+        meta["mag_calibrated"] = files.get(MAG_FILES[0]) is not None
     notes.append(f"{placement_note(meta['placement'], folder.name)}; the phone's orientation "
                  "on the body is not recorded (mounting 'unknown').")
     return make_recording(fmt=NAME, source=str(path), t=t, acc=acc, gyro=gyro, mag=mag,
@@ -89,11 +91,11 @@ def read(path: Path) -> Recording:
 def sniff(probe: Probe) -> bool:
     """A folder whose acceleration file has Sensor Logger's header, or such a file in a
     folder holding one."""
+    names = {name.lower(): name for name in probe.folder_names}
+    acc_files = [names[n.lower()] for n in (TOTAL_FILE, USER_FILE) if n.lower() in names]
     if probe.is_dir:
-        return any(name in probe.folder_names and _is_logger_header(
-            first_line(probe.path / name)) for name in (TOTAL_FILE, USER_FILE))
-    return _is_logger_header(probe.first_content_line(comment=None)) and bool(
-        {TOTAL_FILE, USER_FILE} & probe.folder_names)
+        return any(_is_logger_header(first_line(probe.path / name)) for name in acc_files)
+    return _is_logger_header(probe.first_content_line(comment=None)) and bool(acc_files)
 
 
 def _is_logger_header(line: str | None) -> bool:
@@ -103,33 +105,47 @@ def _is_logger_header(line: str | None) -> bool:
     return {UNIX_NS, ELAPSED} <= names and {"x", "y", "z"} <= names
 
 
-def _acceleration(folder: Path, notes: list[str]) -> tuple[HeaderTable, FloatArray]:
+class _Files:
+    """A folder's files by name in any case (exports have held ``metadata.csv`` and
+    ``Metadata.csv``)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        try:
+            self._by_name = {p.name.lower(): p for p in folder.iterdir() if p.is_file()}
+        except OSError:
+            self._by_name = {}
+
+    def get(self, name: str) -> Path | None:
+        return self._by_name.get(name.lower())
+
+
+def _acceleration(files: _Files, notes: list[str]) -> tuple[HeaderTable, FloatArray]:
     """The acceleration with gravity and the table whose rows are the time base."""
-    if (folder / TOTAL_FILE).is_file():
-        table = read_header_csv(folder / TOTAL_FILE)
-        notes.append(f"Accelerometer: {TOTAL_FILE} (with gravity); its rows are the time base.")
+    total, user, gravity_file = (files.get(n) for n in (TOTAL_FILE, USER_FILE, GRAVITY_FILE))
+    if total is not None:
+        table = read_header_csv(total)
+        notes.append(f"Accelerometer: {total.name} (with gravity); its rows are the time base.")
         return table, _xyz(table)
-    if not (folder / USER_FILE).is_file():
+    if user is None:
         raise FormatError(f"the folder holds neither {TOTAL_FILE} nor {USER_FILE}",
-                          path=str(folder))
-    table = read_header_csv(folder / USER_FILE)
+                          path=str(files.folder))
+    table = read_header_csv(user)
     acc = _xyz(table)
-    if (folder / GRAVITY_FILE).is_file():
-        gravity = _on(_time(table), folder / GRAVITY_FILE, "gravity", GRAVITY_FILE, notes)
+    if gravity_file is not None:
+        gravity = _on(_time(table), gravity_file, "gravity", gravity_file.name, notes)
         notes.append(f"Accelerometer: {USER_FILE} (without gravity) plus {GRAVITY_FILE}; "
                      f"the rows of {USER_FILE} are the time base.")
         with np.errstate(all="ignore"):
             return table, acc + gravity
     magnitude = _median_magnitude(acc)
-    if not (G_UNITS[0] <= magnitude <= G_UNITS[1]
-            or WITH_GRAVITY_MS2[0] <= magnitude <= WITH_GRAVITY_MS2[1]):
+    if not WITH_GRAVITY_MS2[0] <= magnitude <= WITH_GRAVITY_MS2[1]:
         raise FormatError(f"{USER_FILE} holds the acceleration without gravity (median "
-                          f"magnitude {magnitude:.2g}) and the folder has no {TOTAL_FILE} or "
+                          f"magnitude {magnitude:.2g} m/s²) and the folder has no {TOTAL_FILE} or "
                           f"{GRAVITY_FILE}: the pipeline needs gravity to find the vertical; "
-                          "record Total Acceleration or Gravity too",
-                          path=str(folder / USER_FILE))
+                          "record Total Acceleration or Gravity too", path=str(user))
     notes.append(f"Accelerometer: {USER_FILE}, which holds gravity (median magnitude "
-                 f"{magnitude:.3g}); its rows are the time base.")
+                 f"{magnitude:.3g} m/s²); its rows are the time base.")
     return table, acc
 
 
@@ -162,12 +178,12 @@ def _on(t: FloatArray, file: Path, label: str, what: str, notes: list[str]) -> F
                        lines=table.table.lines, notes=notes)
 
 
-def _stream(folder: Path, files: tuple[str, ...], t: FloatArray, label: str, unit: str,
+def _stream(files: _Files, names: tuple[str, ...], t: FloatArray, label: str, unit: str,
             notes: list[str]) -> FloatArray | None:
-    """The first of ``files`` present, on the time base ``t``; None (and a note) if none is."""
-    file = next((folder / name for name in files if (folder / name).is_file()), None)
+    """The first of ``names`` present, on the time base ``t``; None (and a note) if none is."""
+    file = next((f for f in map(files.get, names) if f is not None), None)
     if file is None:
-        notes.append(f"No {' or '.join(files)}: no {label}.")
+        notes.append(f"No {' or '.join(names)}: no {label}.")
         return None
     return _on(t, file, label, f"{file.name} ({unit})", notes)
 
@@ -179,23 +195,30 @@ def _median_magnitude(acc: FloatArray) -> float:
     return float(np.median(finite)) if len(finite) else float("nan")
 
 
-def _in_ms2(acc: FloatArray, platform: str | None, notes: list[str]) -> FloatArray:
-    """The acceleration in m/s² and Android's sign (see the module docstring)."""
-    magnitude = _median_magnitude(acc)
-    if not G_UNITS[0] <= magnitude <= G_UNITS[1]:
+def _android_sign(acc: FloatArray, device: dict[str, str], notes: list[str]) -> FloatArray:
+    """The acceleration in Android's sign: an iPhone's negated unless the export says it
+    was standardised (see the module docstring)."""
+    if device.get("platform", "").lower() != "ios":
         return acc
-    ios = (platform or "").lower() == "ios"
-    notes.append(f"The acceleration is in g (median magnitude {magnitude:.3g}): converted to "
-                 "m/s²" + (", and negated (an iPhone's Core Motion sign; platform ios in "
-                           f"{METADATA_FILE})." if ios else "."))
+    standardised = next((key for key, value in device.items() if "standard" in key
+                         and value.strip().lower() in ("true", "1", "yes", "on")), None)
+    if standardised is not None:
+        notes.append(f"iPhone export with {standardised!r} on: already in Android's axes.")
+        return acc
+    notes.append(f"iPhone export ({METADATA_FILE} says platform iOS): the acceleration is "
+                 "negated into Android's sign (Core Motion's is the opposite), as the app's "
+                 "default export needs; an export made with 'Standardise Units & Frames' "
+                 "would be mirrored by this.")
     with np.errstate(all="ignore"):
-        scaled: FloatArray = acc * (-STANDARD_GRAVITY if ios else STANDARD_GRAVITY)
-    return scaled
+        flipped: FloatArray = -acc
+    return flipped
 
 
-def _metadata(file: Path) -> dict[str, str]:
+def _metadata(file: Path | None) -> dict[str, str]:
     """The row of ``Metadata.csv`` by its header's names, in lower case (absent or
     unreadable: none)."""
+    if file is None:
+        return {}
     try:
         text = file.read_text(encoding="utf-8-sig", errors="replace")
     except OSError:
