@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,8 @@ from numpy.testing import assert_allclose
 from pdr import synthetic
 from pdr.errors import FormatError
 from pdr.formats import read_recording
+from pdr.formats.phyphox import write_phyphox
+from pdr.formats.sensor_logger import write_sensor_logger
 from pdr.pipeline.analyze import analyze
 from pdr.samples import Recording
 from pdr.settings import preset
@@ -243,30 +246,9 @@ def test_sensor_logger_missing_axis(tmp_path: Path) -> None:
 
 # --- a walk through both apps' files ----------------------------------------------------
 
-def _write_phyphox(rec: Recording, folder: Path) -> None:
-    folder.mkdir()
-    for file, quantity, unit, values in (
-            ("Accelerometer.csv", "Acceleration", "m/s^2", rec.acc),
-            ("Gyroscope.csv", "Gyroscope", "rad/s", rec.gyro),
-            ("Magnetometer.csv", "Magnetic field", "µT", rec.mag)):
-        header = ",".join(['"Time (s)"', *(f'"{quantity} {a} ({unit})"' for a in "xyz")])
-        rows = (",".join(repr(float(v)) for v in (t, *row))
-                for t, row in zip(rec.t, values, strict=True))
-        (folder / file).write_text("\n".join([header, *rows]) + "\n", encoding="utf-8")
-
-
-def _write_sensor_logger(rec: Recording, folder: Path) -> None:
-    folder.mkdir()
-    for file, values in (("TotalAcceleration.csv", rec.acc), ("Gyroscope.csv", rec.gyro),
-                         ("Magnetometer.csv", rec.mag)):
-        rows = (f"{round((1.7e9 + t) * 1e9)},{t!r},{z!r},{y!r},{x!r}"
-                for t, (x, y, z) in zip(rec.t.tolist(), values.tolist(), strict=True))
-        (folder / file).write_text("\n".join(["time,seconds_elapsed,z,y,x", *rows]) + "\n",
-                                   encoding="utf-8")
-
-
-@pytest.mark.parametrize("write", [_write_phyphox, _write_sensor_logger])
-def test_a_walk_read_back_gives_the_same_steps(tmp_path: Path, write) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("write", [write_phyphox, write_sensor_logger])
+def test_a_walk_read_back_gives_the_same_steps(
+        tmp_path: Path, write: Callable[[Recording, Path], None]) -> None:
     walk = synthetic.walk(duration_s=30.0, rate_hz=100.0, turn_rate_dps=3.0, noise=0.05)
     write(walk.recording, tmp_path / "walk")
     settings = preset("default")

@@ -91,6 +91,7 @@ def test_written_and_read_back(straight, tmp_path):
         assert truth_file == tmp_path / f"walk-{fmt}.truth.json"
         assert load_truth(truth_file) == truth and truth.recording_format == fmt
         back = read_recording(path)
+        assert back.format == fmt
         exact = fmt != PDR_CSV
         for name in ("t", "acc", "gyro", "mag"):
             assert np.allclose(getattr(back, name), getattr(straight.recording, name),

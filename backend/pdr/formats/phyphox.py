@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .header_csv import HeaderTable, first_line, header_names, read_header_csv
@@ -197,6 +199,29 @@ def _device(file: Path) -> dict[str, str]:
         if len(fields) >= 2 and fields[0] and len(entries) < DEVICE_ENTRIES:
             entries[fields[0][:DEVICE_VALUE_CHARS]] = fields[1][:DEVICE_VALUE_CHARS]
     return entries
+
+
+def write_phyphox(recording: Recording, folder: Path) -> None:
+    """Write ``recording`` as a phyphox export folder (``Accelerometer.csv``, and
+    ``Gyroscope.csv`` and ``Magnetometer.csv`` when it has them), every sensor on the
+    recording's time stamps, numbers with ``repr`` so that reading back is exact."""
+    streams = [(_ACC, recording.acc), (_GYRO, recording.gyro), (_MAG, recording.mag)]
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        for sensor, values in streams:
+            if values is None:
+                continue
+            unit = {"acc": "m/s^2", "gyro": "rad/s", "mag": "µT"}[sensor.key]
+            quantity = sensor.quantity.capitalize()
+            header = ",".join([f'"{TIME}"', *(f'"{quantity} {axis} ({unit})"'
+                                              for axis in "xyz")])
+            rows = (",".join(map(repr, row)) for row in
+                    np.column_stack((recording.t, values)).tolist())
+            (folder / sensor.file).write_text("\n".join([header, *rows]) + "\n",
+                                              encoding="utf-8", newline="\n")
+    except OSError as exc:
+        raise FormatError(f"cannot write the export ({exc.strerror or exc})",
+                          path=str(folder)) from None
 
 
 FORMAT = FormatSpec(

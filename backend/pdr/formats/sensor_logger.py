@@ -231,6 +231,35 @@ def _metadata(file: Path | None) -> dict[str, str]:
             for name, value in pairs if name.strip()}
 
 
+#: The Unix time (s) a written export's ``time`` column counts from.
+WRITTEN_EPOCH_S = 1_700_000_000
+
+
+def write_sensor_logger(recording: Recording, folder: Path) -> None:
+    """Write ``recording`` as an Android Sensor Logger export folder: ``TotalAcceleration``,
+    ``Gyroscope`` and ``Magnetometer.csv`` (those it has) in the app's ``z, y, x`` order,
+    ``time`` counted from :data:`WRITTEN_EPOCH_S`, and ``Metadata.csv``. Numbers are written
+    with ``repr``, so reading back is exact (``seconds_elapsed`` is the time base)."""
+    streams = [(TOTAL_FILE, recording.acc), (GYRO_FILE, recording.gyro),
+               (MAG_FILES[0], recording.mag)]
+    unix_ns = np.round((WRITTEN_EPOCH_S + recording.t) * 1e9).astype(np.int64)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, values in streams:
+            if values is None:
+                continue
+            rows = (f"{ns},{t!r},{z!r},{y!r},{x!r}" for ns, t, (x, y, z) in
+                    zip(unix_ns.tolist(), recording.t.tolist(), values.tolist(), strict=True))
+            (folder / name).write_text("\n".join([f"{UNIX_NS},{ELAPSED},z,y,x", *rows]) + "\n",
+                                       encoding="utf-8", newline="\n")
+        (folder / METADATA_FILE).write_text(
+            "version,device name,platform\n"
+            "3,pdr,android\n", encoding="utf-8")
+    except OSError as exc:
+        raise FormatError(f"cannot write the export ({exc.strerror or exc})",
+                          path=str(folder)) from None
+
+
 FORMAT = FormatSpec(
     name=NAME,
     summary="Sensor Logger CSV export: TotalAcceleration.csv (or Accelerometer.csv and "

@@ -203,8 +203,10 @@ def write_recordings(repo: Path, fmt: str) -> list[tuple[Path, str]]:
 
 
 def _size(path: Path) -> int:
-    return path.stat().st_size + (truth_path(path).stat().st_size
-                                  if truth_path(path).exists() else 0)
+    """Bytes of a recording (a file, or a folder's files) and its truth."""
+    files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
+    return sum(p.stat().st_size for p in files) + (
+        truth_path(path).stat().st_size if truth_path(path).exists() else 0)
 
 
 def manifest(repo: Path, made: list[tuple[Path, str]], fmt: str) -> str:
@@ -282,8 +284,9 @@ def disturbance_free_table(repo: Path, specs: Sequence[WalkSpec] = EXPERIMENTS) 
 def recording_file(folder: Path, name: str) -> Path:
     """The bundled recording ``name`` in whichever format it was written."""
     for suffix in SUFFIXES.values():
-        if (folder / f"{name}{suffix}").is_file():
-            return folder / f"{name}{suffix}"
+        candidate = folder / f"{name}{suffix}"
+        if candidate.is_file() if suffix else candidate.is_dir():  # no suffix: a folder
+            return candidate
     raise FileNotFoundError(f"no recording {name!r} in {folder}")
 
 

@@ -1,7 +1,9 @@
 """Writing a simulated walk: the recording in a format the project reads, and its truth.
 
 The preferred format is the iNEMO GUI log (what the board's own software saves), written
-by ``pdr.formats.inemo_log.write_inemo_log``; the other is the project's ``pdr-csv``. For
+by ``pdr.formats.inemo_log.write_inemo_log``; the others are the project's ``pdr-csv`` and
+the export folders of two phone apps, ``phyphox`` and ``sensor-logger`` (the board's
+samples as a phone app would have saved them, for trying those readers). For
 ``pdr-csv`` the values are rounded to 1e-6 (m/s², rad/s) and 1e-3 µT, far below the
 iNEMO's own steps (1 mg, 1 °/s, 0.1 µT), which keeps the files small. The ground truth
 goes beside the recording as ``<stem>.truth.json``.
@@ -17,13 +19,17 @@ import numpy as np
 from ..errors import PdrError
 from ..formats import write_pdr_csv
 from ..formats.inemo_log import write_inemo_log
+from ..formats.phyphox import write_phyphox
+from ..formats.sensor_logger import write_sensor_logger
 from ..samples import Recording
 from .truth import GroundTruth, save_truth, truth_path
 
 INEMO_LOG = "inemo-log"
 PDR_CSV = "pdr-csv"
-#: File name suffix of each format.
-SUFFIXES = {INEMO_LOG: ".txt", PDR_CSV: ".csv"}
+PHYPHOX = "phyphox"
+SENSOR_LOGGER = "sensor-logger"
+#: File name suffix of each format (none: the folder formats).
+SUFFIXES = {INEMO_LOG: ".txt", PDR_CSV: ".csv", PHYPHOX: "", SENSOR_LOGGER: ""}
 
 
 class WriteError(PdrError):
@@ -32,7 +38,7 @@ class WriteError(PdrError):
 
 def available_formats() -> tuple[str, ...]:
     """Formats the simulator can write, preferred first."""
-    return (INEMO_LOG, PDR_CSV)
+    return (INEMO_LOG, PDR_CSV, PHYPHOX, SENSOR_LOGGER)
 
 
 def default_format() -> str:
@@ -55,6 +61,10 @@ def write_recording(recording: Recording, path: str | Path, fmt: str) -> None:
         write_inemo_log(recording, target)
     elif fmt == PDR_CSV:
         write_pdr_csv(_compact(recording), target)
+    elif fmt == PHYPHOX:
+        write_phyphox(recording, target)
+    elif fmt == SENSOR_LOGGER:
+        write_sensor_logger(recording, target)
     else:
         raise WriteError(f"cannot write format {fmt!r}; choose one of "
                          f"{', '.join(available_formats())}")
