@@ -218,6 +218,25 @@ def test_bad_messages_get_problems_and_the_session_goes_on(
     run(scenario())
 
 
+def test_a_bad_speed_while_playing_is_refused_in_the_protocols_terms(
+        live_server: Any, auth: dict[str, str], demo_path: Path) -> None:
+    async def scenario() -> None:
+        rec_id = await upload(live_server, auth, demo_path)
+        async with connect(f"{live_server.ws}/ws/replay/{rec_id}?speed=1") as ws:
+            await ws.send(json.dumps({"type": "play"}))
+            await until(ws, lambda m: m["type"] == "status" and m["state"] == "playing")
+            await ws.send(json.dumps({"type": "speed", "value": 2000}))
+            problem = await until(ws, lambda m: m["type"] == "problem")
+            assert problem["kind"] == "bad_message"
+            # a client sends 0 for "as fast as possible"; JSON has no inf
+            assert "0 (as fast as possible) or 0.1 to 1000" in problem["message"]
+            assert "inf" not in problem["message"]
+            await ws.send(json.dumps({"type": "speed", "value": 0}))
+            await until(ws, ended)
+
+    run(scenario())
+
+
 def test_a_missing_recording_is_refused(live_server: Any) -> None:
     async def scenario() -> None:
         async with connect(f"{live_server.ws}/ws/replay/0123456789abcdef") as ws:

@@ -232,11 +232,12 @@ class ReplaySession:
 
     def _set_speed(self, value: float) -> None:
         speed = AS_FAST_AS_POSSIBLE if value == 0 else value
-        if self._replay is not None and not self._ended:
-            self._replay.set_speed(speed)  # SourceError when out of range
-        elif not (speed == AS_FAST_AS_POSSIBLE or 0.1 <= speed <= 1000):
+        if not (speed == AS_FAST_AS_POSSIBLE or 0.1 <= speed <= 1000):
+            # checked here, in the protocol's terms (0, not the source's inf), while playing too
             raise SourceError(f"replay speed must be 0 (as fast as possible) or 0.1 to 1000, "
                               f"not {value:g}")
+        if self._replay is not None and not self._ended:
+            self._replay.set_speed(speed)
         self._speed = speed
 
     def _change_settings(self, changes: dict[str, object]) -> None:
