@@ -33,6 +33,14 @@ def test_each_walk_has_its_truth_and_reads(spec):
     assert path.name in (RECORDINGS / "README.md").read_text(encoding="utf-8")
 
 
+def test_the_readme_names_every_bundled_recording():
+    readme = (RECORDINGS / "README.md").read_text(encoding="utf-8")
+    bundled = [p for p in RECORDINGS.rglob("*") if p.suffix in (".txt", ".csv")]
+    assert bundled
+    for path in bundled:
+        assert f"`{path.relative_to(RECORDINGS).as_posix()}`" in readme, path.name
+
+
 def test_the_experiments_mirror_table_4_2_and_the_long_walk_is_long():
     lengths = [load_truth(truth_path(recording_file(RECORDINGS, s.name))).route_length_m
                for s in EXPERIMENTS]

@@ -221,7 +221,7 @@ def manifest(repo: Path, made: list[tuple[Path, str]], fmt: str) -> str:
              "magnetic anomaly per step and which steps were disturbed). `profiles/` holds "
              "the settings the pipeline's own calibrations fitted: hard/soft iron from "
              "`compass-calibration`, Weinberg's k from each walker's 40 m straight walk.", "",
-             "| file | what | how it was made | size |", "|---|---|---|---|"]
+             "| file | what | how it was made | size (with its truth) |", "|---|---|---|---|"]
     for path, about in made:
         rel = path.relative_to(repo / "recordings")
         if truth_path(path).exists() and path.stem != "compass-calibration":
@@ -229,6 +229,10 @@ def manifest(repo: Path, made: list[tuple[Path, str]], fmt: str) -> str:
         else:
             how = "`pdr.simulate.turn.simulate_turn` via the demo command"
         lines.append(f"| `{rel}` | {about} | {how} | {_size(path) / 1e6:.2f} MB |")
+    lines += ["", "`demo-synthetic-walk.csv` is not made by this command: a 90 s synthetic "
+              "walk in the project's CSV (`pdr-csv`) without ground truth, from "
+              "`pdr.synthetic.walk` (its `# made_by:` line has the call), which the tests "
+              "and the server's bundled data use."]
     first = recording_file(repo / "recordings", EXPERIMENTS[0].name).name
     truth = load_truth(truth_path(repo / "recordings" / first))
     lines += ["", "Analyse a walk as the thesis did (known start and heading, calibrated "
