@@ -205,9 +205,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="initial heading, degrees clockwise from +y")
     p.add_argument("--map", help="map JSON (pdr-map): its north and declination, and its walls "
                    "for map matching")
-    p.add_argument("--truth", help="ground-truth JSON of a simulated walk (default: "
-                   "<recording stem>.truth.json beside the recording, if there is one)")
-    p.add_argument("--no-truth", action="store_true", help="ignore any ground truth")
+    truth = p.add_mutually_exclusive_group()  # both at once silently dropped the named truth
+    truth.add_argument("--truth", help="ground-truth JSON of a simulated walk (default: "
+                       "<recording stem>.truth.json beside the recording, if there is one)")
+    truth.add_argument("--no-truth", action="store_true", help="ignore any ground truth")
     p.add_argument("--fix", type=argtypes.fix, action="append", metavar="T,X,Y",
                    help="a known position: at T s the walker was at X,Y m (repeatable); the "
                    "first step ending after T starts there")

@@ -52,6 +52,14 @@ def test_a_bad_file_is_one_line_on_stderr_and_exit_2(tmp_path):
     assert "Traceback" not in result.stderr and "line 2" in result.stderr
 
 
+def test_truth_and_no_truth_together_are_refused():
+    walk = ROOT / "recordings" / "exp1-building-b.txt"
+    result = run("analyze", str(walk), "--truth", str(walk.with_suffix(".truth.json")),
+                 "--no-truth")
+    assert result.returncode == 2
+    assert "not allowed with argument" in result.stderr and "Traceback" not in result.stderr
+
+
 def test_missing_file(tmp_path):
     result = run("analyze", str(tmp_path / "nope.csv"))
     assert result.returncode == 2 and "no such file" in result.stderr
