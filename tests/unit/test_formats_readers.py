@@ -63,7 +63,7 @@ def test_msft_waypoints_out_of_any_map_are_dropped(tmp_path: Path, x: str) -> No
         encoding="utf-8")
     rec = read_recording(path)
     _close(rec.meta["waypoints"], [[1e9, 10.0, 20.0], [1e9 + 0.1, 12.0, 21.5]])
-    assert any("Dropped 1 waypoints holding NaN, infinite or out-of-range" in note
+    assert any("Dropped 1 waypoint holding NaN, infinite or out-of-range" in note
                for note in rec.notes)
 
 
@@ -202,7 +202,7 @@ def test_tyrex_folder() -> None:
     assert rec.meta["Model"] == "Nexus 5" and rec.meta["StartTime"] == "1464878042"
     assert rec.meta["placement"] == "back-pocket" and rec.meta["mounting"] == "unknown"
     assert rec.meta["magnetic_disturbance"] is True
-    assert any("1 samples outside its time span" in note for note in rec.notes)
+    assert any("1 sample outside its time span holds" in note for note in rec.notes)
 
 
 def test_tyrex_file_in_folder_reads_the_folder() -> None:

@@ -219,4 +219,4 @@ def test_clean_stream_prefixes_its_notes() -> None:
     ts, vs, notes = clean_stream("gyroscope", t, values, path="g.txt")
     np.testing.assert_array_equal(ts, [0.0, 0.02, 0.04])
     np.testing.assert_array_equal(vs[1], [3.0, 4.0, 5.0])
-    assert notes[0].startswith("gyroscope: Dropped 1 samples whose time stamp repeated")
+    assert notes[0].startswith("gyroscope: Dropped 1 sample whose time stamp repeated")

@@ -114,6 +114,12 @@ def _sep_name(sep: str | None) -> str:
     return {None: "white space", ",": "commas", "\t": "tabs"}.get(sep, repr(sep))
 
 
+def counted(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless ``n`` is 1: ``counted(1, "sample")`` is
+    ``"1 sample"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def quote(field: str, limit: int = 30) -> str:
     """``field`` quoted for a message, shortened when long."""
     return repr(_cut(field.strip(), limit))

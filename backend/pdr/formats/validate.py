@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import STANDARD_GRAVITY, FloatArray, Recording, resample_onto
-from .textio import IntArray
+from .textio import IntArray, counted
 
 MAX_BAD_SHARE = 0.5
 MAX_BACKWARD_SHARE = 0.01
@@ -138,7 +138,8 @@ def align_stream(t: FloatArray, ts: FloatArray, values: FloatArray) -> tuple[Flo
         return on_t, "shares the accelerometer's time stamps"
     how = "interpolated linearly onto the accelerometer's time stamps"
     if outside:
-        how += f" ({outside} samples outside its time span hold its nearest value)"
+        how += (f" ({counted(outside, 'sample')} outside its time span "
+                f"{'holds' if outside == 1 else 'hold'} its nearest value)")
     return on_t, how
 
 
@@ -163,7 +164,7 @@ def clean_waypoints(table: FloatArray) -> tuple[list[list[float]], list[str]]:
     kept = table[good]
     kept = kept[np.argsort(kept[:, 0], kind="stable")]
     dropped = int(np.count_nonzero(~good))
-    notes = [f"Dropped {dropped} waypoints holding NaN, infinite or out-of-range values "
+    notes = [f"Dropped {counted(dropped, 'waypoint')} holding NaN, infinite or out-of-range values "
              f"(beyond ±{MAX_WAYPOINT_M:g} m or ±{MAX_WAYPOINT_S:g} s)."] if dropped else []
     return [[float(v) for v in row] for row in kept.tolist()], notes
 
@@ -258,8 +259,8 @@ def _drop_repeated(rows: _Rows) -> tuple[_Rows, list[str]]:
     if dropped == 0:
         return rows, []
     first = int(np.flatnonzero(~keep)[0])
-    note = (f"{rows.prefix()}Dropped {dropped} samples whose time stamp repeated the one "
-            f"before (kept the first; first at {rows.where(first)}).")
+    note = (f"{rows.prefix()}Dropped {counted(dropped, 'sample')} whose time stamp repeated "
+            f"the one before (kept the first; first at {rows.where(first)}).")
     return rows.take(keep), [note]
 
 

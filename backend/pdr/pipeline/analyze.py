@@ -120,6 +120,12 @@ def join_headings(parts: list[HeadingSeries], has_gyro: bool, has_mag: bool) -> 
 def _notes(recording: Recording, settings: Settings, heading_deg: float | None,
            dropped: int) -> tuple[str, ...]:
     notes = list(recording.notes)
+    declared = recording.meta.get("mounting")
+    preset = settings.mounting.preset
+    if preset not in ("auto", declared):  # the reader's note named the declared one
+        chosen = "a matrix" if preset == "matrix" else repr(preset)
+        instead = f", not the recording's {declared!r}" if isinstance(declared, str) else ""
+        notes.append(f"Mounting: the settings choose {chosen}{instead}.")
     if recording.mag is None and recording.gyro is None:
         notes.append("no magnetometer and no gyroscope: steps and distance only; the track "
                      "runs straight along the initial heading")
@@ -133,8 +139,9 @@ def _notes(recording: Recording, settings: Settings, heading_deg: float | None,
         notes.append("no initial heading given and no compass: the walk starts along the "
                      "map's +y axis")
     if dropped:
-        notes.append(f"{dropped} samples with non-finite values or out-of-order time stamps "
-                     "were dropped")
+        notes.append(f"{dropped} {'sample' if dropped == 1 else 'samples'} with non-finite "
+                     f"values or out-of-order time stamps {'was' if dropped == 1 else 'were'} "
+                     "dropped")
     return tuple(notes)
 
 
