@@ -180,3 +180,19 @@ def test_summary_counts_candidates_and_levels():
     s = summary(analyze(w.recording, settings.preset("default")))
     assert s["steps"] > 30 and set(s["levels"]) == {"low", "medium", "high"}
     assert s["cadence_steps_per_min"] == pytest.approx(114, abs=6)
+
+
+@pytest.mark.parametrize("yaw", ["body_z", "gravity", "forward"])
+def test_a_gap_in_the_samples_does_not_turn_the_gyro_heading(yaw):
+    """The integrated yaw took the rate of the first sample after a gap times the whole gap:
+    a 0.3 °/s bias over a 10-minute gap turned the gyro heading by 172°, and the track after
+    it walked the wrong way."""
+    rec = walk(duration_s=60.0).recording
+    gyro = rec.gyro + np.array([0.0, 0.0, 0.005])
+    t = np.concatenate([rec.t[:1500], rec.t[1500:] + 600.0])
+    changes = settings.with_changes(settings.preset("default"), {"gyro": {"yaw": yaw}})
+    steps = analyze(dataclasses.replace(rec, t=t, gyro=gyro), changes).steps
+    before = next(s for s in reversed(steps) if s.t < 30.0)
+    after = next(s for s in steps if s.t > 600.0)
+    assert after.gyro_deg == pytest.approx(before.gyro_deg, abs=1.0)
+    assert abs(after.heading_deg - before.heading_deg) < 1.0

@@ -177,8 +177,9 @@ class _SampleStage:
             if settings.tilt.mode == "gyro" else None
         self._vertical = VerticalSignal(settings.smoothing, rate_hz)
         self._yaw_integral = Integrator()
-        self._forward = ForwardHeading(gap_limit_s(rate_hz)) \
-            if settings.gyro.yaw == "forward" else None
+        self._max_dt = gap_limit_s(rate_hz)
+        self._forward = ForwardHeading(self._max_dt) if settings.gyro.yaw == "forward" \
+            else None
         self._last_t: float | None = None
 
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
@@ -207,7 +208,9 @@ class _SampleStage:
             else:
                 yaw = gyro_b[:, 2] if self._s.gyro.yaw == "body_z" else \
                     np.einsum("ij,ij->i", gyro_b, up)
-                out["gyro"] = self._yaw_integral(yaw * dt)
+                # no rate over a gap in the samples (as the forward heading): one rate
+                # times minutes of missing data would turn the heading anywhere
+                out["gyro"] = self._yaw_integral(np.where(dt <= self._max_dt, yaw * dt, 0.0))
         return out
 
     def _tilt(self, gravity: FloatArray, acc_b: FloatArray, gyro_b: FloatArray | None,

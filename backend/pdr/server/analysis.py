@@ -137,8 +137,8 @@ def truth_of(path: Path) -> GroundTruth | None:
         return None
 
 
-#: Raise when the analysis's output changes without a settings change (8: position fixes).
-ANALYSIS_REVISION = 8
+#: Raise when the analysis's output changes without a settings change (9: no yaw over gaps).
+ANALYSIS_REVISION = 9
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 
 
