@@ -171,6 +171,17 @@ def test_rate_too_high(tmp_path: Path) -> None:
         _read(_write(tmp_path, times))
 
 
+@pytest.mark.parametrize("rate", [5.0, 2000.0])
+@pytest.mark.parametrize("t0", [0.0, 1.7e9])
+def test_the_rate_bounds_themselves_are_accepted(tmp_path: Path, rate: float,
+                                                 t0: float) -> None:
+    """A 2000 Hz grid's median step is a hair under 0.5 ms in floating point: it was refused
+    as "median sample rate 2e+03 Hz (step 0.0005 s) is above 2000 Hz"."""
+    times = (t0 + np.arange(200) / rate).tolist()
+    rec = _read(_write(tmp_path, [repr(t) for t in times]))
+    assert rec.sample_rate_hz == pytest.approx(rate, rel=1e-3)
+
+
 # --- magnitudes -------------------------------------------------------------------------
 
 def test_acc_in_milli_g_is_an_error(tmp_path: Path) -> None:

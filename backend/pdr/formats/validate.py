@@ -41,6 +41,9 @@ MAX_BACKWARD_SHARE = 0.01
 MAX_BACKWARD_JUMP_S = 1.0
 MIN_RATE_HZ = 5.0
 MAX_RATE_HZ = 2000.0
+#: Relative slack of the rate bounds: a 2000 Hz grid's median step is a hair under 0.5 ms
+#: in floating point (more so on a Unix clock), and must not read as "above 2000 Hz".
+RATE_TOLERANCE = 1e-3
 GAP_S = 1.0
 GAP_STEPS = 10
 LISTED_GAPS = 5
@@ -268,7 +271,7 @@ def _check_rate(rows: _Rows) -> None:
     """Rule 5: a median rate outside 5-2000 Hz means the time unit is wrong."""
     step = float(np.median(np.diff(rows.t)))
     rate = 1.0 / step
-    if MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
+    if MIN_RATE_HZ * (1 - RATE_TOLERANCE) <= rate <= MAX_RATE_HZ * (1 + RATE_TOLERANCE):
         return
     hint = ("; are the time stamps in milliseconds instead of seconds?"
             if 1.0 <= step <= 1000.0 else "; are the time stamps in seconds?")
