@@ -10,7 +10,7 @@ from .formats import read_recording
 from .pipeline import compass
 from .pipeline.analyze import analyze
 from .pipeline.step_length import fit_k
-from .settings import Settings
+from .settings import MAX_K, Settings
 
 
 def calibrate_step_length(path: str | Path, distance_m: float, base: Settings,
@@ -20,6 +20,10 @@ def calibrate_step_length(path: str | Path, distance_m: float, base: Settings,
     result = analyze(recording, base)
     amplitudes = [s.a_max - s.a_min for s in result.steps]
     k = fit_k([amplitudes], [distance_m])
+    if not 0.0 < k <= MAX_K:
+        raise PipelineError(f"{path}: {len(amplitudes)} steps cannot have walked "
+                            f"{distance_m:g} m (k would be {k:.3g}, above {MAX_K:g}): check "
+                            "the distance, or that the recording is the whole walk")
     updated = settings_mod.with_changes(base, {"step_length": {"k": k}})
     return updated, (f"k = {k:.4f} from {len(amplitudes)} steps over {distance_m:g} m "
                      f"(was {base.step_length.k:.4f}, which gave {result.distance_m:.1f} m)")

@@ -22,6 +22,9 @@ from .errors import SettingsError
 from .jsonfile import JsonFileError, read_json
 from .pipeline.mounting import MOUNTINGS
 
+#: The largest Weinberg constant accepted (m per (m/s²)^(1/4)): 3 m steps at 1 m/s².
+MAX_K = 3.0
+
 
 class _Frozen(BaseModel):
     # NaN and infinities are refused everywhere: no threshold or matrix can be one
@@ -141,7 +144,7 @@ class StepLength(_Frozen):
     k: float = Field(
         default=0.42,
         gt=0.0,
-        le=3.0,
+        le=MAX_K,
         description="Weinberg constant (m per (m/s²)^(1/4)), fitted by `pdr calibrate`.",
     )
 

@@ -233,6 +233,16 @@ def test_outputs_that_cannot_be_written_are_one_line_errors(tmp_path):
         assert result.stderr.startswith("pdr: error:") and "cannot write" in result.stderr
 
 
+def test_a_distance_the_steps_cannot_have_walked_is_refused_for_what_it_is(tmp_path):
+    """A 40 m walk called 4 km needs k = 44: it was refused as 'invalid settings:
+    step_length.k', settings the user never gave."""
+    result = run("calibrate", str(ROOT / "recordings" / "calibration" / "k-man-waist.txt"),
+                 "--distance", "4000", "--profile", str(tmp_path / "p.json"))
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    assert "cannot have walked 4000 m" in result.stderr and "settings" not in result.stderr
+    assert not (tmp_path / "p.json").exists()
+
+
 def test_a_compass_calibration_on_a_walk_that_did_not_turn_is_refused(tmp_path):
     result = run("calibrate", str(ROOT / "recordings" / "calibration" / "k-man-waist.txt"),
                  "--compass", "--profile", str(tmp_path / "p.json"))
