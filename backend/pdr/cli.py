@@ -102,8 +102,11 @@ def _print_summary(data: dict[str, Any]) -> None:
     print(f"distance   {summ['distance_m']:.1f} m  (mean step {summ['mean_step_length_m']:.2f} m)")
     print(f"end        x {summ['end'][0]:.1f} m, y {summ['end'][1]:.1f} m")
     levels = summ["levels"]
-    print(f"disturbed  {summ['disturbed_steps']} steps gated; m2 levels low {levels['low']}, "
-          f"medium {levels['medium']}, high {levels['high']}")
+    if "magnetometer" in rec["sensors"]:
+        print(f"disturbed  {summ['disturbed_steps']} steps gated; m2 levels low "
+              f"{levels['low']}, medium {levels['medium']}, high {levels['high']}")
+    else:  # every step is 'low' for want of a field, not measured so
+        print("disturbed  no magnetometer: no disturbance detection")
     fixes = data.get("fixes") or []
     if fixes:
         moved = [f["moved_m"] for f in fixes]

@@ -43,6 +43,23 @@ def test_analyze_prints_a_readable_summary(capsys):
     assert "steps" in out and "distance" in out and "preset     thesis" in out
 
 
+def test_a_walk_without_magnetometer_is_not_said_to_be_low_disturbance(capsys, tmp_path):
+    """Every step of an accelerometer-only walk is 'low' for want of a field: the summary
+    said 'm2 levels low 114' as if it had measured it."""
+    text = DEMO.read_text(encoding="utf-8").splitlines()
+    comments = [line for line in text if line.startswith("#")]
+    header, *rows = [line for line in text if not line.startswith("#")]
+    keep = [i for i, name in enumerate(header.split(",")) if name.startswith(("t", "acc"))]
+    lines = comments + [",".join(line.split(",")[i] for i in keep) for line in [header, *rows]]
+    walk_ = tmp_path / "acc-only.csv"
+    walk_.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert main(["analyze", str(walk_)]) == 0
+    out = capsys.readouterr().out
+    assert "no magnetometer: no disturbance detection" in out and "m2 levels" not in out
+    assert main(["analyze", str(DEMO)]) == 0
+    assert "m2 levels low" in capsys.readouterr().out
+
+
 def test_a_bad_file_is_one_line_on_stderr_and_exit_2(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("t_s,acc_x,acc_y,acc_z\n0.0,1,2\n")
