@@ -468,7 +468,8 @@ export class ReplayView {
         item("Cadence", fmt(s.cadence_steps_per_min, 0, "/min")),
         item("Mean step", fmt(s.mean_step_length_m, 2, "m")),
         item("Disturbed steps", String(s.disturbed_steps)),
-        item("Levels low/medium/high", `${s.levels.low}/${s.levels.medium}/${s.levels.high}`),
+        // without a magnetometer every step is "low" for want of a field, not measured so
+        item("Levels low/medium/high", a.recording.sensors.includes("magnetometer") ? `${s.levels.low}/${s.levels.medium}/${s.levels.high}` : "no magnetometer"),
         item("Rejected candidates", String(Object.values(s.rejected_candidates).reduce((x, y) => x + y, 0))),
       ),
     );
