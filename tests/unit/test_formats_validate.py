@@ -141,7 +141,7 @@ def test_gap_is_kept_and_noted(tmp_path: Path) -> None:
     times = [t if t < 1.0 else t + 2.0 for t in _times(100)]
     rec = _read(_write(tmp_path, times))
     assert len(rec) == 100
-    assert "Kept 1 gaps longer than 0.2 s in the time stamps: 2.02 s after 0.980 s " \
+    assert "Kept 1 gap longer than 0.2 s in the time stamps: 2.02 s after 0.980 s " \
            "(line 52)." in _notes(rec)
 
 
@@ -149,6 +149,20 @@ def test_many_gaps_listed_up_to_five(tmp_path: Path) -> None:
     times = [i / 50 + 1.5 * (i // 20) for i in range(160)]  # a 1.5 s gap every 20 samples
     notes = _notes(_read(_write(tmp_path, times)))
     assert "Kept 7 gaps" in notes and ", and 2 more." in notes
+
+
+def test_a_sensor_that_never_changes_is_noted(tmp_path: Path) -> None:
+    """A logger that fills in a sensor it lacks writes one value throughout (an emulated
+    board playing an accelerometer-only walk sends zeros): the rate detector then flags
+    almost every step, with nothing saying why."""
+    times = _times(600)  # 12 s
+    header = HEADER + ",gyro_x,gyro_y,gyro_z"
+    acc = [f"0.1,{0.01 * (i % 7)},9.81,0,0,0" for i in range(600)]
+    notes = _notes(_read(_write(tmp_path, times, acc, header)))
+    assert "The gyroscope reads (0, 0, 0) in every sample: it is stuck" in notes
+    assert "accelerometer reads" not in notes
+    short = _notes(_read(_write(tmp_path, times[:400], acc[:400], header)))  # 8 s
+    assert "stuck" not in short
 
 
 def test_no_notes_for_clean_data(tmp_path: Path) -> None:

@@ -14,7 +14,10 @@
 6. gaps (a step longer than 1 s or than 10 median steps) are kept but listed (at most 5);
 7. implausible magnitudes: median |acc| over 50 g, |gyro| over 35 rad/s or |mag| over
    5000 µT are FormatErrors suggesting wrong units; a median |acc| under 2 m/s² or |mag|
-   under 1 µT gets a note.
+   under 1 µT gets a note;
+8. a sensor that reads one and the same value in every sample of a recording of 10 s or
+   more gets a note: it is stuck, or the logger wrote a placeholder for a sensor it lacked
+   (a real sensor's noise moves its last digit).
 
 :func:`clean_stream` applies rules 1-4 to a sensor stream with its own time stamps,
 before the reader interpolates it onto the accelerometer's (``samples.resample_onto``).
@@ -52,6 +55,8 @@ MAX_GYRO_MEDIAN = 35.0  # rad/s, about 2000 °/s
 MAX_MAG_MEDIAN = 5000.0  # µT, 100 times the Earth's field
 #: Per axis, what no accelerometer (m/s²), gyroscope (rad/s) or magnetometer (µT) measures.
 SAMPLE_LIMITS = (1000 * STANDARD_GRAVITY, 1000.0, 1e5)
+#: A sensor reading one value for this long (s) is stuck, or was never recorded.
+STUCK_S = 10.0
 MAX_WAYPOINT_M = 1e6
 MAX_WAYPOINT_S = 1e10  # some formats keep the Unix time
 
@@ -113,6 +118,7 @@ def clean_samples(t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
         _check_rate(rows)
         notes += _gap_notes(rows)
         notes += _magnitude_checks(rows)
+        notes += _stuck_notes(rows)
     acc_out, gyro_out, mag_out = rows.arrays
     assert acc_out is not None
     return Cleaned(rows.t, acc_out, gyro_out, mag_out, tuple(notes))
@@ -290,8 +296,22 @@ def _gap_notes(rows: _Rows) -> list[str]:
         f"{steps[i]:.3g} s after {rows.t[i] - rows.t[0]:.3f} s ({rows.where(int(i) + 1)})"
         for i in gaps[:LISTED_GAPS])
     more = f", and {len(gaps) - LISTED_GAPS} more" if len(gaps) > LISTED_GAPS else ""
-    return [f"Kept {len(gaps)} gaps longer than {limit:.3g} s in the time stamps: "
+    return [f"Kept {counted(len(gaps), 'gap')} longer than {limit:.3g} s in the time stamps: "
             f"{listed}{more}."]
+
+
+def _stuck_notes(rows: _Rows) -> list[str]:
+    """Rule 8: sensors whose every sample is the same."""
+    if len(rows.t) < 2 or rows.t[-1] - rows.t[0] < STUCK_S:
+        return []
+    notes = []
+    for name, values in zip(("accelerometer", "gyroscope", "magnetometer"), rows.arrays,
+                            strict=True):
+        if values is not None and bool(np.all(values == values[0])):
+            reading = ", ".join(f"{v:g}" for v in values[0])
+            notes.append(f"The {name} reads ({reading}) in every sample: it is stuck, or the "
+                         "logger filled in a sensor it did not have.")
+    return notes
 
 
 def _magnitude_checks(rows: _Rows) -> list[str]:
