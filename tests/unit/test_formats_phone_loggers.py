@@ -244,6 +244,24 @@ def test_sensor_logger_missing_axis(tmp_path: Path) -> None:
         read_recording(folder)
 
 
+# --- both apps ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("source", [PHYPHOX, LOGGER])
+def test_a_separator_ending_every_line_is_no_column(tmp_path: Path, source: Path) -> None:
+    """``x,y,z,``: a trailing comma on the header and the rows is not an empty column."""
+    folder = _copy(source, tmp_path)
+    for file in folder.glob("*.csv"):
+        if file.name == "Metadata.csv":
+            continue
+        lines = file.read_text(encoding="utf-8").splitlines()
+        file.write_text("".join(line + ",\r\n" for line in lines), encoding="utf-8")
+    rec, reference = read_recording(folder), read_recording(source)
+    _close(rec.t, reference.t)
+    _close(rec.acc, reference.acc)
+    _close(rec.gyro, reference.gyro)
+    _close(rec.mag, reference.mag)
+
+
 # --- a walk through both apps' files ----------------------------------------------------
 
 @pytest.mark.parametrize("write", [write_phyphox, write_sensor_logger])

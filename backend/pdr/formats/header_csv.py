@@ -4,7 +4,7 @@ logger apps export (phyphox, Sensor Logger), read by column name.
 The separator is found from the header line: a tab, else a semicolon, else a comma. A
 semicolon-separated file may write its numbers with a decimal comma (phyphox's "semicolon,
 decimal comma" export); its commas are read as decimal points. Double quotes around names
-and values are dropped.
+and values are dropped, and so is a separator ending a line (``x,y,z,``: no empty column).
 """
 
 from __future__ import annotations
@@ -61,8 +61,8 @@ def read_header_csv(path: Path) -> HeaderTable:
     lines = numbered_lines(read_text(path))
     header_no, header = lines[0]
     sep = separator(header)
-    names = header_names(header)
-    rows = [(no, line.replace('"', "")) for no, line in lines[1:]]
+    names = header_names(_without_trailing(header, sep))
+    rows = [(no, _without_trailing(line, sep).replace('"', "")) for no, line in lines[1:]]
     if sep == ";":  # a decimal comma, if any, is a decimal point
         rows = [(no, line.replace(",", ".")) for no, line in rows]
     if not rows:
@@ -70,6 +70,12 @@ def read_header_csv(path: Path) -> HeaderTable:
                           line=header_no)
     return HeaderTable(path, names, parse_table(rows, sep=sep, ncols=len(names),
                                                 path=str(path)))
+
+
+def _without_trailing(line: str, sep: str) -> str:
+    """``line`` without a separator ending it (some exports end every line with one)."""
+    stripped = line.rstrip(" ")
+    return stripped[:-1] if stripped.endswith(sep) else line
 
 
 def first_line(path: Path) -> str | None:
