@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 from pdr import synthetic
 from pdr.errors import FormatError
-from pdr.formats import read_recording
+from pdr.formats import detect_format, read_recording
 from pdr.formats.phyphox import write_phyphox
 from pdr.formats.sensor_logger import write_sensor_logger
 from pdr.pipeline.analyze import analyze
@@ -209,6 +209,20 @@ def test_sensor_logger_iphone_export_in_core_motion_sign(tmp_path: Path) -> None
     _close(rec.acc, ACC)
     assert rec.meta["platform"] == "iOS"
     assert any("negated into Android's sign" in note for note in rec.notes)
+
+
+def test_sensor_logger_iphone_export_in_lower_case_is_not_oxford(tmp_path: Path) -> None:
+    """An iPhone export named in lower case holds ``accelerometer.csv``, the Oxford walk's
+    file name; its header line says it is Sensor Logger's."""
+    folder = _copy(LOGGER, tmp_path)
+    _as_iphone(folder)
+    for file in list(folder.iterdir()):
+        file.rename(file.with_name(file.name.lower()))
+    assert detect_format(folder) == "sensor-logger"
+    rec = read_recording(folder)
+    assert rec.format == "sensor-logger"
+    _close(rec.acc, ACC)
+    assert detect_format(DATA / "oxford" / "Pixel_Test_Hard_FrontPocket_1") == "oxford-csv"
 
 
 def test_sensor_logger_standardised_iphone_export_is_kept(tmp_path: Path) -> None:

@@ -19,6 +19,7 @@ from typing import Any
 
 from ..errors import FormatError
 from ..samples import Recording
+from .header_csv import first_line
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe, is_number
 from .textio import numbered_lines, parse_table, read_text
@@ -52,10 +53,15 @@ def read(path: Path) -> Recording:
 
 
 def sniff(probe: Probe) -> bool:
-    """A folder holding ``accelerometer.csv``, or a file of 5 numbers a line, first integer."""
+    """A folder holding ``accelerometer.csv``, or a file, of 5 numbers a line, first integer
+    (a Sensor Logger export's ``accelerometer.csv`` has a header line: not this format)."""
     if probe.is_dir:
-        return FILE_NAME in probe.folder_names
-    line = probe.first_content_line(comment=None)
+        return FILE_NAME in probe.folder_names and _is_sample_line(
+            first_line(probe.path / FILE_NAME))
+    return _is_sample_line(probe.first_content_line(comment=None))
+
+
+def _is_sample_line(line: str | None) -> bool:
     if line is None:
         return False
     fields = [f.strip() for f in line.split(",")]
