@@ -98,6 +98,22 @@ def test_phyphox_sensor_file_under_another_name(tmp_path: Path) -> None:
     assert any("Rotation rate.csv" in note for note in rec.notes)
 
 
+def test_phyphox_skips_another_apps_sensor_file(tmp_path: Path) -> None:
+    """A Sensor Logger Gyroscope.csv beside a phyphox export is not phyphox's gyroscope
+    (it was read as one and refused for having no 'Time (s)' column)."""
+    folder = _copy(PHYPHOX, tmp_path)
+    (folder / "Gyroscope.csv").rename(folder / "Rotation rate.csv")
+    shutil.copy(LOGGER / "Gyroscope.csv", folder / "Gyroscope.csv")
+    rec = read_recording(folder)
+    assert rec.format == "phyphox"
+    _close(rec.gyro[:2], GYRO_FIRST)
+    assert any("Rotation rate.csv" in note for note in rec.notes)
+    (folder / "Rotation rate.csv").unlink()
+    rec = read_recording(folder)
+    assert rec.gyro is None
+    assert any("No file with phyphox's gyroscope columns" in note for note in rec.notes)
+
+
 def test_phyphox_acceleration_without_gravity_is_refused(tmp_path: Path) -> None:
     folder = tmp_path / "Acceleration without g"
     folder.mkdir()

@@ -167,8 +167,8 @@ def _stream(folder: Path, acc_table: HeaderTable, t: FloatArray, sensor: _Sensor
         return _values(acc_table, sensor)
     file = _file_with(folder, sensor)
     if file is None:
-        notes.append(f"No {sensor.file} (nor another file with {sensor.quantity} columns): "
-                     f"no {label}.")
+        notes.append(f"No file with phyphox's {sensor.quantity} columns ({sensor.file} or "
+                     f"another name): no {label}.")
         return None
     table = read_header_csv(file)
     return stream_onto(t, label, table.table.values[:, _time_column(table)],
@@ -177,13 +177,13 @@ def _stream(folder: Path, acc_table: HeaderTable, t: FloatArray, sensor: _Sensor
 
 
 def _file_with(folder: Path, sensor: _Sensor) -> Path | None:
-    """The sensor's file: its usual name, else the first CSV file whose header has its
-    columns (an experiment names its files after its views)."""
+    """The sensor's file: the first CSV file whose header has its columns, the usual name
+    first (an experiment names its files after its views; another app's ``Gyroscope.csv``
+    in the folder is not phyphox's)."""
     usual = folder / sensor.file
-    if usual.is_file():
-        return usual
-    return next((file for file in sorted(folder.glob("*.csv"))
-                 if _has(header_names(first_line(file) or ""), sensor)), None)
+    candidates = [usual, *(file for file in sorted(folder.glob("*.csv")) if file != usual)]
+    return next((file for file in candidates if file.is_file()
+                 and _has(header_names(first_line(file) or ""), sensor)), None)
 
 
 def _device(file: Path) -> dict[str, str]:
