@@ -114,6 +114,24 @@ def test_phyphox_skips_another_apps_sensor_file(tmp_path: Path) -> None:
     assert any("No file with phyphox's gyroscope columns" in note for note in rec.notes)
 
 
+def test_phyphox_accelerometer_under_another_name_or_case(tmp_path: Path) -> None:
+    """A custom experiment names its files after its views."""
+    folder = _copy(PHYPHOX, tmp_path)
+    (folder / "Accelerometer.csv").rename(folder / "Acceleration (with g).csv")
+    rec = read_recording(folder)
+    assert rec.format == "phyphox"
+    _close(rec.acc, ACC)
+    (folder / "Acceleration (with g).csv").rename(folder / "accelerometer.csv")
+    assert read_recording(folder).format == "phyphox"
+
+
+def test_phyphox_device_values_may_hold_the_separator(tmp_path: Path) -> None:
+    folder = _copy(PHYPHOX, tmp_path)
+    (folder / "meta" / "device.csv").write_text(
+        '"property","value"\n"deviceModel","Pixel 7, Pro"\n', encoding="utf-8")
+    assert read_recording(folder).meta["device"] == {"deviceModel": "Pixel 7, Pro"}
+
+
 def test_phyphox_acceleration_without_gravity_is_refused(tmp_path: Path) -> None:
     folder = tmp_path / "Acceleration without g"
     folder.mkdir()

@@ -8,9 +8,11 @@ with a header line of quoted names and the time in seconds from the experiment's
 
 ``Accelerometer.csv`` (acceleration *with* gravity, m/s²) is the time base;
 ``Gyroscope.csv`` (``Gyroscope x (rad/s)`` …) and ``Magnetometer.csv`` (``Magnetic field x
-(µT)`` …) are optional and interpolated onto it (under another name, the first CSV file
-with those columns is taken). A single-sensor experiment ("Acceleration
-with g") exports ``Raw Data.csv`` with the same acceleration columns, read the same way.
+(µT)`` …) are optional and interpolated onto it. Files are found by their columns: the
+usual name first (in any case), else the first CSV file of the folder with that sensor's
+columns (a custom experiment names its files after its views). A single-sensor
+experiment ("Acceleration with g") exports ``Raw Data.csv`` with the same acceleration
+columns, read the same way.
 Columns are found by name (any case, any order; other columns such as ``Absolute
 acceleration`` are ignored), and their units must be the ones above. "Acceleration without
 g" (``Linear Acceleration …``) lacks the gravity that tilt compensation needs and is
@@ -23,6 +25,8 @@ rest screen up, z reads +9.8 m/s²). The phone's orientation on the body is not 
 
 from __future__ import annotations
 
+import csv
+import io
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +36,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
-from .header_csv import HeaderTable, first_line, header_names, read_header_csv
+from .header_csv import HeaderTable, first_line, header_names, read_header_csv, separator
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
 from .validate import make_recording, stream_onto
@@ -41,6 +45,8 @@ NAME = "phyphox"
 TIME = "Time (s)"
 ACC_FILES = ("Accelerometer.csv", "Raw Data.csv")
 DEVICE_FILE = Path("meta") / "device.csv"
+#: Most CSV files of a folder whose first line the sniffer reads.
+SNIFFED_FILES = 50
 #: Most entries of ``meta/device.csv`` kept, and the longest value.
 DEVICE_ENTRIES, DEVICE_VALUE_CHARS = 30, 100
 #: ``<quantity> <axis> (<unit>)``, e.g. ``Magnetic field x (µT)``.
@@ -93,11 +99,11 @@ def read(path: Path) -> Recording:
 
 
 def sniff(probe: Probe) -> bool:
-    """A folder whose accelerometer file has phyphox's header, or a file with such a header
+    """A folder with a CSV file in phyphox's header, or a file with such a header
     (``Time (s)`` and ``<quantity> x (<unit>)`` columns)."""
     if probe.is_dir:
-        return any(name in probe.folder_names and _is_phyphox_header(
-            first_line(probe.path / name)) for name in ACC_FILES)
+        files = _csv_files(probe.path, sorted(probe.folder_names), ACC_FILES)
+        return any(_is_phyphox_header(first_line(file)) for file in files[:SNIFFED_FILES])
     return _is_phyphox_header(probe.first_content_line(comment=None))
 
 
@@ -118,20 +124,22 @@ def _time_column(table: HeaderTable) -> int:
 
 
 def _acc_table(path: Path, folder: Path) -> HeaderTable:
-    """The file holding the acceleration: the one given, if it does, else the folder's."""
-    candidates = ([path] if path.is_file() else []) + [folder / name for name in ACC_FILES]
-    for file in candidates:
-        if file.is_file() and _has(header_names(first_line(file) or ""), _ACC):
-            return read_header_csv(file)
-    linear = next((file for file in candidates if file.is_file() and "linear acceleration"
-                   in (first_line(file) or "").lower()), None)
+    """The file holding the acceleration: the one given, if it does, else the folder's
+    (see :func:`_file_with`)."""
+    if path.is_file() and _has(header_names(first_line(path) or ""), _ACC):
+        return read_header_csv(path)
+    found = _file_with(folder, _ACC)
+    if found is not None:
+        return read_header_csv(found)
+    linear = next((file for file in _csv_files(folder, _listing(folder), ACC_FILES)
+                   if "linear acceleration" in (first_line(file) or "").lower()), None)
     if linear is not None:
         raise FormatError("holds the acceleration without gravity (phyphox's 'Acceleration "
                           "without g'); the pipeline needs gravity to find the vertical: "
                           "export 'Acceleration with g' or the raw accelerometer",
                           path=str(linear))
-    raise FormatError(f"no {' or '.join(ACC_FILES)} with 'Acceleration x/y/z (m/s^2)' "
-                      "columns", path=str(folder))
+    raise FormatError("no CSV file with 'Acceleration x/y/z (m/s^2)' columns (phyphox's "
+                      f"{' or '.join(ACC_FILES)})", path=str(folder))
 
 
 def _has(names: tuple[str, ...], sensor: _Sensor) -> bool:
@@ -177,13 +185,30 @@ def _stream(folder: Path, acc_table: HeaderTable, t: FloatArray, sensor: _Sensor
 
 
 def _file_with(folder: Path, sensor: _Sensor) -> Path | None:
-    """The sensor's file: the first CSV file whose header has its columns, the usual name
-    first (an experiment names its files after its views; another app's ``Gyroscope.csv``
-    in the folder is not phyphox's)."""
-    usual = folder / sensor.file
-    candidates = [usual, *(file for file in sorted(folder.glob("*.csv")) if file != usual)]
-    return next((file for file in candidates if file.is_file()
-                 and _has(header_names(first_line(file) or ""), sensor)), None)
+    """The sensor's file: the first CSV file whose header has its columns, its usual names
+    first in any case (an experiment names its files after its views; another app's
+    ``Gyroscope.csv`` in the folder is not phyphox's)."""
+    usual = ACC_FILES if sensor is _ACC else (sensor.file,)
+    return next((file for file in _csv_files(folder, _listing(folder), usual)
+                 if _has(header_names(first_line(file) or ""), sensor)), None)
+
+
+def _listing(folder: Path) -> list[str]:
+    try:
+        return sorted(entry.name for entry in folder.iterdir())
+    except OSError:
+        return []
+
+
+def _csv_files(folder: Path, names: list[str], usual: tuple[str, ...]) -> list[Path]:
+    """The ``.csv`` files among ``names`` of ``folder``, those named in ``usual`` (any
+    case) first."""
+    lowered = [name.lower() for name in usual]
+    files = [name for name in names if name.lower().endswith(".csv")
+             and (folder / name).is_file()]
+    files.sort(key=lambda name: lowered.index(name.lower()) if name.lower() in lowered
+               else len(lowered))
+    return [folder / name for name in files]
 
 
 def _device(file: Path) -> dict[str, str]:
@@ -192,12 +217,12 @@ def _device(file: Path) -> dict[str, str]:
         text = file.read_text(encoding="utf-8-sig", errors="replace")
     except OSError:
         return {}
-    lines = text.splitlines()
+    rows = list(csv.reader(io.StringIO(text), delimiter=separator(text.split("\n", 1)[0])))
     entries: dict[str, str] = {}
-    for line in lines[1:]:  # the first line names the columns
-        fields = header_names(line)
-        if len(fields) >= 2 and fields[0] and len(entries) < DEVICE_ENTRIES:
-            entries[fields[0][:DEVICE_VALUE_CHARS]] = fields[1][:DEVICE_VALUE_CHARS]
+    for fields in rows[1:]:  # the first row names the columns
+        if len(fields) >= 2 and fields[0].strip() and len(entries) < DEVICE_ENTRIES:
+            entries[fields[0].strip()[:DEVICE_VALUE_CHARS]] = \
+                fields[1].strip()[:DEVICE_VALUE_CHARS]
     return entries
 
 
