@@ -34,6 +34,16 @@ def _close(actual: object, expected: object) -> None:
     assert_allclose(np.asarray(actual), np.asarray(expected), rtol=0, atol=1e-9)
 
 
+def _assert_fixture(rec: Recording, fmt: str) -> None:
+    """``rec`` holds what both fixtures hold, read as ``fmt``."""
+    assert rec.format == fmt and len(rec) == 6
+    _close(rec.t, [0.01 * i for i in range(6)])
+    _close(rec.acc, ACC)
+    assert rec.gyro is not None and rec.mag is not None
+    _close(rec.gyro[:2], GYRO_FIRST)
+    _close(rec.mag, MAG)
+
+
 def _copy(source: Path, tmp_path: Path) -> Path:
     target = tmp_path / source.name
     shutil.copytree(source, target)
@@ -44,12 +54,7 @@ def _copy(source: Path, tmp_path: Path) -> Path:
 
 def test_phyphox_export_folder() -> None:
     rec = read_recording(PHYPHOX)
-    assert rec.format == "phyphox" and len(rec) == 6
-    _close(rec.t, [0.01 * i for i in range(6)])
-    _close(rec.acc, ACC)
-    assert rec.gyro is not None and rec.mag is not None
-    _close(rec.gyro[:2], GYRO_FIRST)
-    _close(rec.mag, MAG)
+    _assert_fixture(rec, "phyphox")
     assert rec.meta["placement"] == "front-pocket" and rec.meta["mounting"] == "unknown"
     assert rec.meta["device"] == {"deviceModel": "Pixel 7", "deviceBrand": "google",
                                   "deviceRelease": "14"}
@@ -186,28 +191,30 @@ def test_zipped_exports_read_as_their_folders(tmp_path: Path) -> None:
 def test_sensor_logger_export_folder() -> None:
     """Columns by name: the files' z, y, x order comes out as x, y, z."""
     rec = read_recording(LOGGER)
-    assert rec.format == "sensor-logger" and len(rec) == 6
-    _close(rec.t, [0.01 * i for i in range(6)])
-    _close(rec.acc, ACC)
-    assert rec.gyro is not None and rec.mag is not None
-    _close(rec.gyro[:2], GYRO_FIRST)
-    _close(rec.mag, MAG)
+    _assert_fixture(rec, "sensor-logger")
     assert rec.meta["platform"] == "android" and rec.meta["device"]["device name"] == "Pixel 7"
     assert rec.meta["placement"] == "back-pocket" and rec.meta["mag_calibrated"] is True
 
 
-def test_sensor_logger_accelerometer_plus_gravity(tmp_path: Path) -> None:
-    """Without TotalAcceleration.csv: Accelerometer.csv (gravity removed) plus Gravity.csv."""
-    folder = _copy(LOGGER, tmp_path)
+def _split_gravity(folder: Path, sign: float) -> None:
+    """TotalAcceleration.csv replaced by Accelerometer.csv (gravity removed) and
+    Gravity.csv, both times ``sign`` (-1: Core Motion's)."""
     total = (folder / "TotalAcceleration.csv").read_text(encoding="utf-8").splitlines()
     (folder / "TotalAcceleration.csv").unlink()
     user, gravity = [total[0]], [total[0]]
     for line in total[1:]:
         time, elapsed, z, y, x = line.split(",")
-        user.append(f"{time},{elapsed},{float(z) - 9.8:.6f},{y},{x}")
-        gravity.append(f"{time},{elapsed},9.8,0,0")
+        user.append(f"{time},{elapsed},{sign * (float(z) - 9.8)!r},{sign * float(y)!r},"
+                    f"{sign * float(x)!r}")
+        gravity.append(f"{time},{elapsed},{sign * 9.8!r},0,0")
     (folder / "Accelerometer.csv").write_text("\n".join(user) + "\n", encoding="utf-8")
     (folder / "Gravity.csv").write_text("\n".join(gravity) + "\n", encoding="utf-8")
+
+
+def test_sensor_logger_accelerometer_plus_gravity(tmp_path: Path) -> None:
+    """Without TotalAcceleration.csv: Accelerometer.csv (gravity removed) plus Gravity.csv."""
+    folder = _copy(LOGGER, tmp_path)
+    _split_gravity(folder, sign=1.0)
     rec = read_recording(folder)
     _close(rec.acc, ACC)
     assert any("Accelerometer.csv (without gravity) plus Gravity.csv" in n for n in rec.notes)
@@ -219,15 +226,7 @@ def test_sensor_logger_accelerometer_plus_gravity(tmp_path: Path) -> None:
 def _as_iphone(folder: Path, metadata_extra: str = "") -> None:
     """The fixture as an iPhone writes it: Accelerometer.csv (without gravity) and
     Gravity.csv, both in Core Motion's sign, and metadata.csv saying iOS."""
-    total = (folder / "TotalAcceleration.csv").read_text(encoding="utf-8").splitlines()
-    (folder / "TotalAcceleration.csv").unlink()
-    user, gravity = [total[0]], [total[0]]
-    for line in total[1:]:
-        time, elapsed, z, y, x = line.split(",")
-        user.append(f"{time},{elapsed},{-(float(z) - 9.8)!r},{-float(y)!r},{-float(x)!r}")
-        gravity.append(f"{time},{elapsed},-9.8,0,0")
-    (folder / "Accelerometer.csv").write_text("\n".join(user) + "\n", encoding="utf-8")
-    (folder / "Gravity.csv").write_text("\n".join(gravity) + "\n", encoding="utf-8")
+    _split_gravity(folder, sign=-1.0)
     metadata = (folder / "Metadata.csv").read_text(encoding="utf-8").splitlines()
     (folder / "Metadata.csv").unlink()
     header, row = metadata

@@ -88,3 +88,16 @@ def first_line(path: Path) -> str | None:
         return None
     text = data.decode("utf-8-sig", errors="replace")
     return text.split("\n", 1)[0].rstrip("\r")
+
+
+def write_export(folder: Path, files: dict[str, list[str]]) -> None:
+    """Write an export folder: each named file its lines (and a final line end);
+    FormatError when the folder or a file cannot be written."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, lines in files.items():
+            (folder / name).write_text("\n".join(lines) + "\n", encoding="utf-8",
+                                       newline="\n")
+    except OSError as exc:
+        raise FormatError(f"cannot write the export ({exc.strerror or exc})",
+                          path=str(folder)) from None

@@ -36,7 +36,14 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
-from .header_csv import HeaderTable, first_line, header_names, read_header_csv, separator
+from .header_csv import (
+    HeaderTable,
+    first_line,
+    header_names,
+    read_header_csv,
+    separator,
+    write_export,
+)
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
 from .validate import make_recording, stream_onto
@@ -230,23 +237,18 @@ def write_phyphox(recording: Recording, folder: Path) -> None:
     """Write ``recording`` as a phyphox export folder (``Accelerometer.csv``, and
     ``Gyroscope.csv`` and ``Magnetometer.csv`` when it has them), every sensor on the
     recording's time stamps, numbers with ``repr`` so that reading back is exact."""
-    streams = [(_ACC, recording.acc), (_GYRO, recording.gyro), (_MAG, recording.mag)]
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        for sensor, values in streams:
-            if values is None:
-                continue
-            unit = {"acc": "m/s^2", "gyro": "rad/s", "mag": "µT"}[sensor.key]
-            quantity = sensor.quantity.capitalize()
-            header = ",".join([f'"{TIME}"', *(f'"{quantity} {axis} ({unit})"'
-                                              for axis in "xyz")])
-            rows = (",".join(map(repr, row)) for row in
-                    np.column_stack((recording.t, values)).tolist())
-            (folder / sensor.file).write_text("\n".join([header, *rows]) + "\n",
-                                              encoding="utf-8", newline="\n")
-    except OSError as exc:
-        raise FormatError(f"cannot write the export ({exc.strerror or exc})",
-                          path=str(folder)) from None
+    units = {"acc": "m/s^2", "gyro": "rad/s", "mag": "µT"}
+    files = {}
+    for sensor, values in ((_ACC, recording.acc), (_GYRO, recording.gyro),
+                           (_MAG, recording.mag)):
+        if values is None:
+            continue
+        quantity = sensor.quantity.capitalize()
+        header = ",".join([f'"{TIME}"', *(f'"{quantity} {axis} ({units[sensor.key]})"'
+                                          for axis in "xyz")])
+        files[sensor.file] = [header, *(",".join(map(repr, row)) for row in
+                                        np.column_stack((recording.t, values)).tolist())]
+    write_export(folder, files)
 
 
 FORMAT = FormatSpec(

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
-from .header_csv import HeaderTable, first_line, header_names, read_header_csv
+from .header_csv import HeaderTable, first_line, header_names, read_header_csv, write_export
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
 from .validate import make_recording, stream_onto
@@ -240,24 +240,15 @@ def write_sensor_logger(recording: Recording, folder: Path) -> None:
     ``Gyroscope`` and ``Magnetometer.csv`` (those it has) in the app's ``z, y, x`` order,
     ``time`` counted from :data:`WRITTEN_EPOCH_S`, and ``Metadata.csv``. Numbers are written
     with ``repr``, so reading back is exact (``seconds_elapsed`` is the time base)."""
-    streams = [(TOTAL_FILE, recording.acc), (GYRO_FILE, recording.gyro),
-               (MAG_FILES[0], recording.mag)]
-    unix_ns = np.round((WRITTEN_EPOCH_S + recording.t) * 1e9).astype(np.int64)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        for name, values in streams:
-            if values is None:
-                continue
-            rows = (f"{ns},{t!r},{z!r},{y!r},{x!r}" for ns, t, (x, y, z) in
-                    zip(unix_ns.tolist(), recording.t.tolist(), values.tolist(), strict=True))
-            (folder / name).write_text("\n".join([f"{UNIX_NS},{ELAPSED},z,y,x", *rows]) + "\n",
-                                       encoding="utf-8", newline="\n")
-        (folder / METADATA_FILE).write_text(
-            "version,device name,platform\n"
-            "3,pdr,android\n", encoding="utf-8")
-    except OSError as exc:
-        raise FormatError(f"cannot write the export ({exc.strerror or exc})",
-                          path=str(folder)) from None
+    unix_ns = np.round((WRITTEN_EPOCH_S + recording.t) * 1e9).astype(np.int64).tolist()
+    files = {METADATA_FILE: ["version,device name,platform", "3,pdr,android"]}
+    for name, values in ((TOTAL_FILE, recording.acc), (GYRO_FILE, recording.gyro),
+                         (MAG_FILES[0], recording.mag)):
+        if values is not None:
+            files[name] = [f"{UNIX_NS},{ELAPSED},z,y,x", *(
+                f"{ns},{t!r},{z!r},{y!r},{x!r}" for ns, t, (x, y, z)
+                in zip(unix_ns, recording.t.tolist(), values.tolist(), strict=True))]
+    write_export(folder, files)
 
 
 FORMAT = FormatSpec(
