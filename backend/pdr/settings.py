@@ -280,6 +280,15 @@ class Disturbance(_Frozen):
         default="high",
         description="With gate 'm2' or 'either': the level from which a step counts as disturbed.",
     )
+    posture_rate_dps: float = Field(
+        default=8.0,
+        ge=0.0,
+        le=1000.0,
+        description="Keep the compass out of the filter at a step where the device's tilt "
+        "(the running gravity direction in its axes, mean over the step) turned faster than "
+        "this since the step before (deg/s): the phone is being put away or re-gripped; "
+        "0: off.",
+    )
 
     @model_validator(mode="after")
     def _ordered_levels(self) -> Disturbance:
@@ -408,7 +417,7 @@ _THESIS_OVERRIDES: dict[str, Any] = {
     "smoothing": {"signal": "body_z", "window_s": 0.16},
     "tilt": {"mode": "initial", "method": "caruso"},
     "continuity": {"method": "thesis"},
-    "disturbance": {"gate": "rate", "rate_threshold_dps": 30.0},
+    "disturbance": {"gate": "rate", "rate_threshold_dps": 30.0, "posture_rate_dps": 0.0},
     "gyro": {"yaw": "body_z"},
     "map_matching": {"enabled": False},
 }

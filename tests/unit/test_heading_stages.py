@@ -63,6 +63,27 @@ def test_rate_detector_compares_each_step_with_the_one_before():
     assert diff == pytest.approx(0.0, abs=1e-9) and not flag
 
 
+def test_posture_detector_flags_a_tilt_that_turns_faster_than_the_threshold():
+    detect = disturbance.PostureDetector(Disturbance(posture_rate_dps=8.0))
+    assert detect(0.0, (0.0, 0.0, 2.0)) == (None, False)  # first step: nothing to compare
+    rate, flag = detect(0.5, (0.0, 0.0, 1.0))  # same direction, any length
+    assert rate == pytest.approx(0.0, abs=1e-6) and not flag
+    tilted = (0.0, math.sin(math.radians(10.0)), math.cos(math.radians(10.0)))
+    rate, flag = detect(1.0, tilted)  # 10° in 0.5 s
+    assert rate == pytest.approx(20.0) and flag
+    rate, flag = detect(2.0, tilted)
+    assert rate == pytest.approx(0.0, abs=1e-6) and not flag
+    assert detect(2.5, (0.0, 0.0, 0.0)) == (None, False)  # no direction, and none to follow
+    assert detect(3.0, (0.0, 0.0, 1.0)) == (None, False)
+
+
+def test_posture_detector_is_off_at_zero():
+    detect = disturbance.PostureDetector(Disturbance(posture_rate_dps=0.0))
+    detect(0.0, (0.0, 0.0, 1.0))
+    rate, flag = detect(0.5, (0.0, 1.0, 0.0))  # 90° in 0.5 s
+    assert rate == pytest.approx(180.0) and not flag
+
+
 def test_m2_levels():
     s = Disturbance(m2_medium_uT=5.0, m2_high_uT=10.0)
     assert [disturbance.m2_level(d, s) for d in (0.0, 4.9, 5.0, 9.9, 10.0)] == \

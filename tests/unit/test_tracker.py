@@ -110,6 +110,37 @@ def test_the_rate_detector_flags_a_disturbance_the_gyro_does_not_see():
     assert worst([s.heading_deg for s in result.steps]) < 0.6 * 60.0
 
 
+def _put_away(w, seconds=4.0, roll_deg=60.0):
+    """``w``'s recording with the phone rolled about its x axis by ``roll_deg`` at the
+    start, straightening at a steady rate over ``seconds`` (as when it is slipped into a
+    pocket), its gyro measuring the roll."""
+    rec = w.recording
+    rate = math.radians(roll_deg) / seconds
+    theta = np.where(rec.t < seconds, rate * (seconds - rec.t), 0.0)
+    c, s = np.cos(theta), np.sin(theta)
+
+    def rolled(v):  # R_x(θ)ᵀ v, row by row
+        return np.column_stack((v[:, 0], c * v[:, 1] + s * v[:, 2], -s * v[:, 1] + c * v[:, 2]))
+
+    gyro = rolled(rec.gyro)
+    gyro[:, 0] -= np.where(rec.t < seconds, rate, 0.0)  # θ shrinks
+    return dataclasses.replace(rec, acc=rolled(rec.acc), gyro=gyro, mag=rolled(rec.mag))
+
+
+def test_the_compass_is_kept_out_while_the_phone_changes_its_tilt():
+    rec = _put_away(walk(duration_s=20.0, noise=0.1))
+    on = analyze(rec, settings.preset("default")).steps
+    off = analyze(rec, settings.with_changes(settings.preset("default"),
+                                             {"disturbance": {"posture_rate_dps": 0.0}})).steps
+    # the running gravity estimate (2 s) turns at more than 8 °/s from about halfway through
+    # the roll to a second and a half after it
+    gated = [s for s in on if s.kalman_gain == 0.0]
+    assert len(gated) >= 4 and all(1.5 < s.t < 6.0 for s in gated)
+    assert all(s.kalman_gain > 0.0 for s in off)
+    # no magnetic disturbance is reported for them
+    assert not any(s.disturbed for s in on)
+
+
 def test_given_heading_and_start_are_used():
     w = walk(duration_s=20.0)
     result = analyze(w.recording, settings.preset("default"), start=(5.0, 2.0),

@@ -5,6 +5,11 @@
   ``rate_threshold_dps`` means the compass is being pulled by a local field.
 - m2 detector: the step's mean field magnitude is compared with the undisturbed
   magnitude; the deviation grades the step ``low``, ``medium`` or ``high``.
+- Posture detector (beyond the thesis): how fast the device's tilt changes from step to
+  step. While walking, a phone in a pocket or a hand keeps its tilt on average (the
+  running gravity direction in its axes turns by 1-5 °/s); while it is being put away or
+  re-gripped, it turns by 10-25 °/s, and the compass of those steps, taken before the
+  gravity estimates have settled and often near the body, is not trusted.
 """
 
 from __future__ import annotations
@@ -77,6 +82,33 @@ class RateDetector:
             diff = rate_difference_dps(compass - c0, gyro - g0, t - t0)
         self._previous = (t, compass, gyro)
         return diff, diff is not None and diff > self._threshold
+
+
+class PostureDetector:
+    """How fast the device's tilt changes, fed step by step with the mean over the step of
+    the unit up vector in device (body) axes and the step's midpoint ``t``."""
+
+    def __init__(self, settings: Disturbance) -> None:
+        self._threshold = settings.posture_rate_dps
+        self._previous: tuple[float, tuple[float, float, float]] | None = None
+
+    def __call__(self, t: float, up: tuple[float, float, float]) -> tuple[float | None, bool]:
+        """The angle (deg/s) the up vector turned since the step before (None for the first
+        step, or for a zero vector), and whether it exceeds ``posture_rate_dps`` (never
+        with 0, off)."""
+        norm = math.sqrt(sum(c * c for c in up))
+        if not norm > 0:
+            self._previous = None
+            return None, False
+        unit = (up[0] / norm, up[1] / norm, up[2] / norm)
+        rate = None
+        if self._previous is not None:
+            t0, before = self._previous
+            cosine = sum(a * b for a, b in zip(unit, before, strict=True))
+            angle = math.degrees(math.acos(max(-1.0, min(1.0, cosine))))
+            rate = angle / (t - t0) if t > t0 else 0.0
+        self._previous = (t, unit)
+        return rate, rate is not None and self._threshold > 0 and rate > self._threshold
 
 
 @dataclass(frozen=True)

@@ -180,6 +180,7 @@ class _SampleStage:
         self._max_dt = gap_limit_s(rate_hz)
         self._forward = ForwardHeading(self._max_dt) if settings.gyro.yaw == "forward" \
             else None
+        self._posture = settings.disturbance.posture_rate_dps > 0
         self._last_t: float | None = None
 
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
@@ -202,6 +203,8 @@ class _SampleStage:
             if self._s.continuity.method == "thesis":
                 out["compass"] = heading
             out["field"] = np.sqrt(np.einsum("ij,ij->i", mag_b, mag_b))
+            if self._posture:  # the posture detector's input: the running up vector
+                out["up_x"], out["up_y"], out["up_z"] = up[:, 0], up[:, 1], up[:, 2]
         if gyro_b is not None and dt is not None:
             if self._forward is not None:
                 out["gyro"] = self._forward(dt, gyro_b, tilt_up)
@@ -243,6 +246,7 @@ class _StepStage:
         self._between = continuity.BetweenSteps(settings.continuity)
         self._magnitude = disturbance.MagnitudeReference(settings.disturbance)
         self._rate = disturbance.RateDetector(settings.disturbance)
+        self._posture = disturbance.PostureDetector(settings.disturbance)
         self._filter: HeadingFilter | None = None
         self._offset = 0.0
         self._heading0 = self._gyro0 = self._gyro_prev = 0.0
@@ -270,7 +274,12 @@ class _StepStage:
         rate_diff, rate_flag = self._rate(t_mid, measured, gyro) \
             if measured is not None and self._has_gyro else (None, False)
         verdict = disturbance.judge(rate_flag, deviation or 0.0, s.disturbance)
-        compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, verdict.disturbed)
+        # the phone changing its posture keeps the compass out too, but is no magnetic
+        # disturbance: the step shows it as a Kalman gain of 0 without ``disturbed``
+        _, posture_flag = self._posture(t_mid, (means["up_x"], means["up_y"], means["up_z"])) \
+            if "up_x" in means else (None, False)
+        compass_map = self._filter_step(heading_filter, measured, gyro, t_mid,
+                                        verdict.disturbed or posture_flag)
         events: list[Event] = []
         fixed = self._take_fix(seg.t_end)
         if fixed is not None:
@@ -453,7 +462,8 @@ class Tracker:
         self.candidates.extend(candidates)
         events: list[Event] = []
         spans = [(seg.start, seg.stop) for seg in segments]
-        channels = [n for n in ("gyro", "field", "compass_sin", "compass_cos")
+        channels = [n for n in ("gyro", "field", "compass_sin", "compass_cos", "up_x", "up_y",
+                                "up_z")
                     if n in self._buffer.names]
         columns = {name: self._buffer.means(name, spans) for name in channels}
         for i, seg in enumerate(segments):
