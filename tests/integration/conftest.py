@@ -127,6 +127,7 @@ def serving(config: ServerConfig) -> Iterator[LiveServer]:
     sock = free_socket()
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="on",
                                            ws_max_size=config.max_ws_message_bytes,
+                                           ws_per_message_deflate=config.ws_compression,
                                            timeout_graceful_shutdown=2))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()

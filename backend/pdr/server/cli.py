@@ -62,7 +62,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     print(f"serving on http://{config.host}:{config.port} (data in {config.data_dir})",
           flush=True)
     uvicorn.run(app, host=config.host, port=config.port, log_level=args.log_level,
-                ws_max_size=config.max_ws_message_bytes, ws_ping_interval=20.0,
+                ws_max_size=config.max_ws_message_bytes,
+                ws_per_message_deflate=config.ws_compression, ws_ping_interval=20.0,
                 ws_ping_timeout=20.0, timeout_graceful_shutdown=5)
     return 0
 

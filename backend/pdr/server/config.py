@@ -58,6 +58,11 @@ class ServerConfig(BaseSettings):
                                 description="Largest request body of any other request (bytes).")
     max_ws_message_bytes: int = Field(default=64 * 1024, ge=1024, le=2**24,
                                       description="Largest WebSocket message from a client.")
+    ws_compression: bool = Field(
+        default=False, description="Offer WebSocket per-message compression (deflate). It "
+        "shrinks the live stream's JSON some fourfold, but the server compresses every "
+        "message once per viewer: with many handsets and viewers, most of the server's "
+        "time.")
     client_queue: int = Field(default=1024, ge=8, le=1_000_000,
                               description="Messages waiting per WebSocket client before the "
                               "oldest droppable ones are dropped.")
