@@ -16,6 +16,7 @@ class SampleBuffer:
 
     def __init__(self) -> None:
         self._channels: dict[str, FloatArray] = {}
+        self._length = 0  # samples kept (every channel's length)
         self.base = 0  # absolute index of the first kept sample
 
     @property
@@ -25,16 +26,17 @@ class SampleBuffer:
     @property
     def end(self) -> int:
         """Absolute index one past the last sample."""
-        first = next(iter(self._channels.values()), None)
-        return self.base + (0 if first is None else len(first))
+        return self.base + self._length
 
     def append(self, chunk: dict[str, FloatArray]) -> None:
         if not self._channels:
             self._channels = {name: np.asarray(v, dtype=float).copy() for name, v in
                               chunk.items()}
-            return
-        for name, values in chunk.items():
-            self._channels[name] = np.concatenate((self._channels[name], values))
+        else:
+            for name, values in chunk.items():
+                self._channels[name] = np.concatenate((self._channels[name], values))
+        first = next(iter(self._channels.values()), None)
+        self._length = 0 if first is None else len(first)
 
     def get(self, name: str, start: int, stop: int) -> FloatArray:
         """Samples ``start:stop`` (absolute) of one channel."""
@@ -70,4 +72,5 @@ class SampleBuffer:
         if cut <= 0:
             return
         self._channels = {name: v[cut:] for name, v in self._channels.items()}
+        self._length = max(self._length - cut, 0)
         self.base = index

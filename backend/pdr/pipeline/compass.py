@@ -33,12 +33,19 @@ class IronCalibration:
                 "soft_iron": [list(row) for row in self.soft_iron]}
 
 
-def calibrate(mag: FloatArray, compass: Compass) -> FloatArray:
-    """Apply the stored calibration to device-frame field rows (eqs. 2.15-2.16 in 3-D)."""
+def is_identity(compass: Compass) -> bool:
+    """Whether the stored calibration leaves the field as it is (no offset, unit matrix)."""
     offset = np.asarray(compass.hard_iron_uT, dtype=float)
     matrix = np.asarray(compass.soft_iron, dtype=float)
-    if not offset.any() and np.array_equal(matrix, np.eye(3)):
+    return not offset.any() and np.array_equal(matrix, np.eye(3))
+
+
+def calibrate(mag: FloatArray, compass: Compass) -> FloatArray:
+    """Apply the stored calibration to device-frame field rows (eqs. 2.15-2.16 in 3-D)."""
+    if is_identity(compass):
         return mag
+    offset = np.asarray(compass.hard_iron_uT, dtype=float)
+    matrix = np.asarray(compass.soft_iron, dtype=float)
     calibrated: FloatArray = (mag - offset) @ matrix.T
     return calibrated
 

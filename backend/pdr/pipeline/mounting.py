@@ -55,6 +55,13 @@ def to_body(vectors: FloatArray, matrix: FloatArray) -> FloatArray:
     return vectors @ matrix.T
 
 
-def rates_to_body(rates: FloatArray, matrix: FloatArray) -> FloatArray:
-    """Angular rates (axial vectors) into the body frame: ``det(M) · M · ω``."""
-    return float(np.sign(np.linalg.det(matrix))) * (rates @ matrix.T)
+def rates_to_body(rates: FloatArray, matrix: FloatArray, sign: float | None = None
+                  ) -> FloatArray:
+    """Angular rates (axial vectors) into the body frame: ``det(M) · M · ω``; ``sign`` is
+    :func:`rate_sign` of ``matrix`` when the caller keeps it (a tracker, chunk after chunk)."""
+    return (rate_sign(matrix) if sign is None else sign) * (rates @ matrix.T)
+
+
+def rate_sign(matrix: FloatArray) -> float:
+    """The sign of ``det(M)``: an axial vector turns with a reflection."""
+    return float(np.sign(np.linalg.det(matrix)))

@@ -24,7 +24,7 @@ from .forward_heading import ForwardHeading
 from .gravity import GravityEstimate, GyroAidedGravity, gap_limit_s, unit_up
 from .kalman import HeadingFilter
 from .map_matching import MapMatcher
-from .mounting import rates_to_body, to_body
+from .mounting import rate_sign, rates_to_body, to_body
 from .smoothing import VerticalSignal
 from .step_detection import SIGNAL, TIME, TIME_TOLERANCE_S, Candidate, Segment, StepDetector
 from .tilt import level_caruso, level_projection
@@ -171,6 +171,8 @@ class _SampleStage:
     def __init__(self, settings: Settings, rate_hz: float, mounting: FloatArray) -> None:
         self._s = settings
         self._mounting = mounting
+        self._rate_sign = rate_sign(mounting)  # the matrix is the tracker's for good
+        self._mag_calibrated = not compass.is_identity(settings.compass)
         self._gravity = GravityEstimate(settings.tilt, rate_hz)
         self._tilt_gravity = GyroAidedGravity(
             settings.tilt.gyro_tau_s, settings.tilt.gyro_bias_tau_s, rate_hz) \
@@ -186,7 +188,8 @@ class _SampleStage:
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
                  mag: FloatArray | None) -> dict[str, FloatArray]:
         acc_b = to_body(acc, self._mounting)
-        gyro_b = None if gyro is None else rates_to_body(gyro, self._mounting)
+        gyro_b = None if gyro is None else rates_to_body(gyro, self._mounting,
+                                                         self._rate_sign)
         dt = None if gyro_b is None else self._intervals(t)
         gravity = self._gravity(t, acc_b)
         up = unit_up(gravity)
@@ -195,7 +198,9 @@ class _SampleStage:
             if mag is not None or self._forward is not None else gravity
         tilt_up = unit_up(tilt) if tilt is not gravity else up
         if mag is not None:
-            mag_b = to_body(compass.calibrate(mag, self._s.compass), self._mounting)
+            calibrated = compass.calibrate(mag, self._s.compass) if self._mag_calibrated \
+                else mag
+            mag_b = to_body(calibrated, self._mounting)
             levelled = (level_caruso(mag_b, tilt) if self._s.tilt.method == "caruso"
                         else level_projection(mag_b, tilt_up))
             heading = compass.heading(levelled)
@@ -226,7 +231,9 @@ class _SampleStage:
 
     def _intervals(self, t: FloatArray) -> FloatArray:
         previous = t[0] if self._last_t is None else self._last_t
-        dt = np.diff(t, prepend=previous)
+        dt = np.empty_like(t)  # np.diff(t, prepend=previous), without its overhead
+        dt[0] = t[0] - previous
+        np.subtract(t[1:], t[:-1], out=dt[1:])
         self._last_t = float(t[-1])
         return dt
 
@@ -486,6 +493,10 @@ class Tracker:
         states, self._steps.states = self._steps.states, []
         t = self._buffer.get(TIME, first_new, self._buffer.end)
         picked = self._heading_picks.pick(t)
+        if len(picked) == 0:  # most chunks of a live handset: no heading is due
+            if states:
+                self._state = states[-1]
+            return None
         ends = np.array([st.t_end for st in states])
         which = np.searchsorted(ends, t[picked], side="left")  # 0: the state before the chunk
         known = [self._state, *states]
