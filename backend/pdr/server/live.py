@@ -495,9 +495,15 @@ def _state(watch: _Watch) -> HandsetState:
         recording=log_name(f))
 
 
+#: The state's fields that change with every sample or step.
+_COUNTS = frozenset({"t", "last_sample_at", "samples", "x", "y", "heading_deg", "steps",
+                     "distance_m", "last_step_at", "lost_frames"})
+#: The others (plain values and lists of them: compared as they are, not dumped, for 200
+#: handsets five times a second).
+_COMPARED = tuple(name for name in HandsetState.model_fields if name not in _COUNTS)
+
+
 def _same(a: HandsetState, b: HandsetState) -> bool:
     """Whether two states differ only in what changes with every sample or step."""
-    ignore = {"t", "last_sample_at", "samples", "x", "y", "heading_deg", "steps",
-              "distance_m", "last_step_at", "lost_frames"}
-    return a.model_dump(exclude=ignore) == b.model_dump(exclude=ignore)
+    return all(getattr(a, name) == getattr(b, name) for name in _COMPARED)
 
