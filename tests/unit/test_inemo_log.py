@@ -11,6 +11,7 @@ Fixtures in tests/data/inemo (made by hand from a short synthetic walk in board 
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import tempfile
@@ -428,3 +429,97 @@ def test_trailing_separators_are_tolerated(tmp_path: Path) -> None:
     rec = read_recording(path)
     np.testing.assert_array_equal(rec.acc, read_recording(GUI).acc)
     assert rec.meta["unmapped_columns"] == []
+
+
+def rows_one_by_one(batch: SampleBatch) -> str:
+    """The rows as the writer formatted them before it held them for the flush: one ``%``
+    per row (the bytes the log must keep)."""
+    table = [batch.t / 1e-3, WRITE_SCALES["acc"].from_si(batch.acc),
+             WRITE_SCALES["gyro"].from_si(batch.gyro), WRITE_SCALES["mag"].from_si(batch.mag),
+             WRITE_SCALES["pressure"].from_si(batch.channels["pressure_pa"]),
+             WRITE_SCALES["temperature"].from_si(batch.channels["temperature_c"])]
+    rows = np.hstack([np.asarray(block).reshape(len(batch), -1) for block in table])
+    fmt = ",".join(["%.15g"] + ["%.12g"] * 11) + "\n"
+    return "".join(fmt % tuple(row) for row in rows.tolist())
+
+
+def odd_batch(n: int, seed: int = 3) -> SampleBatch:
+    """Samples that are not whole board units: long decimals, tiny, huge, negative, NaN."""
+    rng = np.random.default_rng(seed)
+    values = rng.normal(0.0, 50.0, (n, 11)) * 10.0 ** rng.integers(-12, 12, (n, 11))
+    values[::17, 3] = np.nan
+    values[::23, 5] = -np.inf
+    values[::7] = np.round(values[::7])
+    return SampleBatch(t=np.cumsum(rng.uniform(0.001, 0.03, n)) + 1.6e9, acc=values[:, 0:3],
+                       gyro=values[:, 3:6], mag=values[:, 6:9],
+                       channels={"pressure_pa": values[:, 9], "temperature_c": values[:, 10]})
+
+
+def cut(batch: SampleBatch, start: int, stop: int) -> SampleBatch:
+    return SampleBatch(t=batch.t[start:stop], acc=batch.acc[start:stop],
+                       gyro=None if batch.gyro is None else batch.gyro[start:stop],
+                       mag=None if batch.mag is None else batch.mag[start:stop],
+                       channels={k: v[start:stop] for k, v in batch.channels.items()})
+
+
+def test_small_batches_write_the_same_bytes_as_one_big_batch(tmp_path: Path) -> None:
+    whole = odd_batch(500)
+    clock = Clock()
+    one = InemoLogWriter(tmp_path / "one.tsv", clock=clock)
+    one.append(whole)
+    one.close()
+    small = InemoLogWriter(tmp_path / "small.tsv", flush_interval_s=0.5, clock=clock)
+    start, sizes = 0, [1, 2, 0, 2, 1, 1, 3]
+    for i in itertools.count():
+        if start >= len(whole):
+            break
+        stop = min(start + sizes[i % len(sizes)], len(whole))
+        small.append(cut(whole, start, stop))
+        start = stop
+        clock.now += 0.02
+    small.close()
+    expected = (tmp_path / "one.tsv").read_bytes()
+    assert (tmp_path / "small.tsv").read_bytes() == expected
+    header = expected[:expected.index(b"\n") + 1]
+    assert expected == header + rows_one_by_one(whole).encode("ascii")
+    assert small.samples_written == 500
+
+
+def test_what_was_appended_is_written_even_if_the_batch_changes_after(tmp_path: Path) -> None:
+    batch = odd_batch(2)
+    expected = rows_one_by_one(batch)
+    writer = InemoLogWriter(tmp_path / "copy.tsv", clock=Clock())
+    writer.append(batch)
+    batch.acc[:] = 0.0  # a consumer reuses the arrays before the flush
+    batch.t[:] = 0.0
+    writer.close()
+    assert (tmp_path / "copy.tsv").read_text().split("\n", 1)[1] == expected
+
+
+def test_a_full_queue_drops_exactly_the_batches_beyond_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from pdr.inemo import recorder
+
+    monkeypatch.setattr(recorder, "MAX_QUEUED_BYTES", 3000)
+    whole = odd_batch(300)
+    batches = [cut(whole, i, min(i + 1 + i % 2, 300)) for i in range(0, 300, 1)][::2]
+    clock = Clock()
+    writer = InemoLogWriter(tmp_path / "queue.tsv", flush_interval_s=0.1, clock=clock)
+    disk = filling_disk(monkeypatch, writer, "full")
+    queued, kept, dropped = 0, [], 0  # the rule: a batch arriving at a full queue is dropped
+    for batch in batches:
+        writer.append(batch)
+        clock.now += 0.02
+        if queued >= 3000:
+            dropped += len(batch)
+        else:
+            rows = rows_one_by_one(batch)
+            queued += len(rows)
+            kept.append(rows)
+    assert writer.error is not None
+    assert writer.rows_dropped == dropped > 0
+    assert writer.samples_written == sum(len(b) for b in batches) - dropped
+    disk[0] = "room"
+    with pytest.raises(DeviceError, match=f"{dropped} rows"):
+        writer.close()
+    assert (tmp_path / "queue.tsv").read_text().split("\n", 1)[1] == "".join(kept)

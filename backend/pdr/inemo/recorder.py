@@ -13,8 +13,11 @@ factor both ways).
 :class:`InemoLogWriter` records a live session as it arrives: the file is opened for
 appending only, complete lines are handed to the operating system in one ``write`` at most
 every ``flush_interval_s`` (0.5 s by default; so a crash of the process or an unplug loses
-at most that, and lines are never cut by the program itself). With ``fsync=True`` each flush
-also reaches the disk (surviving a power cut), at a cost a thousand boards may not afford.
+at most that, and lines are never cut by the program itself). The rows are formatted at
+that flush, all at once (a live board brings one or two samples a batch: formatting each
+batch on its own cost more than the rest of the recording); the bytes are the same.
+With ``fsync=True`` each flush also reaches the disk (surviving a power cut), at a cost a
+thousand boards may not afford.
 """
 
 from __future__ import annotations
@@ -56,8 +59,25 @@ def format_rows(t: FloatArray, sensors: dict[str, FloatArray]) -> str:
             values = WRITE_SCALES[role].from_si(sensors[role])
             blocks.append(values.reshape(len(t), -1))
     table = np.hstack(blocks)
-    fmt = ",".join([TIME_FORMAT] + [VALUE_FORMAT] * (table.shape[1] - 1)) + "\n"
-    return "".join(fmt % tuple(row) for row in table.tolist())
+    if not len(table):
+        return ""
+    row = ",".join([TIME_FORMAT] + [VALUE_FORMAT] * (table.shape[1] - 1)) + "\n"
+    out: list[str] = []
+    for start in range(0, len(table), _FORMAT_ROWS):  # one `%` for many rows
+        part = table[start:start + _FORMAT_ROWS]
+        out.append((row * len(part)) % tuple(part.ravel().tolist()))
+    return "".join(out)
+
+
+#: Rows formatted by one ``%`` (and its format string) in :func:`format_rows`.
+_FORMAT_ROWS = 4096
+
+
+def max_row_bytes(roles: Sequence[str]) -> int:
+    """The longest a row of these sensor roles can be: any float64 in ``%.15g`` takes at most
+    22 characters (``-1.23456789012345e-308``), in ``%.12g`` at most 19."""
+    width = sum(len(WRITE_SCALES[role].factors) for role in roles)
+    return 22 + width * (1 + 19) + 1
 
 
 def roles_for(mode: OutputMode) -> tuple[str, ...]:
@@ -100,7 +120,12 @@ class InemoLogWriter:
         self.path = Path(path)
         self.roles = tuple(roles)
         self._interval, self._fsync, self._clock = flush_interval_s, fsync, clock
-        self._pending: list[str] = []
+        self._pending: list[str] = []  # formatted rows
+        # rows not yet formatted: their values (SI) as floats, time and per role
+        self._times: list[float] = []
+        self._values: dict[str, list[list[float]]] = {role: [] for role in self.roles}
+        self._row_count = 0
+        self._row_bytes = max_row_bytes(self.roles)
         self._unwritten = b""  # what a failed write left, from a line's start
         self._retry_at = 0.0
         self._queued_bytes = 0
@@ -145,14 +170,31 @@ class InemoLogWriter:
         if self.closed:
             raise DeviceError(f"the log {self.path.name} is closed")
         if len(batch):
+            if self._queued_bytes + self._row_count * self._row_bytes >= MAX_QUEUED_BYTES:
+                self._format_rows()  # the rows held may reach the limit: count them exactly
             if self._queued_bytes >= MAX_QUEUED_BYTES:
                 self.rows_dropped += len(batch)
             else:
-                rows = format_rows(batch.t, self._sensors(batch))
-                self._pending.append(rows)
-                self._queued_bytes += len(rows)
+                n = len(batch)  # copied out as floats: the arrays are the pipeline's
+                for role, values in self._sensors(batch).items():
+                    self._values[role] += np.asarray(values, dtype=np.float64).reshape(
+                        n, -1).tolist()
+                self._times += np.asarray(batch.t, dtype=np.float64).reshape(n).tolist()
+                self._row_count += n
                 self.samples_written += len(batch)
         self.tick()
+
+    def _format_rows(self) -> None:
+        """Format the rows held so far (in one go) into the queued lines."""
+        if not self._row_count:
+            return
+        t = np.array(self._times, dtype=np.float64)
+        sensors = {role: np.array(rows, dtype=np.float64) for role, rows in self._values.items()}
+        self._times, self._row_count = [], 0
+        self._values = {role: [] for role in self.roles}
+        text = format_rows(t, sensors)
+        self._pending.append(text)
+        self._queued_bytes += len(text)
 
     def tick(self) -> None:
         """Flush if the last flush is older than the interval (call it when idle, too)."""
@@ -166,10 +208,11 @@ class InemoLogWriter:
         again every :data:`RETRY_S` (or when ``force``), not at every flush."""
         now = self._clock()
         self._last_flush = now
-        if self.closed or not (self._unwritten or self._pending):
+        if self.closed or not (self._unwritten or self._pending or self._row_count):
             return
         if self.error is not None and now < self._retry_at and not force:
             return
+        self._format_rows()
         data = self._unwritten + "".join(self._pending).encode("ascii")
         self._pending = []
         written = 0
@@ -204,7 +247,7 @@ class InemoLogWriter:
             os.close(self._fd)
             self._fd = -1
         if self.error is not None or self.rows_dropped:
-            lost = self.rows_dropped + self._unwritten.count(b"\n") + \
+            lost = self.rows_dropped + self._unwritten.count(b"\n") + self._row_count + \
                 sum(chunk.count("\n") for chunk in self._pending)
             raise DeviceError(f"{self.error or 'the log was full'}: {lost} rows of "
                               f"{self.path.name} were not written")
