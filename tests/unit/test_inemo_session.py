@@ -435,3 +435,28 @@ def test_junk_before_a_truncated_frame_is_reported_when_the_port_vanishes() -> N
     discarded = problems(session.poll(0.0), "discarded_bytes")
     assert sum(pr.count for pr in discarded) == session.parser_stats.discarded_bytes == 7
     assert [pr.count for pr in discarded if "truncated frame" in pr.message] == [4]
+
+
+def test_time_stamps_of_small_batches_equal_those_of_one_batch_to_the_bit() -> None:
+    from pdr.inemo.timestamps import FrameClock
+
+    counters = np.arange(1, 401, dtype=np.float64)
+    lost = np.zeros(400)
+    lost[[57, 58, 230]] = [2.0, 1.0, 4.0]  # claimed losses: the full path, amid fast ones
+    counters += np.cumsum(lost)
+    host = np.arange(400) * 0.02 + 1000.0 + np.cumsum(lost) * 0.02
+    whole = FrameClock()
+    whole.new_acquisition(50.0)
+    t_whole, lost_whole = whole.stamp(counters, lost, host)
+    parts, believed, start = FrameClock(), [], 0
+    parts.new_acquisition(50.0)
+    pieces = []
+    while start < 400:
+        stop = min(start + 1 + start % 2, 400)
+        t, b = parts.stamp(counters[start:stop], lost[start:stop], host[start:stop])
+        pieces.append(t)
+        believed.append(b)
+        start = stop
+    assert np.concatenate(pieces).tobytes() == t_whole.tobytes()
+    assert np.concatenate(believed).tobytes() == lost_whole.tobytes()
+    assert parts.last_t == whole.last_t

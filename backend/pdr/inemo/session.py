@@ -29,11 +29,12 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal, Protocol, TypeVar
+from typing import Any, Literal, Protocol, TypeVar
 
 import numpy as np
 import serial
 
+from ..samples import FloatArray
 from ..sources.base import Problem, SampleBatch, SourceEvent
 from . import protocol as p
 from .data import DataLayout, layout_of
@@ -126,6 +127,8 @@ class DeviceSession:
         self.stale_answers = 0
         self.stale_frames = 0  # data frames of an acquisition not this session's (dropped)
         self._other_board: str | None = None  # the MCU id of another board found at the path
+        self._decoding_of: OutputMode | None = None  # the mode _decoding_cache is for
+        self._decoding_cache: tuple[DataLayout, list[tuple[str, str | None, Any]]]
 
     # --- life cycle ---------------------------------------------------------------------
 
@@ -368,7 +371,8 @@ class DeviceSession:
                 "counter_jump", f"{self.path}: {jumps} data frames carried a sample counter "
                 "the host clock does not bear out (corrupted on the line); taken as "
                 "consecutive", t=float(batch.t[0]), count=jumps))
-        lost = int(batch.channels["lost_before"].sum())
+        believed = batch.channels["lost_before"]
+        lost = int(believed.sum()) if np.count_nonzero(believed) else 0
         if lost:
             first = int(np.flatnonzero(batch.channels["lost_before"])[0])
             self._events.append(Problem(
@@ -381,26 +385,51 @@ class DeviceSession:
 
     def _batch(self, data: list[tuple[p.Frame, float]]) -> tuple[SampleBatch, int]:
         """The data frames as samples, and how many counter jumps were not believed."""
-        codec: DataLayout = layout_of(self.mode)
-        usable = [(f, t) for f, t in data if len(f.payload) == codec.size]
-        values = codec.decode_many(b"".join(f.payload for f, _ in usable))
+        codec, conversions = self._decoding()
+        size = codec.size
+        payloads: list[bytes] = []
+        claimed_list: list[int] = []
+        host_list: list[float] = []
+        for frame, arrived in data:
+            if len(frame.payload) == size:
+                payloads.append(frame.payload)
+                claimed_list.append(frame.lost_before)
+                host_list.append(arrived)
+        values = codec.decode_many(b"".join(payloads))
         counters = values["counter"].astype(np.float64)
-        claimed = np.array([f.lost_before for f, _ in usable], dtype=np.float64)
-        host = np.array([t for _, t in usable], dtype=np.float64)
+        claimed = np.array(claimed_list, dtype=np.float64)
+        host = np.array(host_list, dtype=np.float64)
         t, lost = self._timestamps.stamp(counters, claimed, host)
-        sc = scales(self.mode.raw)
-        fields = codec.fields
         channels = {"counter": counters, "lost_before": lost,
                     "host_t": self._timestamps.session_time(host)}
-        if "pressure" in fields and "pressure" in sc:
-            channels["pressure_pa"] = sc["pressure"].to_si(values["pressure"])
-        if "temperature" in fields and "temperature" in sc:
-            channels["temperature_c"] = sc["temperature"].to_si(values["temperature"])
-        return SampleBatch(
-            t=t, acc=sc["acc"].to_si(values["acc"]),
-            gyro=sc["gyro"].to_si(values["gyro"]) if "gyro" in fields else None,
-            mag=sc["mag"].to_si(values["mag"]) if "mag" in fields else None,
-            channels=channels, index=self.samples_received), int(np.sum(lost != claimed))
+        sensors: dict[str, FloatArray] = {}
+        for field, channel, factors in conversions:  # si = value × factor (units.Scale)
+            converted = values[field].astype(np.float64) * factors
+            if channel is None:
+                sensors[field] = converted
+            else:
+                channels[channel] = converted
+        jumps = int(np.count_nonzero(lost != claimed)) if any(claimed_list) else 0
+        return SampleBatch(t=t, acc=sensors["acc"], gyro=sensors.get("gyro"),
+                           mag=sensors.get("mag"), channels=channels,
+                           index=self.samples_received), jumps
+
+    def _decoding(self) -> tuple[DataLayout, list[tuple[str, str | None, Any]]]:
+        """The payload layout of the current mode and its conversions to SI (field, batch
+        channel or None for a sensor, factors), made again when the mode changes."""
+        mode = self.mode
+        if self._decoding_of is not mode:
+            codec = layout_of(mode)
+            sc = scales(mode.raw)
+            conversions: list[tuple[str, str | None, Any]] = []
+            for field, channel in (("acc", None), ("gyro", None), ("mag", None),
+                                   ("pressure", "pressure_pa"),
+                                   ("temperature", "temperature_c")):
+                if field in codec.fields and field in sc:
+                    conversions.append((field, channel, sc[field].si_factors))
+            self._decoding_cache = (codec, conversions)
+            self._decoding_of = mode
+        return self._decoding_cache
 
     def _report_discarded(self) -> None:
         discarded = self._parser.stats.discarded_bytes

@@ -75,6 +75,8 @@ class FrameClock:
             return np.empty(0), lost_before
         if self._rate <= 0:
             raise ValueError("FrameClock.new_acquisition(rate) was not called")
+        if not np.count_nonzero(lost_before):  # the usual case: no loss claimed, k steps by 1
+            return self._consecutive(counters, host_times), lost_before.astype(np.float64)
         steps = 1 + lost_before.astype(np.int64)
         if self._acq is None:
             steps[0] = 0
@@ -93,6 +95,21 @@ class FrameClock:
         t = acq.anchor + k / self._rate
         self.last_t = float(t[-1])
         return np.asarray(t, dtype=np.float64), believed
+
+    def _consecutive(self, counters: FloatArray, host_times: FloatArray) -> FloatArray:
+        """:meth:`stamp` of frames that claim no loss (the same arithmetic, without it)."""
+        if self._acq is None:
+            self._acq = _Acquisition(self._anchor(int(counters[0]), float(host_times[0])),
+                                     int(counters[0]) - 1)
+            first = self._acq.k
+        else:
+            first = self._acq.k + 1
+        acq = self._acq
+        k = np.arange(first, first + len(counters), dtype=np.int64)
+        acq.k = first + len(counters) - 1
+        t = acq.anchor + k / self._rate
+        self.last_t = float(t[-1])
+        return np.asarray(t, dtype=np.float64)
 
     def session_time(self, host_times: FloatArray) -> FloatArray:
         """Host clock readings on the session's time axis (after the first frame)."""

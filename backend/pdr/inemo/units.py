@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -62,11 +63,15 @@ class Scale:
     si_unit: str
     factors: tuple[float, ...]
 
+    @cached_property
+    def si_factors(self) -> float | FloatArray:
+        """What :meth:`to_si` multiplies by: the factor, or an array of them per axis."""
+        return np.asarray(self.factors) if len(self.factors) > 1 else self.factors[0]
+
     def to_si(self, values: ArrayLike) -> FloatArray:
         """Board values (N, axes) or (N,) to SI, in float64."""
         arr = np.asarray(values, dtype=np.float64)
-        factors = np.asarray(self.factors) if len(self.factors) > 1 else self.factors[0]
-        return arr * factors
+        return arr * self.si_factors
 
     def from_si(self, values: ArrayLike) -> FloatArray:
         """SI values back to board units (floats; round them for the wire)."""
