@@ -347,4 +347,24 @@ def test_new_settings_for_a_handset_on_a_map_keep_the_maps_north(
         settings = live.facts("guard").settings
         assert settings["tracking"]["north_deg"] == 20.0
         assert settings["smoothing"]["window_s"] == 0.3
+        for _ in range(3):  # the periodic facts after the change (which leave them out)
+            facts = live.facts("guard")
+            while live.facts("guard") is facts:
+                assert time.monotonic() < deadline + 10, "no facts from the worker"
+                time.sleep(0.05)
+            assert live.facts("guard").settings == settings
+        # a change builds on the settings the server knows the handset has
+        changed = client.put("/api/devices/guard/settings", headers=auth,
+                             json={"settings": {"step_length": {"k": 0.6}}})
+        assert changed.status_code == 200, changed.text
+        while live.facts("guard").run < 3:
+            assert time.monotonic() < deadline + 20, "the second settings were not applied"
+            time.sleep(0.05)
+        facts = live.facts("guard")
+        while live.facts("guard") is facts:
+            time.sleep(0.05)
+        settings = live.facts("guard").settings
+        assert settings["step_length"]["k"] == 0.6
+        assert settings["smoothing"]["window_s"] == 0.3
+        assert settings["tracking"]["north_deg"] == 20.0
         assert client.delete("/api/devices/guard", headers=auth).status_code == 200

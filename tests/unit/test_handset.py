@@ -217,3 +217,50 @@ def test_a_connect_the_server_gave_up_on_leaves_no_handset(monkeypatch: pytest.M
     worker._pool.shutdown(wait=True)
     assert "h1" not in worker.handsets
     assert opened[0].session.state == "closed" and not line.board.state.acquiring
+
+
+def test_the_server_knows_the_settings_though_the_facts_carry_them_only_when_changed() -> None:
+    import warnings
+
+    from pdr.server.handset import HandsetFacts
+
+    with warnings.catch_warnings():  # FastAPI imports opentelemetry._logs (deprecated)
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from pdr.server.live import _Watch
+
+    line = Line()
+    worker, handset, _, mine = worker_with_handset(line)
+    connected = handset.facts.settings
+    watch = _Watch(HandsetFacts(**vars(handset.facts)), reported_settings=connected)
+
+    def cycle() -> list[dict[str, Any]]:
+        """One cycle that reports the facts; the server takes them. The facts sent."""
+        line.now += 0.05
+        worker._last_facts = -1e9
+        worker._cycle()
+        sent = [m[1][0] for m in received(mine) if m[0] == "facts"]
+        for wire in sent:
+            watch.take(wire)
+        assert watch.facts.settings == handset.facts.settings
+        return sent
+
+    assert "settings" in cycle()[0]  # the first facts carry them
+    for _ in range(3):
+        assert "settings" not in cycle()[0]  # unchanged: left out, still known
+    assert watch.facts.settings == connected and watch.facts.samples == handset.facts.samples
+
+    changed = settings_mod.from_dict({"step_length": {"k": 0.5}}).model_dump(mode="json")
+    worker._command(("settings", 1, "h1", changed))
+    assert "settings" in cycle()[0]  # asked for, then in use from the next batch
+    while handset.facts.run < 2:
+        cycle()
+    assert "settings" not in cycle()[0]
+    assert watch.facts.settings["step_length"]["k"] == 0.5
+
+    unusable = settings_mod.from_dict({}).model_copy(update={
+        "mounting": settings_mod.Mounting.model_construct(preset="sideways", matrix=None)})
+    handset.apply_settings(unusable)  # refused by the tracker: the ones in use stay
+    sent = cycle()[0]
+    assert "settings" in sent and watch.facts.settings["step_length"]["k"] == 0.5
+    assert watch.facts.settings["mounting"]["preset"] == "auto"
+    assert "settings" not in cycle()[0]

@@ -181,7 +181,7 @@ class WorkerLink:
         if kind == "publish":
             self.manager.hub.publish_many(TOPIC, [Envelope(*item) for item in message[1]])
         elif kind == "facts":
-            self.manager.update([HandsetFacts(**facts) for facts in message[1]])
+            self.manager.update(message[1])
         elif kind == "reply":
             future = self._replies.get(message[1])
             if future is not None and not future.done():
@@ -190,7 +190,7 @@ class WorkerLink:
                 else:
                     future.set_result(message[3])
         elif kind == "gone":
-            self.manager.gone(HandsetFacts(**message[2]))
+            self.manager.gone(message[2])
 
 
 @dataclasses.dataclass
@@ -205,6 +205,17 @@ class _Watch:
     acknowledged: dict[AlarmKind, float] = dataclasses.field(default_factory=dict)
     emulator: Emulator | None = None
     fixes: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
+    # the settings the worker last said the handset has: its periodic facts leave them out
+    # while they stay the same (``facts.settings`` may meanwhile be those just asked for)
+    reported_settings: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    def take(self, wire: dict[str, Any]) -> None:
+        """Facts from the worker; without settings, the handset's are the ones reported."""
+        if "settings" in wire:
+            self.facts = HandsetFacts(**wire)
+            self.reported_settings = self.facts.settings
+        else:
+            self.facts = HandsetFacts(**wire, settings=self.reported_settings)
 
     def acknowledges(self, kind: AlarmKind, since: float | None = None) -> bool:
         """Whether the alarm ``kind`` raised since ``since`` (default: the one raised now)
@@ -322,7 +333,8 @@ class LiveManager:
                            field="port") from None
         finally:
             self._connecting.discard(name)
-        watch = _Watch(HandsetFacts(**facts), emulator=emulator)
+        watch = _Watch(HandsetFacts(**facts), emulator=emulator,
+                       reported_settings=facts["settings"])
         self._watched[name] = watch
         self._publish_state(watch, time.time())
         return _state(watch)
@@ -336,8 +348,7 @@ class LiveManager:
         self._leaving.add(name)
         try:
             with contextlib.suppress(WorkerError):  # gone meanwhile: close what is left
-                watch.facts = HandsetFacts(**await _answered(
-                    self._link(name).request("disconnect", name)))
+                watch.take(await _answered(self._link(name).request("disconnect", name)))
             self._forget(name)
         finally:
             self._leaving.discard(name)
@@ -363,7 +374,7 @@ class LiveManager:
         watch = self._watched.get(name)
         if watch is None:
             raise ApiError(404, f"no handset named {name!r}")
-        watch.facts = HandsetFacts(**reply["facts"])
+        watch.take(reply["facts"])
         watch.fixes.append(tuple(reply["fix"]))
         return _state(watch)
 
@@ -384,11 +395,12 @@ class LiveManager:
 
     # --- from the worker --------------------------------------------------------------------
 
-    def update(self, all_facts: list[HandsetFacts]) -> None:
-        for facts in all_facts:
-            watch = self._watched.get(facts.name)
+    def update(self, all_facts: list[dict[str, Any]]) -> None:
+        """The worker's periodic facts (as the pipe carries them: :meth:`_Watch.take`)."""
+        for wire in all_facts:
+            watch = self._watched.get(wire["name"])
             if watch is not None:
-                watch.facts = facts
+                watch.take(wire)
 
     def worker_lost(self, link: WorkerLink) -> None:
         """Every handset of a worker that stopped is closed (the alarms say so)."""
@@ -398,11 +410,11 @@ class LiveManager:
                 watch.facts.closed = True
                 self.check(watch, now)
 
-    def gone(self, facts: HandsetFacts) -> None:
+    def gone(self, wire: dict[str, Any]) -> None:
         """The worker gave up on a handset (its port did not come back)."""
-        watch = self._watched.get(facts.name)
+        watch = self._watched.get(wire["name"])
         if watch is not None:
-            watch.facts = facts
+            watch.take(wire)
             self.check(watch, time.time())
 
     # --- the monitor ------------------------------------------------------------------------

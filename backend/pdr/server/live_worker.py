@@ -13,7 +13,10 @@ tests and small setups), and talks to the server over one pipe:
   ``("fix", req, name, x, y, checkpoint)``, ``("stop",)``;
 * worker to server: ``("publish", [(text, key, droppable), ...])`` every :data:`FLUSH_S`,
   ``("facts", [facts, ...])`` every :data:`FACTS_S`, ``("reply", req, error, payload)``,
-  ``("gone", name, facts)`` when a handset's port is lost for good.
+  ``("gone", name, facts)`` when a handset's port is lost for good. The periodic facts
+  leave out a handset's ``settings`` when they are the ones its last periodic facts
+  carried (a whole settings tree, pickled and rebuilt for 200 handsets five times a
+  second); every other message carries them.
 
 One cycle every ``feed_interval_s`` pumps every handset (:meth:`~.handset.Handset.pump`
 never waits). Connecting (the handshake waits for the board's answers), closing and the
@@ -79,6 +82,7 @@ class Worker:
         self._pool = ThreadPoolExecutor(max_workers=8, thread_name_prefix="live-worker")
         self._running = True
         self._last_facts = 0.0
+        self._settings_sent: dict[str, dict[str, Any]] = {}  # in the last facts, by handset
 
     def run(self) -> None:
         try:
@@ -240,7 +244,23 @@ class Worker:
         now = time.monotonic()
         if now - self._last_facts >= FACTS_S:
             self._last_facts = now
-            self.send(("facts", [_wire(h.facts) for _, h in handsets]))
+            self.send(("facts", self._facts(handsets)))
+
+    def _facts(self, handsets: list[tuple[str, Handset]]) -> list[dict[str, Any]]:
+        """Every handset's facts, without the settings the last facts carried (the server
+        keeps those). A handset's settings change by a new tree (never in place), so the
+        same object is the same settings."""
+        sent: dict[str, dict[str, Any]] = {}
+        out = []
+        for name, handset in handsets:
+            wire = _wire(handset.facts)
+            settings = wire["settings"]
+            if self._settings_sent.get(name) is settings:
+                del wire["settings"]
+            sent[name] = settings
+            out.append(wire)
+        self._settings_sent = sent
+        return out
 
     def _publish(self, envelopes: list[Envelope]) -> None:
         self.send(("publish", [(e.text, e.key, e.droppable) for e in envelopes]))
