@@ -70,6 +70,58 @@ def test_a_zipped_phone_folder_is_uploaded_and_analysed(
     assert page_errors == []
 
 
+def test_a_phone_apps_export_is_uploaded_as_the_app_shares_it(
+        page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
+    # Sensor Logger shares a zip of its CSV files at the archive's root
+    import zipfile
+
+    from pdr.formats import read_recording
+    from pdr.formats.sensor_logger import write_sensor_logger
+
+    walk = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
+    folder = tmp_path / "2024-05-01_10-00-00"
+    write_sensor_logger(read_recording(walk), folder)
+    archive = tmp_path / "2024-05-01_10-00-00.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
+        for file in sorted(folder.iterdir()):
+            out.write(file, file.name)
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    view.get_by_label("Recording file", exact=True).set_input_files(str(archive))
+    expect(view.get_by_text("Uploaded 2024-05-01_10-00-00.zip.")).to_be_visible()
+    picked = view.get_by_role("button", name=re.compile(r"^2024-05-01_10-00-00\.zip"))
+    expect(picked).to_have_attribute("aria-pressed", "true")
+    expect(picked).to_contain_text("sensor-logger")
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^[1-9]\d+$"))
+    expect(view.get_by_label("Levels low/medium/high", exact=True)).to_have_text(
+        re.compile(r"^\d+/\d+/\d+$"))
+    expect(view.get_by_text(re.compile("seconds_elapsed column of TotalAcceleration.csv"))) \
+        .to_be_visible()
+    shot("phone-export-uploaded")
+    assert page_errors == []
+
+
+def test_a_walk_without_magnetometer_shows_no_m2_levels(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    # every step of it is "low" for want of a field, which the page must not show as measured
+    walk = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
+    text = walk.read_text(encoding="utf-8").splitlines()
+    header = next(line for line in text if not line.startswith("#"))
+    keep = [i for i, name in enumerate(header.split(",")) if name.startswith(("t", "acc"))]
+    acc_only = tmp_path / "acc-only.csv"
+    acc_only.write_text("\n".join(line if line.startswith("#") else
+                                   ",".join(line.split(",")[i] for i in keep)
+                                   for line in text) + "\n", encoding="utf-8")
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    view.get_by_label("Recording file", exact=True).set_input_files(str(acc_only))
+    expect(view.get_by_text("Uploaded acc-only.csv.")).to_be_visible()
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^[1-9]\d+$"))
+    expect(view.get_by_label("Levels low/medium/high", exact=True)).to_have_text(
+        "no magnetometer")
+    assert page_errors == []
+
+
 def test_a_wrong_operator_token_is_found_when_it_is_set(
         page: Any, server: Server, page_errors: list[str]) -> None:
     open_dashboard(page, server)  # the right one: "accepted"
