@@ -37,6 +37,24 @@ export interface PlotSpec {
 
 export type Columns = [number[], ...(number | null)[][]];
 
+/** A line does not bridge two of its points further apart than this (s): a gap in the
+ *  recording, or no step for that long, is drawn as a gap. */
+export const MAX_BRIDGE_S = 2;
+
+/** The x ranges (data units) between consecutive non-null points of ``ys`` (from ``idx0``
+ *  to ``idx1``) that lie more than ``maxStep`` apart. */
+export function timeGaps(xs: ArrayLike<number>, ys: ArrayLike<number | null | undefined>, idx0: number, idx1: number, maxStep: number): [number, number][] {
+  const gaps: [number, number][] = [];
+  let previous: number | null = null;
+  for (let i = idx0; i <= idx1; i++) {
+    const x = xs[i];
+    if (ys[i] == null || x === undefined) continue;
+    if (previous !== null && x - previous > maxStep) gaps.push([previous, x]);
+    previous = x;
+  }
+  return gaps;
+}
+
 export class TimePlot {
   readonly figure: HTMLElement;
   private plot: uPlot | null = null;
@@ -92,7 +110,17 @@ export class TimePlot {
             scale: s.scale ?? this.spec.axes[0]?.scale ?? "y",
             width: s.width ?? 1.5,
             dash: s.dash,
-            spanGaps: !s.points,
+            // a series' nulls are where other series have points (the x is shared): the
+            // line bridges them, but not a stretch of time without points (uPlot calls the
+            // gaps refiner only without spanGaps; its null gaps are dropped for ours)
+            spanGaps: false,
+            gaps: s.points ? undefined : (u, sidx, idx0, idx1) => {
+              const out: uPlot.Series.Gaps = [];
+              for (const [a, b] of timeGaps(u.data[0], u.data[sidx] ?? [], idx0, idx1, MAX_BRIDGE_S)) {
+                uPlot.addGap(out, Math.round(u.valToPos(a, "x", true)), Math.round(u.valToPos(b, "x", true)));
+              }
+              return out;
+            },
             paths: s.points ? () => null : undefined,
             points: s.points ? { show: true, size: 6, stroke: s.stroke, fill: s.stroke } : { show: false },
             value: (_u, v) => (v == null ? "–" : v.toFixed(2)),
