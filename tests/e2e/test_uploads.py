@@ -9,6 +9,28 @@ from typing import Any
 from e2e_support import Server, open_dashboard
 from playwright.sync_api import expect
 
+DEMO_WALK = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
+
+
+def _zipped(folder: Path, archive: Path, *, under: str = "") -> Path:
+    """``folder``'s files zipped into ``archive``, at its root or under a folder."""
+    import zipfile
+
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
+        for file in sorted(folder.iterdir()):
+            out.write(file, f"{under}/{file.name}" if under else file.name)
+    return archive
+
+
+def _upload(view: Any, path: Path, fmt: str | None = None) -> None:
+    """Upload ``path`` in the Replay view: it is listed, picked (and read as ``fmt``)."""
+    view.get_by_label("Recording file", exact=True).set_input_files(str(path))
+    expect(view.get_by_text(f"Uploaded {path.name}.")).to_be_visible()
+    if fmt is not None:
+        picked = view.get_by_role("button", name=re.compile("^" + re.escape(path.name)))
+        expect(picked).to_have_attribute("aria-pressed", "true")
+        expect(picked).to_contain_text(fmt)
+
 
 def test_a_bad_recording_is_refused_readably_and_nothing_breaks(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
@@ -49,22 +71,13 @@ def test_a_bad_recording_is_refused_readably_and_nothing_breaks(
 def test_a_zipped_phone_folder_is_uploaded_and_analysed(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
     # a phone logger writes a folder, which a browser cannot upload: zipped, it is one file
-    import zipfile
-
     folder = Path(__file__).resolve().parents[1] / "data" / "formats" / "tyrex" / \
         "Test_Nexus5_Dist_BackPocket"
-    archive = tmp_path / "phone-walk.zip"
-    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
-        for file in sorted(folder.iterdir()):
-            out.write(file, f"{folder.name}/{file.name}")
+    archive = _zipped(folder, tmp_path / "phone-walk.zip", under=folder.name)
     open_dashboard(page, server)
     view = page.get_by_role("region", name="Replay and analysis")
     expect(view.get_by_text("a folder: zip it first")).to_be_visible()
-    view.get_by_label("Recording file", exact=True).set_input_files(str(archive))
-    expect(view.get_by_text("Uploaded phone-walk.zip.")).to_be_visible()
-    picked = view.get_by_role("button", name=re.compile(r"^phone-walk\.zip"))
-    expect(picked).to_have_attribute("aria-pressed", "true")
-    expect(picked).to_contain_text("tyrex-dir")
+    _upload(view, archive, "tyrex-dir")
     expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
     shot("zip-uploaded")
     assert page_errors == []
@@ -73,25 +86,15 @@ def test_a_zipped_phone_folder_is_uploaded_and_analysed(
 def test_a_phone_apps_export_is_uploaded_as_the_app_shares_it(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
     # Sensor Logger shares a zip of its CSV files at the archive's root
-    import zipfile
-
     from pdr.formats import read_recording
     from pdr.formats.sensor_logger import write_sensor_logger
 
-    walk = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
     folder = tmp_path / "2024-05-01_10-00-00"
-    write_sensor_logger(read_recording(walk), folder)
-    archive = tmp_path / "2024-05-01_10-00-00.zip"
-    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as out:
-        for file in sorted(folder.iterdir()):
-            out.write(file, file.name)
+    write_sensor_logger(read_recording(DEMO_WALK), folder)
+    archive = _zipped(folder, tmp_path / "2024-05-01_10-00-00.zip")
     open_dashboard(page, server)
     view = page.get_by_role("region", name="Replay and analysis")
-    view.get_by_label("Recording file", exact=True).set_input_files(str(archive))
-    expect(view.get_by_text("Uploaded 2024-05-01_10-00-00.zip.")).to_be_visible()
-    picked = view.get_by_role("button", name=re.compile(r"^2024-05-01_10-00-00\.zip"))
-    expect(picked).to_have_attribute("aria-pressed", "true")
-    expect(picked).to_contain_text("sensor-logger")
+    _upload(view, archive, "sensor-logger")
     expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^[1-9]\d+$"))
     expect(view.get_by_label("Levels low/medium/high", exact=True)).to_have_text(
         re.compile(r"^\d+/\d+/\d+$"))
@@ -104,8 +107,7 @@ def test_a_phone_apps_export_is_uploaded_as_the_app_shares_it(
 def test_a_walk_without_magnetometer_shows_no_m2_levels(
         page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
     # every step of it is "low" for want of a field, which the page must not show as measured
-    walk = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
-    text = walk.read_text(encoding="utf-8").splitlines()
+    text = DEMO_WALK.read_text(encoding="utf-8").splitlines()
     header = next(line for line in text if not line.startswith("#"))
     keep = [i for i, name in enumerate(header.split(",")) if name.startswith(("t", "acc"))]
     acc_only = tmp_path / "acc-only.csv"
@@ -114,8 +116,7 @@ def test_a_walk_without_magnetometer_shows_no_m2_levels(
                                    for line in text) + "\n", encoding="utf-8")
     open_dashboard(page, server)
     view = page.get_by_role("region", name="Replay and analysis")
-    view.get_by_label("Recording file", exact=True).set_input_files(str(acc_only))
-    expect(view.get_by_text("Uploaded acc-only.csv.")).to_be_visible()
+    _upload(view, acc_only)
     expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^[1-9]\d+$"))
     expect(view.get_by_label("Levels low/medium/high", exact=True)).to_have_text(
         "no magnetometer")
@@ -136,8 +137,7 @@ def test_a_wrong_operator_token_is_found_when_it_is_set(
         .to_be_visible()
     # a change then says where the token goes, in the dashboard's words
     view = page.get_by_role("region", name="Replay and analysis")
-    walk = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
-    view.get_by_label("Recording file", exact=True).set_input_files(str(walk))
+    view.get_by_label("Recording file", exact=True).set_input_files(str(DEMO_WALK))
     expect(view.get_by_role("alert").filter(has_text="under Operator token")).to_be_visible()
     token.fill("")
     page.get_by_role("button", name="Save operator token").click()

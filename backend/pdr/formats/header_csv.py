@@ -90,6 +90,38 @@ def first_line(path: Path) -> str | None:
     return text.split("\n", 1)[0].rstrip("\r")
 
 
+class ExportFolder:
+    """An export folder's files, found by name in any case (exports have held
+    ``metadata.csv`` and ``Metadata.csv``), and their CSV files' header names, each read
+    once."""
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder
+        try:
+            files = sorted(p for p in folder.iterdir() if p.is_file())
+        except OSError:
+            files = []
+        self._by_name = {p.name.lower(): p for p in files}
+        self._csv = [p for p in files if p.name.lower().endswith(".csv")]
+        self._headers: dict[Path, tuple[str, ...]] = {}
+
+    def get(self, name: str) -> Path | None:
+        """The file called ``name``, in any case."""
+        return self._by_name.get(name.lower())
+
+    def header(self, file: Path) -> tuple[str, ...]:
+        """The column names of ``file``'s first line (none when it cannot be read)."""
+        if file not in self._headers:
+            self._headers[file] = header_names(first_line(file) or "")
+        return self._headers[file]
+
+    def csv_files(self, first: Sequence[str] = ()) -> list[Path]:
+        """The folder's CSV files, those named in ``first`` (any case) first, in that order."""
+        lowered = [name.lower() for name in first]
+        return sorted(self._csv, key=lambda p: lowered.index(p.name.lower())
+                      if p.name.lower() in lowered else len(lowered))
+
+
 def write_export(folder: Path, files: dict[str, list[str]]) -> None:
     """Write an export folder: each named file its lines (and a final line end);
     FormatError when the folder or a file cannot be written."""

@@ -37,8 +37,8 @@ import numpy as np
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
 from .header_csv import (
+    ExportFolder,
     HeaderTable,
-    first_line,
     header_names,
     read_header_csv,
     separator,
@@ -81,7 +81,7 @@ _MAG = _Sensor("mag", "magnetic field", frozenset({"µt", "μt", "ut"}), "Magnet
 
 def read(path: Path) -> Recording:
     """Read an export folder (or a file of one); see the module docstring."""
-    folder = path if path.is_dir() else path.parent
+    folder = ExportFolder(path if path.is_dir() else path.parent)
     acc_table = _acc_table(path, folder)
     t = acc_table.table.values[:, _time_column(acc_table)]
     acc = _values(acc_table, _ACC)
@@ -90,16 +90,17 @@ def read(path: Path) -> Recording:
              f"({_ACC.description})."]
     gyro = _stream(folder, acc_table, t, _GYRO, "gyroscope", notes)
     mag = _stream(folder, acc_table, t, _MAG, "magnetometer", notes)
-    meta: dict[str, Any] = {"name": folder.name, "placement": placement_from_name(folder.name),
+    name = folder.path.name
+    meta: dict[str, Any] = {"name": name, "placement": placement_from_name(name),
                             "mounting": "unknown"}
-    device = _device(folder / DEVICE_FILE)
+    device = _device(folder.path / DEVICE_FILE)
     if device:
         meta["device"] = device
         notes.append(f"Device: {DEVICE_FILE.as_posix()} ({len(device)} entries, in "
                      "meta['device']).")
     if mag is not None:
         meta["mag_calibrated"] = True
-    notes.append(f"{placement_note(meta['placement'], folder.name)}; the phone's orientation "
+    notes.append(f"{placement_note(meta['placement'], name)}; the phone's orientation "
                  "on the body is not recorded (mounting 'unknown').")
     return make_recording(fmt=NAME, source=str(path), t=t, acc=acc, gyro=gyro, mag=mag,
                           meta=meta, notes=notes, lines=acc_table.table.lines)
@@ -109,15 +110,13 @@ def sniff(probe: Probe) -> bool:
     """A folder with a CSV file in phyphox's header, or a file with such a header
     (``Time (s)`` and ``<quantity> x (<unit>)`` columns)."""
     if probe.is_dir:
-        files = _csv_files(probe.path, sorted(probe.folder_names), ACC_FILES)
-        return any(_is_phyphox_header(first_line(file)) for file in files[:SNIFFED_FILES])
-    return _is_phyphox_header(probe.first_content_line(comment=None))
+        folder = ExportFolder(probe.path)
+        return any(_is_phyphox_header(folder.header(file))
+                   for file in folder.csv_files(ACC_FILES)[:SNIFFED_FILES])
+    return _is_phyphox_header(header_names(probe.first_content_line(comment=None) or ""))
 
 
-def _is_phyphox_header(line: str | None) -> bool:
-    if line is None:
-        return False
-    names = header_names(line)
+def _is_phyphox_header(names: tuple[str, ...]) -> bool:
     return bool(names) and names[0].lower() == TIME.lower() and any(
         _AXIS_COLUMN.match(name) for name in names[1:])
 
@@ -130,23 +129,24 @@ def _time_column(table: HeaderTable) -> int:
     return index
 
 
-def _acc_table(path: Path, folder: Path) -> HeaderTable:
+def _acc_table(path: Path, folder: ExportFolder) -> HeaderTable:
     """The file holding the acceleration: the one given, if it does, else the folder's
     (see :func:`_file_with`)."""
-    if path.is_file() and _has(header_names(first_line(path) or ""), _ACC):
+    if path.is_file() and _has(folder.header(path), _ACC):
         return read_header_csv(path)
     found = _file_with(folder, _ACC)
     if found is not None:
         return read_header_csv(found)
-    linear = next((file for file in _csv_files(folder, _listing(folder), ACC_FILES)
-                   if "linear acceleration" in (first_line(file) or "").lower()), None)
+    linear = next((file for file in folder.csv_files(ACC_FILES) if any(
+        name.lower().startswith("linear acceleration") for name in folder.header(file))),
+        None)
     if linear is not None:
         raise FormatError("holds the acceleration without gravity (phyphox's 'Acceleration "
                           "without g'); the pipeline needs gravity to find the vertical: "
                           "export 'Acceleration with g' or the raw accelerometer",
                           path=str(linear))
     raise FormatError("no CSV file with 'Acceleration x/y/z (m/s^2)' columns (phyphox's "
-                      f"{' or '.join(ACC_FILES)})", path=str(folder))
+                      f"{' or '.join(ACC_FILES)})", path=str(folder.path))
 
 
 def _has(names: tuple[str, ...], sensor: _Sensor) -> bool:
@@ -173,8 +173,8 @@ def _values(table: HeaderTable, sensor: _Sensor) -> FloatArray:
     return table.columns([found[axis][0] for axis in "xyz"])
 
 
-def _stream(folder: Path, acc_table: HeaderTable, t: FloatArray, sensor: _Sensor, label: str,
-            notes: list[str]) -> FloatArray | None:
+def _stream(folder: ExportFolder, acc_table: HeaderTable, t: FloatArray, sensor: _Sensor,
+            label: str, notes: list[str]) -> FloatArray | None:
     """A sensor from the accelerometer's own file or its own file, on the time base ``t``."""
     if _has(acc_table.names, sensor):
         notes.append(f"{label.capitalize()}: {acc_table.path.name} ({sensor.description}), "
@@ -191,31 +191,13 @@ def _stream(folder: Path, acc_table: HeaderTable, t: FloatArray, sensor: _Sensor
                        path=str(file), lines=table.table.lines, notes=notes)
 
 
-def _file_with(folder: Path, sensor: _Sensor) -> Path | None:
+def _file_with(folder: ExportFolder, sensor: _Sensor) -> Path | None:
     """The sensor's file: the first CSV file whose header has its columns, its usual names
     first in any case (an experiment names its files after its views; another app's
     ``Gyroscope.csv`` in the folder is not phyphox's)."""
     usual = ACC_FILES if sensor is _ACC else (sensor.file,)
-    return next((file for file in _csv_files(folder, _listing(folder), usual)
-                 if _has(header_names(first_line(file) or ""), sensor)), None)
-
-
-def _listing(folder: Path) -> list[str]:
-    try:
-        return sorted(entry.name for entry in folder.iterdir())
-    except OSError:
-        return []
-
-
-def _csv_files(folder: Path, names: list[str], usual: tuple[str, ...]) -> list[Path]:
-    """The ``.csv`` files among ``names`` of ``folder``, those named in ``usual`` (any
-    case) first."""
-    lowered = [name.lower() for name in usual]
-    files = [name for name in names if name.lower().endswith(".csv")
-             and (folder / name).is_file()]
-    files.sort(key=lambda name: lowered.index(name.lower()) if name.lower() in lowered
-               else len(lowered))
-    return [folder / name for name in files]
+    return next((file for file in folder.csv_files(usual) if _has(folder.header(file), sensor)),
+                None)
 
 
 def _device(file: Path) -> dict[str, str]:

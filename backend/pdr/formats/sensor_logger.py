@@ -41,7 +41,13 @@ import numpy as np
 
 from ..errors import FormatError
 from ..samples import FloatArray, Recording
-from .header_csv import HeaderTable, first_line, header_names, read_header_csv, write_export
+from .header_csv import (
+    ExportFolder,
+    HeaderTable,
+    header_names,
+    read_header_csv,
+    write_export,
+)
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
 from .validate import make_recording, stream_onto
@@ -60,16 +66,16 @@ META_ENTRIES, META_VALUE_CHARS = 30, 100
 
 def read(path: Path) -> Recording:
     """Read an export folder (or a file of one); see the module docstring."""
-    folder = path if path.is_dir() else path.parent
-    files = _Files(folder)
+    files = ExportFolder(path if path.is_dir() else path.parent)
+    folder = files.path
     device = _metadata(files.get(METADATA_FILE))
     platform = device.get("platform") or None
     notes: list[str] = []
-    acc_table, acc = _acceleration(files, notes)
-    t = _time(acc_table)
-    column = ELAPSED if acc_table.find(ELAPSED) is not None else f"{UNIX_NS} (ns)"
-    notes.insert(0, f"Time base: the {column} column of {acc_table.path.name} (seconds"
-                 + (" since the recording started)." if column == ELAPSED else ")."))
+    acc_table, t, acc = _acceleration(files, notes)
+    since = " since the recording started" if acc_table.find(ELAPSED) is not None else ""
+    column = ELAPSED if since else f"{UNIX_NS} (ns)"
+    notes.insert(0, f"Time base: the {column} column of {acc_table.path.name} "
+                 f"(seconds{since}).")
     acc = _android_sign(acc, device, notes)
     gyro = _stream(files, (GYRO_FILE,), t, "gyroscope", "rad/s", notes)
     mag = _stream(files, MAG_FILES, t, "magnetometer", "µT", notes)
@@ -91,53 +97,38 @@ def read(path: Path) -> Recording:
 def sniff(probe: Probe) -> bool:
     """A folder whose acceleration file has Sensor Logger's header, or such a file in a
     folder holding one."""
-    names = {name.lower(): name for name in probe.folder_names}
-    acc_files = [names[n.lower()] for n in (TOTAL_FILE, USER_FILE) if n.lower() in names]
+    files = ExportFolder(probe.path if probe.is_dir else probe.path.parent)
+    acc_files = [f for f in map(files.get, (TOTAL_FILE, USER_FILE)) if f is not None]
     if probe.is_dir:
-        return any(_is_logger_header(first_line(probe.path / name)) for name in acc_files)
-    return _is_logger_header(probe.first_content_line(comment=None)) and bool(acc_files)
+        return any(_is_logger_header(files.header(file)) for file in acc_files)
+    return _is_logger_header(header_names(probe.first_content_line(comment=None) or "")) \
+        and bool(acc_files)
 
 
-def _is_logger_header(line: str | None) -> bool:
-    if line is None:
-        return False
-    names = {name.lower() for name in header_names(line)}
-    return {UNIX_NS, ELAPSED} <= names and {"x", "y", "z"} <= names
+def _is_logger_header(names: tuple[str, ...]) -> bool:
+    lowered = {name.lower() for name in names}
+    return {UNIX_NS, ELAPSED} <= lowered and {"x", "y", "z"} <= lowered
 
 
-class _Files:
-    """A folder's files by name in any case (exports have held ``metadata.csv`` and
-    ``Metadata.csv``)."""
-
-    def __init__(self, folder: Path) -> None:
-        self.folder = folder
-        try:
-            self._by_name = {p.name.lower(): p for p in folder.iterdir() if p.is_file()}
-        except OSError:
-            self._by_name = {}
-
-    def get(self, name: str) -> Path | None:
-        return self._by_name.get(name.lower())
-
-
-def _acceleration(files: _Files, notes: list[str]) -> tuple[HeaderTable, FloatArray]:
-    """The acceleration with gravity and the table whose rows are the time base."""
+def _acceleration(files: ExportFolder, notes: list[str]
+                  ) -> tuple[HeaderTable, FloatArray, FloatArray]:
+    """The table whose rows are the time base, its time and the acceleration with gravity."""
     total, user, gravity_file = (files.get(n) for n in (TOTAL_FILE, USER_FILE, GRAVITY_FILE))
     if total is not None:
         table = read_header_csv(total)
         notes.append(f"Accelerometer: {total.name} (with gravity); its rows are the time base.")
-        return table, _xyz(table)
+        return table, _time(table), _xyz(table)
     if user is None:
         raise FormatError(f"the folder holds neither {TOTAL_FILE} nor {USER_FILE}",
-                          path=str(files.folder))
+                          path=str(files.path))
     table = read_header_csv(user)
-    acc = _xyz(table)
+    t, acc = _time(table), _xyz(table)
     if gravity_file is not None:
-        gravity = _on(_time(table), gravity_file, "gravity", gravity_file.name, notes)
+        gravity = _on(t, gravity_file, "gravity", gravity_file.name, notes)
         notes.append(f"Accelerometer: {USER_FILE} (without gravity) plus {GRAVITY_FILE}; "
                      f"the rows of {USER_FILE} are the time base.")
         with np.errstate(all="ignore"):
-            return table, acc + gravity
+            return table, t, acc + gravity
     magnitude = _median_magnitude(acc)
     if not WITH_GRAVITY_MS2[0] <= magnitude <= WITH_GRAVITY_MS2[1]:
         raise FormatError(f"{USER_FILE} holds the acceleration without gravity (median "
@@ -146,7 +137,7 @@ def _acceleration(files: _Files, notes: list[str]) -> tuple[HeaderTable, FloatAr
                           "record Total Acceleration or Gravity too", path=str(user))
     notes.append(f"Accelerometer: {USER_FILE}, which holds gravity (median magnitude "
                  f"{magnitude:.3g} m/s²); its rows are the time base.")
-    return table, acc
+    return table, t, acc
 
 
 def _time(table: HeaderTable) -> FloatArray:
@@ -178,7 +169,7 @@ def _on(t: FloatArray, file: Path, label: str, what: str, notes: list[str]) -> F
                        lines=table.table.lines, notes=notes)
 
 
-def _stream(files: _Files, names: tuple[str, ...], t: FloatArray, label: str, unit: str,
+def _stream(files: ExportFolder, names: tuple[str, ...], t: FloatArray, label: str, unit: str,
             notes: list[str]) -> FloatArray | None:
     """The first of ``names`` present, on the time base ``t``; None (and a note) if none is."""
     file = next((f for f in map(files.get, names) if f is not None), None)

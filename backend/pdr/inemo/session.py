@@ -371,8 +371,7 @@ class DeviceSession:
                 "counter_jump", f"{self.path}: {jumps} data frames carried a sample counter "
                 "the host clock does not bear out (corrupted on the line); taken as "
                 "consecutive", t=float(batch.t[0]), count=jumps))
-        believed = batch.channels["lost_before"]
-        lost = int(believed.sum()) if np.count_nonzero(believed) else 0
+        lost = int(batch.channels["lost_before"].sum())
         if lost:
             first = int(np.flatnonzero(batch.channels["lost_before"])[0])
             self._events.append(Problem(
@@ -409,7 +408,7 @@ class DeviceSession:
                 sensors[field] = converted
             else:
                 channels[channel] = converted
-        jumps = int(np.count_nonzero(lost != claimed)) if any(claimed_list) else 0
+        jumps = int(np.count_nonzero(lost != claimed))
         return SampleBatch(t=t, acc=sensors["acc"], gyro=sensors.get("gyro"),
                            mag=sensors.get("mag"), channels=channels,
                            index=self.samples_received), jumps

@@ -75,14 +75,19 @@ class FrameClock:
             return np.empty(0), lost_before
         if self._rate <= 0:
             raise ValueError("FrameClock.new_acquisition(rate) was not called")
-        if not np.count_nonzero(lost_before):  # the usual case: no loss claimed, k steps by 1
-            return self._consecutive(counters, host_times), lost_before.astype(np.float64)
-        steps = 1 + lost_before.astype(np.int64)
-        if self._acq is None:
-            steps[0] = 0
+        starts = self._acq is None
+        if starts:
             self._acq = _Acquisition(self._anchor(int(counters[0]), float(host_times[0])),
                                      int(counters[0]) - 1)
         acq = self._acq
+        assert acq is not None
+        if not np.count_nonzero(lost_before):  # the usual case: no loss claimed, k steps by 1
+            first = acq.k if starts else acq.k + 1
+            return self._at(np.arange(first, first + len(counters), dtype=np.int64)), \
+                lost_before.astype(np.float64)
+        steps = 1 + lost_before.astype(np.int64)
+        if starts:
+            steps[0] = 0
         arrival = self.session_time(host_times)
         latest = arrival * (1.0 + CLOCK_DRIFT) + LOSS_SLACK_S
         believed = lost_before.astype(np.float64).copy()
@@ -90,24 +95,13 @@ class FrameClock:
             k_i = acq.k + int(steps[: i + 1].sum())
             if acq.anchor + k_i / self._rate > latest[i]:
                 steps[i], believed[i] = 1, 0.0
-        k = acq.k + np.cumsum(steps)
-        acq.k = int(k[-1])
-        t = acq.anchor + k / self._rate
-        self.last_t = float(t[-1])
-        return np.asarray(t, dtype=np.float64), believed
+        return self._at(acq.k + np.cumsum(steps)), believed
 
-    def _consecutive(self, counters: FloatArray, host_times: FloatArray) -> FloatArray:
-        """:meth:`stamp` of frames that claim no loss (the same arithmetic, without it)."""
-        if self._acq is None:
-            self._acq = _Acquisition(self._anchor(int(counters[0]), float(host_times[0])),
-                                     int(counters[0]) - 1)
-            first = self._acq.k
-        else:
-            first = self._acq.k + 1
-        acq = self._acq
-        k = np.arange(first, first + len(counters), dtype=np.int64)
-        acq.k = first + len(counters) - 1
-        t = acq.anchor + k / self._rate
+    def _at(self, k: np.ndarray) -> FloatArray:
+        """The times of frame numbers ``k`` of the acquisition, the last becoming its k."""
+        assert self._acq is not None
+        self._acq.k = int(k[-1])
+        t = self._acq.anchor + k / self._rate
         self.last_t = float(t[-1])
         return np.asarray(t, dtype=np.float64)
 
