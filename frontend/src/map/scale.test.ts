@@ -1,9 +1,13 @@
 import { describe, expect, it } from "vitest";
-import { boundsOf, deviceTransform, fitBounds, fromCss, linear, niceLength, panBy, pinch, toCss, toDevice, viewport, visibleBounds, zoomAt } from "./scale";
+import { boundsOf, deviceTransform, fitBounds, grown, fromCss, linear, niceLength, panBy, pinch, toCss, toDevice, viewport, visibleBounds, zoomAt } from "./scale";
 
 const vp = { ...viewport(200, 100, 2), cx: 10, cy: 5, ppm: 4 };
 
 describe("scale", () => {
+  it("grown bounds keep a margin on every side", () => {
+    expect(grown({ xmin: 0, ymin: -1, xmax: 10, ymax: 4 }, 2)).toEqual({ xmin: -2, ymin: -3, xmax: 12, ymax: 6 });
+  });
+
   it("maps the centre to the middle and y up to screen up", () => {
     expect(toCss(vp, 10, 5)).toEqual([100, 50]);
     expect(toCss(vp, 11, 6)).toEqual([104, 46]);

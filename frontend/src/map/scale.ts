@@ -94,6 +94,11 @@ export function visibleBounds(vp: Viewport): Bounds {
   return { xmin, ymin, xmax, ymax };
 }
 
+/** ``b`` grown by ``margin`` (map units) on every side. */
+export function grown(b: Bounds, margin: number): Bounds {
+  return { xmin: b.xmin - margin, ymin: b.ymin - margin, xmax: b.xmax + margin, ymax: b.ymax + margin };
+}
+
 /** Smallest bounds holding all points (null when there are none). */
 export function boundsOf(xs: ArrayLike<number>, ys: ArrayLike<number>, into: Bounds | null = null): Bounds | null {
   let { xmin, ymin, xmax, ymax } = into ?? { xmin: Infinity, ymin: Infinity, xmax: -Infinity, ymax: -Infinity };

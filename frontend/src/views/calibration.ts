@@ -200,9 +200,10 @@ export class CalibrationView {
 
   private fitView(): void {
     if (!this.samples) return;
-    // the plane shown: its raw and calibrated points, and the origin
-    const { raw, calibrated } = this.layer;
-    const b = boundsOf([...raw.x, ...calibrated.x, 0], [...raw.y, ...calibrated.y, 0]);
+    // the plane shown: its raw and calibrated points, the origin and the fitted circle
+    const { raw, calibrated, fit } = this.layer;
+    const r = fit?.radius ?? 0;
+    const b = boundsOf([...raw.x, ...calibrated.x, -r, r], [...raw.y, ...calibrated.y, -r, r]);
     if (b) {
       const half = Math.max(b.xmax - b.xmin, b.ymax - b.ymin) / 2;
       const cx = (b.xmin + b.xmax) / 2;

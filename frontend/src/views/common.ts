@@ -4,9 +4,12 @@
 import type { Context } from "../context";
 import type { MapDoc, MapEntry, RecordingRow } from "../api/types";
 import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer } from "../map/layers";
-import { type Bounds, boundsOf } from "../map/scale";
+import { type Bounds, boundsOf, grown } from "../map/scale";
 import { CanvasView, zoomControls } from "../map/view";
 import { bytes, button, describe, h, labelled, notify, options } from "../ui/dom";
+
+/** Metres kept around a track when a view fits it, so the checkpoints and walls beside it show. */
+const TRACK_MARGIN_M = 2;
 
 /** The list of recordings with an upload zone; ``onSelect`` when one is picked. */
 export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): HTMLElement {
@@ -222,7 +225,8 @@ export class MapPane {
 
   fit(force = false): void {
     const planBounds = this.plan.doc ? mapExtent(this.plan.doc) : null;
-    const b = this.trackBounds ?? planBounds;
+    const b = this.trackBounds ? grown(this.trackBounds, TRACK_MARGIN_M) : planBounds;
     this.view.fit(b ?? { xmin: -10, ymin: -10, xmax: 10, ymax: 10 }, force);
   }
 }
+
