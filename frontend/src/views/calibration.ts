@@ -97,7 +97,7 @@ export class CalibrationView {
         "section",
         { className: "panel" },
         h("h2", {}, "Compass calibration"),
-        h("p", { className: "muted small" }, "A recording of the device turned slowly through a full circle, held level."),
+        h("p", { className: "muted small" }, "A recording of the device turned slowly through all orientations (the 3-D ellipsoid), or through a full circle held level (the ellipse and Caruso fits)."),
         labelled("Calibration recording", this.recording),
         labelled("Method", this.method),
         labelled("Plane shown", this.plane),
