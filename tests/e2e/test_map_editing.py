@@ -76,7 +76,7 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     (corner,) = doc["map"]["checkpoints"]
     assert corner["name"] == "corner"
     assert abs(corner["x"] - 20) < 0.2 and abs(corner["y"] - 10) < 0.2, corner
-    expect(view.get_by_label("Map scale", exact=True)).to_contain_text("1 checkpoints")
+    expect(view.get_by_label("Map scale", exact=True)).to_contain_text("1 checkpoint")
     shot("georeferenced")
     # draw a circle zone and a second checkpoint, then undo with another tool chosen:
     # the last two drawn go, in reverse order, and nothing saved before them
@@ -84,20 +84,20 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     view.get_by_role("radio", name="Circle zone").check()
     click_image_pixel(page, 300, 200)
     click_image_pixel(page, 340, 200)
-    expect(scale).to_contain_text("1 zones")
+    expect(scale).to_contain_text("1 zone ")
     view.get_by_role("radio", name="Checkpoint").check()
     view.get_by_label("Checkpoint name", exact=True).fill("middle")
     click_image_pixel(page, 300, 300)
-    expect(scale).to_contain_text("2 checkpoints · 1 zones")
+    expect(scale).to_contain_text("2 checkpoints · 1 zone")
     view.get_by_role("radio", name="Pan and zoom").check()
     undo = view.get_by_role("button", name="Undo last")
     undo.click()
-    expect(scale).to_contain_text("1 checkpoints · 1 zones")
+    expect(scale).to_contain_text("1 checkpoint · 1 zone")
     undo.click()
-    expect(scale).to_contain_text("1 checkpoints · 0 zones")
+    expect(scale).to_contain_text("1 checkpoint · 0 zones")
     expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
     undo.click()  # nothing more drawn: the saved checkpoint stays
-    expect(scale).to_contain_text("1 checkpoints · 0 zones")
+    expect(scale).to_contain_text("1 checkpoint · 0 zones")
     # a drawing not saved is not lost to another choice of map without asking
     view.get_by_role("radio", name="Checkpoint").check()
     view.get_by_label("Checkpoint name", exact=True).fill("pending")
@@ -114,7 +114,7 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     picker.select_option("")
     expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
     picker.select_option(entry["id"])
-    expect(scale).to_contain_text("1 checkpoints · 0 zones")
+    expect(scale).to_contain_text("1 checkpoint · 0 zones")
     # the replay shows the plan; a zone drawn and saved in Maps shows there without a reload
     page.goto(f"{server.url}/#/replay")
     replay = page.get_by_role("region", name="Replay and analysis")
@@ -129,7 +129,7 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     click_image_pixel(page, 100, 300)
     click_image_pixel(page, 200, 300)
     view.get_by_role("button", name="Save drawing").click()
-    expect(scale).to_contain_text("1 checkpoints · 1 zones")
+    expect(scale).to_contain_text("1 checkpoint · 1 zone")
     page.goto(f"{server.url}/#/replay")
     page.wait_for_timeout(1500)
     after = canvas_stats(page, "Track map")
@@ -177,7 +177,7 @@ def test_a_new_georeference_keeps_a_drawing_not_yet_saved(
     view.get_by_role("radio", name="Checkpoint").check()
     view.get_by_label("Checkpoint name", exact=True).fill("door")
     click_image_pixel(page, 300, 200)
-    expect(scale).to_contain_text("1 checkpoints")
+    expect(scale).to_contain_text("1 checkpoint")
     view.get_by_role("radio", name="Scale: two points").check()
     click_image_pixel(page, 100, 100)
     click_image_pixel(page, 500, 100)
@@ -191,7 +191,7 @@ def test_a_new_georeference_keeps_a_drawing_not_yet_saved(
     px = doc["origin_px"][0] + door["x"] / doc["metres_per_pixel"]
     row = doc["origin_px"][1] - door["y"] / doc["metres_per_pixel"]
     assert abs(px - 300) < 1.5 and abs(row - 200) < 1.5, (px, row)
-    expect(scale).to_contain_text("1 checkpoints")
+    expect(scale).to_contain_text("1 checkpoint")
     assert page_errors == []
 
 
@@ -211,7 +211,7 @@ def test_walls_are_drawn_and_what_is_drawn_can_be_erased(
     click_image_pixel(page, 100, 300)
     click_image_pixel(page, 500, 300)
     view.get_by_role("button", name="Finish shape").click()
-    expect(scale).to_contain_text("1 walls")
+    expect(scale).to_contain_text("1 wall")
     view.get_by_role("radio", name="Checkpoint").check()
     view.get_by_label("Checkpoint name", exact=True).fill("door")
     click_image_pixel(page, 300, 200)
@@ -233,7 +233,7 @@ def test_walls_are_drawn_and_what_is_drawn_can_be_erased(
     click_image_pixel(page, 301, 200)
     expect(scale).to_contain_text("0 checkpoints")
     view.get_by_role("button", name="Undo last").click()  # the checkpoint comes back
-    expect(scale).to_contain_text("1 checkpoints · 0 zones · 0 walls")
+    expect(scale).to_contain_text("1 checkpoint · 0 zones · 0 walls")
     view.get_by_role("button", name="Save drawing").click()
     expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
     doc = server.api("GET", f"/api/maps/{entry['id']}")["map"]
@@ -251,5 +251,5 @@ def test_a_wall_in_progress_stays_a_wall_whatever_tool_finishes_it(
     click_image_pixel(page, 500, 300)
     view.get_by_role("radio", name="Erase").check()  # then another tool, then Finish
     view.get_by_role("button", name="Finish shape").click()
-    expect(scale).to_contain_text("0 zones · 1 walls")
+    expect(scale).to_contain_text("0 zones · 1 wall")
     assert page_errors == []

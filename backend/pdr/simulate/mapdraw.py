@@ -1,7 +1,9 @@
-"""Draw a map as an SVG floor plan: buildings, walls, disturbance zones, checkpoints.
+"""Draw a map as an SVG floor plan: buildings, their names, walls, a north arrow.
 
 The drawing uses the map's own pixel frame (``Map.to_pixel``), so the image and the JSON
-agree by construction. Routes are not drawn: the dashboard draws what it needs on top.
+agree by construction. Only the plan is drawn, as on a floor plan a user brings: the
+disturbance zones, checkpoints and routes are the map's editable data, which the dashboard
+draws on top from the JSON (an image of them would keep a deleted or moved one).
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import math
 from xml.sax.saxutils import escape
 
-from ..maps import CircleZone, Map
+from ..maps import Map
 
 _WALL_STYLE = {"outer": 'stroke="#333" stroke-width="4"',
                "inner": 'stroke="#666" stroke-width="1.5"',
@@ -18,16 +20,6 @@ _WALL_STYLE = {"outer": 'stroke="#333" stroke-width="4"',
 
 def _points(map_: Map, points: tuple[tuple[float, float], ...]) -> str:
     return " ".join(f"{px:.1f},{py:.1f}" for px, py in (map_.to_pixel(x, y) for x, y in points))
-
-
-def _zone(map_: Map, zone: object) -> str:
-    style = 'fill="#e15759" fill-opacity="0.18" stroke="#e15759" stroke-dasharray="4 3"'
-    if isinstance(zone, CircleZone):
-        cx, cy = map_.to_pixel(*zone.center)
-        r = zone.radius_m / map_.metres_per_pixel
-        return f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="{r:.1f}" {style}/>'
-    points = getattr(zone, "points", ())
-    return f'<polygon points="{_points(map_, points)}" {style}/>'
 
 
 def _north_arrow(map_: Map) -> str:
@@ -56,7 +48,6 @@ def render_svg(map_: Map) -> str:
              f'<rect width="{width}" height="{height}" fill="#fff"/>']
     for building in map_.buildings:
         parts.append(f'<polygon points="{_points(map_, building.outline)}" fill="#f1efe8"/>')
-    parts += [_zone(map_, zone) for zone in map_.disturbance_zones]
     for wall in map_.walls:
         parts.append(f'<polyline points="{_points(map_, wall.points)}" fill="none" '
                      f'stroke-linecap="square" {_WALL_STYLE[wall.kind]}/>')
@@ -65,11 +56,6 @@ def render_svg(map_: Map) -> str:
         px, py = map_.to_pixel(min(xs) + 3.0, max(ys) + 0.8)
         parts.append(f'<text x="{px:.1f}" y="{py:.1f}" font-size="28" fill="#999" '
                      f'text-anchor="middle">{escape(building.name)}</text>')
-    for cp in map_.checkpoints:
-        px, py = map_.to_pixel(cp.x, cp.y)
-        parts.append(f'<circle cx="{px:.1f}" cy="{py:.1f}" r="3.5" fill="#4e79a7"/>'
-                     f'<text x="{px + 5:.1f}" y="{py - 5:.1f}" font-size="9" fill="#4e79a7">'
-                     f"{escape(cp.name)}</text>")
     parts.append(_north_arrow(map_))
     parts.append("</svg>")
     return "\n".join(parts) + "\n"

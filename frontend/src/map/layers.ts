@@ -4,6 +4,7 @@
 // data; views change it and invalidate the CanvasView.
 import type { MapDoc, Point } from "../api/types";
 import { projectPolyline, type Affine } from "./decimate";
+import { placeLabels } from "./labels";
 import { type Viewport, deviceTransform, niceLength, toDevice } from "./scale";
 import type { Layer } from "./view";
 
@@ -306,11 +307,11 @@ export class FloorPlanLayer implements Layer {
       }
     }
     ctx.font = `${11 * vp.dpr}px system-ui, sans-serif`;
-    const hasImage = imageReady && !this.pixelFrame;
-    for (const c of d.checkpoints ?? []) {
+    const marks = (d.checkpoints ?? []).map((c) => {
       const [x, y] = this.pt([c.x, c.y]);
-      const px = a * x + e;
-      const py = dd * y + f;
+      return { name: c.name, x: a * x + e, y: dd * y + f };
+    });
+    for (const { x: px, y: py } of marks) {
       ctx.fillStyle = "#107a57";
       ctx.beginPath();
       ctx.moveTo(px, py - 6 * vp.dpr);
@@ -319,12 +320,17 @@ export class FloorPlanLayer implements Layer {
       ctx.lineTo(px - 5 * vp.dpr, py);
       ctx.closePath();
       ctx.fill();
-      // an image names its own places; a plan drawn from walls alone gets the names here
-      if (!hasImage) {
-        ctx.fillStyle = "#064e3b";
-        ctx.fillText(c.name, px + 7 * vp.dpr, py - 6 * vp.dpr);
-      }
     }
+    // names beside their marks, none over another (a crowded one is left out until zoomed in)
+    const size = 11 * vp.dpr;
+    const spots = placeLabels(marks.map((m) => ({ x: m.x, y: m.y, w: ctx.measureText(m.name).width, h: size })), 6 * vp.dpr);
+    ctx.fillStyle = "#064e3b";
+    ctx.textBaseline = "top";
+    marks.forEach((m, i) => {
+      const spot = spots[i];
+      if (spot) ctx.fillText(m.name, spot.x, spot.y);
+    });
+    ctx.textBaseline = "alphabetic";
   }
 }
 

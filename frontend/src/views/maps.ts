@@ -10,6 +10,7 @@ import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
 import { bearingDeg, fromPixel, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
 import { button, describe, fmt, h, labelled, loadImage, notify, options } from "../ui/dom";
+import { counted } from "../ui/text";
 import { mapLabel } from "./common";
 
 type Tool = "pan" | "scale" | "origin" | "north" | "checkpoint" | "circle" | "polygon" | "wall" | "erase";
@@ -168,7 +169,7 @@ export class MapsView {
   private mayDiscard(): boolean {
     if (!this.dirty || !this.entry) return true;
     const n = this.drawn.length;
-    return window.confirm(`Discard the ${n} unsaved drawing${n === 1 ? "" : "s"} on ${this.entry.name}?`);
+    return window.confirm(`Discard the ${counted(n, "unsaved drawing")} on ${this.entry.name}?`);
   }
 
   private async open(id: string | null): Promise<void> {
@@ -351,7 +352,7 @@ export class MapsView {
     this.scaleBar.unitsPerMetre = doc ? 1 / doc.metres_per_pixel : 1;
     this.scaleBar.north_deg = doc?.north_deg ?? 0;
     this.info.textContent = doc
-      ? `${doc.image_size_px[0]}×${doc.image_size_px[1]} px · ${fmt(doc.metres_per_pixel, 4)} m/px${this.entry?.georeferenced ? "" : " (provisional: not georeferenced)"} · north ${fmt(doc.north_deg, 1)}° · ${doc.checkpoints?.length ?? 0} checkpoints · ${doc.disturbance_zones?.length ?? 0} zones · ${doc.walls?.length ?? 0} walls`
+      ? `${doc.image_size_px[0]}×${doc.image_size_px[1]} px · ${fmt(doc.metres_per_pixel, 4)} m/px${this.entry?.georeferenced ? "" : " (provisional: not georeferenced)"} · north ${fmt(doc.north_deg, 1)}° · ${counted(doc.checkpoints?.length ?? 0, "checkpoint")} · ${counted(doc.disturbance_zones?.length ?? 0, "zone")} · ${counted(doc.walls?.length ?? 0, "wall")}`
       : "";
     this.element.dataset.mpp = doc ? String(doc.metres_per_pixel) : "";
     this.view.invalidate();

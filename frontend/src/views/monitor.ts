@@ -13,6 +13,7 @@ import { boundsOf } from "../map/scale";
 import { alarmKey, type Handset, initialMonitor, type MonitorAction, type MonitorState, reduceMonitor, unacknowledged } from "../state/monitor";
 import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { counted } from "../ui/text";
 import { MapPane, mapPicker } from "./common";
 
 /** A handset's name, as the server takes it (backend/pdr/server/routes/devices.py). */
@@ -272,7 +273,7 @@ export class MonitorView {
             h("span", { className: "pick-name" }, name),
             h("span", { className: "status", "aria-label": `${name} status` }, st.status),
           ),
-          h("span", { className: "pick-meta" }, `${st.steps} steps · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${st.lost_frames} frames lost` : ""}`),
+          h("span", { className: "pick-meta" }, `${counted(st.steps, "step")} · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${counted(st.lost_frames, "frame")} lost` : ""}`),
           hs.problem ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(hs.problem.at).toLocaleTimeString()}: ${hs.problem.message}`) : null,
           hs.fix ? h("span", { className: "pick-meta", "aria-label": `${name} last fix` }, `${new Date(hs.fix.at).toLocaleTimeString()}: fixed${hs.fix.checkpoint ? ` at ${hs.fix.checkpoint}` : ""}, ${fmt(hs.fix.moved_m, 1)} m from the track`) : null,
           button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),

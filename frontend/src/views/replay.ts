@@ -14,6 +14,7 @@ import { joinSeries, TimePlot } from "../plots/timeplot";
 import { initialReplay, positionAt, reduceReplay, type ReplayState, SPEEDS, speedLabel, stepSpeed } from "../state/replay";
 import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options, typing } from "../ui/dom";
+import { counted } from "../ui/text";
 import { legend, MapPane, mapPicker, profilePicker, recordingsPanel } from "./common";
 
 const SERVER_REPLAY_TIMEOUT_MS = 4000;
@@ -551,7 +552,7 @@ export class ReplayView {
     this.pane.view.commit();
     const a = this.analysis;
     const map = this.ctx.maps.find((m) => m.id === this.ctx.mapId);
-    const title = `${a?.recording.source ?? "recording"} · ${map ? `map ${map.name}` : "no map"} · ${a ? `${a.summary.steps} steps, ${fmt(a.summary.distance_m, 1, "m")}` : ""} · ${new Date().toLocaleString()}`;
+    const title = `${a?.recording.source ?? "recording"} · ${map ? `map ${map.name}` : "no map"} · ${a ? `${counted(a.summary.steps, "step")}, ${fmt(a.summary.distance_m, 1, "m")}` : ""} · ${new Date().toLocaleString()}`;
     const smoothed = a?.smoothed_track?.length ? [{ label: "map-matched with hindsight (dashed)", colour: SMOOTHED_COLOUR }] : [];
     const parts: PngPart[] = [{ canvas: this.pane.view.canvas, caption: "Track", legend: [...LEVEL_LEGEND, ...smoothed] }];
     for (const plot of this.plots) {
