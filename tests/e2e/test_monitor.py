@@ -218,3 +218,30 @@ def test_a_handset_connected_at_a_checkpoint_starts_there(
         with contextlib.suppress(Exception):
             server.api("DELETE", "/api/devices/porter")
     assert page_errors == []
+
+
+def test_a_handset_connected_with_a_profile_runs_with_its_calibration(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    demo = server.recording_id("demo-synthetic-walk.csv")
+    profile = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    form = view.get_by_role("region", name="Connect a handset")
+    form.get_by_label("Handset name", exact=True).fill("nurse")
+    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    choice = form.get_by_label("Settings profile", exact=True)
+    expect(choice.locator("option", has_text=re.compile(r"^man-waist$"))).to_have_count(1)
+    choice.select_option(label="man-waist")
+    form.get_by_role("button", name="Connect").click()
+    try:
+        nurse = view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+        expect(nurse).to_contain_text(re.compile(r"[1-9]\d* steps?"), timeout=10_000)
+        # the handset runs with the profile's k and compass calibration, not the defaults
+        rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
+        assert rerun["settings"]["step_length"]["k"] == profile["settings"]["step_length"]["k"]
+        assert rerun["settings"]["compass"]["hard_iron_uT"] == \
+            profile["settings"]["compass"]["hard_iron_uT"]
+    finally:
+        with contextlib.suppress(Exception):
+            server.api("DELETE", "/api/devices/nurse")
+    assert page_errors == []

@@ -60,6 +60,15 @@ export class MonitorView {
     const fillRecordings = (): void => options(emulate, [{ value: "", label: "(a serial port instead)" }, ...ctx.recordings.map((r) => ({ value: r.id, label: r.name }))]);
     ctx.on("recordings", fillRecordings);
     fillRecordings();
+    // the board's calibration and its walker's k: a saved profile (Calibration, Tuning)
+    const profile = h("select", {});
+    const fillProfiles = (): void => {
+      const chosen = profile.value;
+      options(profile, [{ value: "", label: "(automatic)" }, ...ctx.profiles.map((p) => ({ value: p.id, label: p.name }))]);
+      if (ctx.profiles.some((p) => p.id === chosen)) profile.value = chosen;
+    };
+    ctx.on("profiles", fillProfiles);
+    fillProfiles();
     const connect = async (): Promise<void> => {
       if (!HANDSET_NAME.test(name.value.trim())) {
         name.focus();
@@ -70,9 +79,9 @@ export class MonitorView {
         // the handset's map: the chosen one, else the emulated walk's own, else the one shown
         const map = ctx.mapChosen ? ctx.mapId : ((emulate.value ? ctx.siteMap(emulate.value) : null) ?? ctx.anyMap());
         if (map) body.map = map;
-        // an emulated simulated walk with its walker's profile, as Replay analyses it
-        const profile = emulate.value ? ctx.walkerProfile(emulate.value) : null;
-        if (profile) body.profile = profile;
+        // the profile chosen, else an emulated simulated walk's walker's, as Replay analyses it
+        const settings = profile.value || (emulate.value ? ctx.walkerProfile(emulate.value) : null);
+        if (settings) body.profile = settings;
         // at a checkpoint of the map shown: on that map
         const at = this.pane.plan.doc?.checkpoints?.find((c) => c.name === this.startCheckpoint.value);
         const shown = this.ctx.anyMap();
@@ -91,6 +100,7 @@ export class MonitorView {
       labelled("Emulate recording", emulate, "plays a stored recording on an emulated iNEMO board"),
       labelled("Serial port", port, "the ports the server sees are offered"),
       this.portList,
+      labelled("Settings profile", profile, "the board's calibration and the walker's k; automatic: an emulated demo walk's walker's, else the defaults"),
       labelled("Start at", this.startCheckpoint, "a checkpoint of the map shown; else an emulated walk's own start, or the origin"),
       button("Connect", () => void connect(), { className: "primary" }),
     );
