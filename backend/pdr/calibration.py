@@ -9,7 +9,7 @@ from .errors import PipelineError
 from .formats import read_recording
 from .pipeline import compass
 from .pipeline.analyze import analyze
-from .pipeline.step_length import fit_k
+from .pipeline.step_length import fit_k_to_sums
 from .settings import MAX_K, Settings
 
 
@@ -18,14 +18,14 @@ def calibrate_step_length(path: str | Path, distance_m: float, base: Settings,
     """Fit k on a walk of known length; returns the updated settings and a report line."""
     recording = read_recording(path, fmt)
     result = analyze(recording, base)
-    amplitudes = [s.a_max - s.a_min for s in result.steps]
-    k = fit_k([amplitudes], [distance_m])
+    # the distance per unit k: Weinberg's fourth roots, with each step's turn factor if on
+    k = fit_k_to_sums([result.distance_m / base.step_length.k], [distance_m])
     if not 0.0 < k <= MAX_K:
-        raise PipelineError(f"{path}: {len(amplitudes)} steps cannot have walked "
+        raise PipelineError(f"{path}: {len(result.steps)} steps cannot have walked "
                             f"{distance_m:g} m (k would be {k:.3g}, above {MAX_K:g}): check "
                             "the distance, or that the recording is the whole walk")
     updated = settings_mod.with_changes(base, {"step_length": {"k": k}})
-    return updated, (f"k = {k:.4f} from {len(amplitudes)} steps over {distance_m:g} m "
+    return updated, (f"k = {k:.4f} from {len(result.steps)} steps over {distance_m:g} m "
                      f"(was {base.step_length.k:.4f}, which gave {result.distance_m:.1f} m)")
 
 

@@ -147,6 +147,13 @@ class StepLength(_Frozen):
         le=MAX_K,
         description="Weinberg constant (m per (m/s²)^(1/4)), fitted by `pdr calibrate`.",
     )
+    turn_scale_deg: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=1000.0,
+        description="A step whose gyro heading turned by θ since the step before is shortened "
+        "to 1 / (1 + θ / this) of its Weinberg length (deg); 0: off.",
+    )
 
 
 class Tilt(_Frozen):

@@ -28,6 +28,19 @@ def test_lower_back_bouts(datasets, default_settings):
     assert result["mean_abs_distance_error"] <= BASELINE["mobgap_mean_abs_distance_error_max"]
 
 
+def test_lower_back_turn_factor_keeps_the_distance_of_the_steps_a_lower_threshold_finds(
+        datasets, default_settings):
+    """The waist recipe of the README: ``steps.min_amplitude`` 0.5 finds half the missed
+    slow turning steps; without the turn factor they take the distance error to 29 %."""
+    lower = settings.with_changes(default_settings, {"steps": {"min_amplitude": 0.5}})
+    turned = settings.with_changes(lower, {"step_length": {"turn_scale_deg": 40.0}})
+    plain = runner.evaluate_mobgap(datasets / "mobgap-lowerback", lower)
+    result = runner.evaluate_mobgap(datasets / "mobgap-lowerback", turned)
+    assert result["mean_abs_count_error"] <= 0.101
+    assert result["mean_abs_distance_error"] <= 0.169
+    assert plain["mean_abs_distance_error"] > 0.25
+
+
 def test_competition_waypoints(datasets, default_settings):
     result = runner.evaluate_msft(datasets / "msft-indoor-2020", default_settings)
     assert result["overall_mean"] <= BASELINE["msft_mean_waypoint_error_m_max"]

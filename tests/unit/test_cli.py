@@ -99,6 +99,18 @@ def test_calibrate_fits_k_and_saves_a_profile(tmp_path, capsys):
     assert fitted == pytest.approx(settings.preset("default").step_length.k * 1.1, rel=1e-6)
 
 
+def test_calibrate_fits_k_with_the_turn_factor_on(tmp_path, capsys):
+    profile = tmp_path / "me.json"
+    settings.save(settings.with_changes(settings.preset("default"),
+                                        {"step_length": {"turn_scale_deg": 20.0}}), profile)
+    assert main(["analyze", str(DEMO), "--settings", str(profile), "--json"]) == 0
+    walked = json.loads(capsys.readouterr().out)["summary"]["distance_m"]
+    assert main(["calibrate", str(DEMO), "--distance", f"{walked * 1.1}",
+                 "--profile", str(profile)]) == 0
+    fitted = settings.load(profile).step_length.k
+    assert fitted == pytest.approx(settings.preset("default").step_length.k * 1.1, rel=1e-6)
+
+
 def test_calibrate_compass_from_a_turn(tmp_path, capsys):
     import numpy as np
 

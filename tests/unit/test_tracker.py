@@ -227,3 +227,41 @@ def test_a_gap_in_the_samples_does_not_turn_the_gyro_heading(yaw):
     after = next(s for s in steps if s.t > 600.0)
     assert after.gyro_deg == pytest.approx(before.gyro_deg, abs=1.0)
     assert abs(after.heading_deg - before.heading_deg) < 1.0
+
+
+def _turning(scale_deg):
+    return settings.with_changes(settings.preset("default"),
+                                 {"step_length": {"turn_scale_deg": scale_deg}})
+
+
+def test_the_turn_factor_shortens_each_step_by_the_gyro_turn_since_the_step_before():
+    rec = walk(duration_s=30.0, turn_rate_dps=20.0, noise=0.1, seed=3).recording
+    plain = analyze(rec, _turning(0.0)).steps
+    turned = analyze(rec, _turning(40.0)).steps
+    assert len(plain) == len(turned) > 40
+    assert turned[0].length_m == plain[0].length_m  # no step before it
+    for before, p, t in zip(turned, plain[1:], turned[1:], strict=False):
+        turn = abs(t.gyro_deg - before.gyro_deg)
+        assert 8.0 < turn < 13.0  # 20°/s at 1.9 steps a second
+        assert t.length_m == pytest.approx(p.length_m / (1.0 + turn / 40.0), rel=1e-9)
+
+
+def test_the_turn_factor_leaves_a_straight_walk_alone():
+    rec = walk(duration_s=20.0, turn_rate_dps=0.0, noise=0.0).recording
+    plain = analyze(rec, _turning(0.0)).steps
+    turned = analyze(rec, _turning(40.0)).steps
+    assert [s.length_m for s in turned] == pytest.approx([s.length_m for s in plain], rel=1e-3)
+
+
+@pytest.mark.parametrize("sizes", [[1], [3, 50, 1, 128, 17]])
+def test_the_turn_factor_streams_as_it_analyses(sizes):
+    rec = walk(duration_s=30.0, turn_rate_dps=20.0, noise=0.3, seed=4).recording
+    tracker = make_tracker(rec, _turning(40.0))
+    events, begin, i = [], 0, 0
+    while begin < len(rec):
+        stop = min(begin + sizes[i % len(sizes)], len(rec))
+        events += tracker.feed(rec.t[begin:stop], rec.acc[begin:stop], rec.gyro[begin:stop],
+                               rec.mag[begin:stop])
+        begin, i = stop, i + 1
+    streamed = [e for e in events + tracker.finish() if isinstance(e, StepEvent)]
+    assert_same_steps(analyze(rec, _turning(40.0)).steps, streamed)

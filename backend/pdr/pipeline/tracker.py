@@ -258,6 +258,7 @@ class _StepStage:
         self._offset = 0.0
         self._heading0 = self._gyro0 = self._gyro_prev = 0.0
         self._t_prev: float | None = None
+        self._turn_from: float | None = None  # the gyro heading (mean) of the step before
         self._disturbed = False
         self._fixes: list[tuple[float, float, float]] = []  # pending (t, x, y), by time
         self._reported = start  # the position the last step reported
@@ -267,9 +268,10 @@ class _StepStage:
     def __call__(self, seg: Segment, means: dict[str, float], buf: SampleBuffer) -> list[Event]:
         """One step, given the means of the per-sample channels over it."""
         s = self._s
-        length = step_length.weinberg(s.step_length.k, seg.a_max, seg.a_min)
         t_mid = 0.5 * (seg.t_start + seg.t_end)
         gyro = means.get("gyro", 0.0)
+        length = step_length.weinberg(s.step_length.k, seg.a_max, seg.a_min) * \
+            step_length.turn_factor(self._turn(gyro), s.step_length.turn_scale_deg)
         magnetic = self._compass_heading(seg, means, buf)
         field_uT = means.get("field")
         deviation = self._magnitude.deviation(field_uT) if field_uT is not None else None
@@ -313,6 +315,13 @@ class _StepStage:
         self.states.append(_HeadingState(seg.t_end, heading_filter.x, gyro))
         self.count += 1
         return events
+
+    def _turn(self, gyro: float) -> float:
+        """The gyro heading's turn (rad) from the step before to this one, step means (which
+        average out the sway within a step); 0 for the first step and without a gyro."""
+        turn = 0.0 if self._turn_from is None or not self._has_gyro else gyro - self._turn_from
+        self._turn_from = gyro
+        return turn
 
     def fix(self, t: float, x: float, y: float) -> None:
         """Hold ``(x, y)`` as the position at time ``t``, from the first step ending after
