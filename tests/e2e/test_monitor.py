@@ -220,7 +220,7 @@ def test_a_handset_connected_at_a_checkpoint_starts_there(
     assert page_errors == []
 
 
-def test_a_handset_connected_with_a_profile_runs_with_its_calibration(
+def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         page: Any, server: Server, page_errors: list[str]) -> None:
     demo = server.recording_id("demo-synthetic-walk.csv")
     profile = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
@@ -241,6 +241,17 @@ def test_a_handset_connected_with_a_profile_runs_with_its_calibration(
         assert rerun["settings"]["step_length"]["k"] == profile["settings"]["step_length"]["k"]
         assert rerun["settings"]["compass"]["hard_iron_uT"] == \
             profile["settings"]["compass"]["hard_iron_uT"]
+        # another profile from now on, chosen in the handset settings panel
+        other = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "woman-waist")
+        assert other["settings"]["step_length"]["k"] != profile["settings"]["step_length"]["k"]
+        panel = view.get_by_role("region", name="Handset settings")
+        panel.get_by_label("Handset", exact=True).select_option("nurse")
+        panel.get_by_label("Profile", exact=True).select_option(label="woman-waist")
+        panel.get_by_role("button", name="Apply profile").click()
+        expect(page.get_by_role("status").filter(
+            has_text="nurse runs with profile woman-waist from now on")).to_be_visible()
+        rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
+        assert rerun["settings"]["step_length"]["k"] == other["settings"]["step_length"]["k"]
     finally:
         with contextlib.suppress(Exception):
             server.api("DELETE", "/api/devices/nurse")

@@ -315,6 +315,11 @@ export class Client {
     return this.request("POST", `/api/devices/${encodeURIComponent(name)}/fix`, body, "fix the position");
   }
 
+  /** New settings for a handset from now on: a partial tree over its own, or a profile's whole tree. */
+  handsetSettings(name: string, settings: Record<string, unknown>): Promise<HandsetState> {
+    return this.request("PUT", `/api/devices/${encodeURIComponent(name)}/settings`, { settings }, "change the settings");
+  }
+
   /** The serial ports the server sees (device path, description). */
   async ports(): Promise<{ device: string; description: string }[]> {
     return listOf<{ device: string; description: string }>(await this.request("GET", "/api/devices/ports", undefined, "serial ports"));

@@ -34,6 +34,8 @@ export class MonitorView {
   private startCheckpoint = h("select", {});
   private portList = h("datalist", { id: "serial-ports" });
   private fixNote = h("p", { className: "muted", "aria-label": "Position fix status" });
+  private settingsHandset = h("select", {});
+  private settingsProfile = h("select", {});
   private fixNames: string | null = null;  // the names the picker was built for
   /** The handset the view offered (not the operator's pick): it gives way to the followed. */
   private offered = "";
@@ -63,9 +65,8 @@ export class MonitorView {
     // the board's calibration and its walker's k: a saved profile (Calibration, Tuning)
     const profile = h("select", {});
     const fillProfiles = (): void => {
-      const chosen = profile.value;
-      options(profile, [{ value: "", label: "(automatic)" }, ...ctx.profiles.map((p) => ({ value: p.id, label: p.name }))]);
-      if (ctx.profiles.some((p) => p.id === chosen)) profile.value = chosen;
+      profileOptions(profile, ctx, "(automatic)");
+      profileOptions(this.settingsProfile, ctx);
     };
     ctx.on("profiles", fillProfiles);
     fillProfiles();
@@ -118,6 +119,14 @@ export class MonitorView {
       ),
       this.fixNote,
     );
+    const settingsPanel = h(
+      "section",
+      { className: "panel", "aria-label": "Handset settings" },
+      h("h2", {}, "Handset settings"),
+      labelled("Handset", this.settingsHandset),
+      labelled("Profile", this.settingsProfile, "applies from now on; what the handset walked so far keeps the settings it ran with"),
+      button("Apply profile", () => void this.applyProfile()),
+    );
     document.addEventListener("keydown", (e) => {
       if (e.key === "Escape" && this.placing) this.stopPlacing("Placing cancelled.");
     });
@@ -127,6 +136,7 @@ export class MonitorView {
       h("section", { className: "panel" }, h("h2", {}, "Handsets ", this.connection), this.list),
       h("section", { className: "panel" }, h("h2", {}, "Alarms"), this.alarms),
       fixPanel,
+      settingsPanel,
       h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id), () => ctx.anyMap()), labelled("Trail (minutes)", this.trail)),
       form,
     );
@@ -175,7 +185,9 @@ export class MonitorView {
     const key = names.join("\n");
     if (key !== this.fixNames) {
       this.fixNames = key;
-      options(this.fixHandset, names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }]);
+      const listed = names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }];
+      options(this.fixHandset, listed);
+      options(this.settingsHandset, listed, this.settingsHandset.value);
     }
     const operatorsPick = picked !== "" && names.includes(picked) && picked !== this.offered;
     if (operatorsPick) return;
@@ -204,6 +216,20 @@ export class MonitorView {
     if (!name) return notify("No handset to fix: connect one first.", "error");
     if (!checkpoint || !map) return notify("The map shown has no checkpoint to fix at.", "error");
     await this.fixAt(name, { checkpoint, map });
+  }
+
+  /** The chosen handset runs with the chosen profile's settings from now on. */
+  private async applyProfile(): Promise<void> {
+    const name = this.settingsHandset.value;
+    const profile = this.ctx.profiles.find((p) => p.id === this.settingsProfile.value);
+    if (!name) return notify("No handset to set: connect one first.", "error");
+    if (!profile) return notify("No profile chosen: save one in Calibration or Tuning first.", "error");
+    try {
+      await this.ctx.client.handsetSettings(name, profile.settings);
+      notify(`${name} runs with profile ${profile.name} from now on`);
+    } catch (e) {
+      notify(`Cannot change ${name}'s settings: ${describe(e)}`, "error");
+    }
   }
 
   private async fixAt(name: string, body: { x: number; y: number } | { checkpoint: string; map: string }): Promise<void> {
@@ -349,4 +375,11 @@ export class MonitorView {
       notify(`Cannot disconnect: ${describe(e)}`, "error");
     }
   }
+}
+
+/** ``select`` offers the saved profiles (after ``first``, if given), keeping its choice. */
+function profileOptions(select: HTMLSelectElement, ctx: Context, first?: string): void {
+  const rows = ctx.profiles.map((p) => ({ value: p.id, label: p.name }));
+  if (first !== undefined) options(select, [{ value: "", label: first }, ...rows]);
+  else options(select, rows.length ? rows : [{ value: "", label: "(no profile saved)" }]);
 }
