@@ -309,6 +309,17 @@ def test_a_separator_ending_every_line_is_no_column(tmp_path: Path, source: Path
     _close(rec.mag, reference.mag)
 
 
+def test_a_folder_with_both_apps_exports_is_refused_unless_a_format_is_named(
+        tmp_path: Path) -> None:
+    folder = _copy(PHYPHOX, tmp_path)
+    for file in LOGGER.iterdir():  # Sensor Logger's files beside phyphox's
+        if not (folder / file.name).exists():
+            shutil.copy(file, folder / file.name)
+    with pytest.raises(FormatError, match=r"more than one format \(phyphox, sensor-logger\)"):
+        read_recording(folder)
+    assert read_recording(folder, "phyphox").format == "phyphox"
+
+
 # --- a walk through both apps' files ----------------------------------------------------
 
 @pytest.mark.parametrize("write", [write_phyphox, write_sensor_logger])

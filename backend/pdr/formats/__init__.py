@@ -121,10 +121,15 @@ def _probe(path: Path) -> Probe:
 
 
 def _detect(probe: Probe) -> str:
-    """The first registered format whose sniffer accepts ``probe``."""
-    for spec in _REGISTRY.values():
-        if spec.sniff(probe):
-            return spec.name
+    """The first registered format whose sniffer accepts ``probe``; a folder that two
+    formats accept (two apps' exports in one) is refused rather than read as either."""
+    accepted = [spec.name for spec in _REGISTRY.values() if spec.sniff(probe)]
+    if probe.is_dir and len(accepted) > 1:
+        raise FormatError(f"this folder holds the files of more than one format "
+                          f"({', '.join(accepted)}); keep one export per folder, or pass "
+                          "format= the one to read", path=str(probe.path))
+    if accepted:
+        return accepted[0]
     kind = "folder" if probe.is_dir else "file"
     known = "; ".join(f"{spec.name}: {spec.summary}" for spec in _REGISTRY.values())
     raise FormatError(f"cannot tell the format of this {kind} from its content; pass format= "
