@@ -166,11 +166,13 @@ def test_phyphox_bad_columns(tmp_path: Path, old: str, new: str, message: str) -
         read_recording(folder)
 
 
-def test_phyphox_header_without_rows(tmp_path: Path) -> None:
+def test_phyphox_accelerometer_header_without_rows(tmp_path: Path) -> None:
+    """The accelerometer is the walk: without rows it is an error (an optional sensor's
+    file without rows is left out, below)."""
     folder = _copy(PHYPHOX, tmp_path)
-    header = (folder / "Magnetometer.csv").read_text(encoding="utf-8").splitlines()[0]
-    (folder / "Magnetometer.csv").write_text(header + "\n", encoding="utf-8")
-    with pytest.raises(FormatError, match=r"Magnetometer.csv.*a header line but no samples"):
+    header = (folder / "Accelerometer.csv").read_text(encoding="utf-8").splitlines()[0]
+    (folder / "Accelerometer.csv").write_text(header + "\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"Accelerometer.csv.*a header line but no samples"):
         read_recording(folder)
 
 
@@ -318,6 +320,24 @@ def test_a_folder_with_both_apps_exports_is_refused_unless_a_format_is_named(
     with pytest.raises(FormatError, match=r"more than one format \(phyphox, sensor-logger\)"):
         read_recording(folder)
     assert read_recording(folder, "phyphox").format == "phyphox"
+
+
+@pytest.mark.parametrize(("source", "file", "kept"), [
+    (PHYPHOX, "Gyroscope.csv", 1), (PHYPHOX, "Magnetometer.csv", 0),
+    (LOGGER, "Gyroscope.csv", 1), (LOGGER, "Magnetometer.csv", 0)])
+def test_an_optional_sensor_file_without_two_usable_rows_is_left_out(
+        tmp_path: Path, source: Path, file: str, kept: int) -> None:
+    """A gyroscope or magnetometer file holding a header and ``kept`` rows loses that
+    sensor, with a note; the accelerometer's walk is still read."""
+    folder = _copy(source, tmp_path)
+    lines = (folder / file).read_text(encoding="utf-8").splitlines()
+    (folder / file).write_text("\n".join(lines[:1 + kept]) + "\n", encoding="utf-8")
+    rec, reference = read_recording(folder), read_recording(source)
+    sensor = "gyroscope" if file.startswith("Gyro") else "magnetometer"
+    assert sensor not in rec.sensors and "accelerometer" in rec.sensors
+    _close(rec.acc, reference.acc)
+    assert any(n.startswith(f"{sensor.capitalize()}: {file}") and f"left out: no {sensor}" in n
+               for n in rec.notes), rec.notes
 
 
 # --- a walk through both apps' files ----------------------------------------------------

@@ -454,3 +454,13 @@ def test_a_counter_that_jumps_ahead_over_half_its_range_is_a_long_gap(tmp_path, 
     recording = read_recording(log, "inemo-log")
     assert recording.meta["lost_frames"] == 39900
     assert recording.t[-1] - recording.t[0] == pytest.approx(40099 / 50.0)
+
+
+def test_tyrex_gyroscope_of_one_row_is_left_out_not_the_walk(tmp_path: Path) -> None:
+    folder = tmp_path / "rec"
+    shutil.copytree(TYREX, folder)
+    (folder / "gyroscope-calibrated.txt").write_text("1.0 1 2 3\n", encoding="utf-8")
+    rec = read_recording(folder)
+    assert rec.gyro is None and rec.mag is not None and len(rec) == 6
+    assert any(n.startswith("Gyroscope: gyroscope-calibrated.txt") and "1 usable sample; "
+               "left out" in n for n in rec.notes), rec.notes

@@ -52,11 +52,12 @@ def header_names(header: str) -> tuple[str, ...]:
     return tuple(field.strip().strip('"').strip() for field in header.split(separator(header)))
 
 
-def read_header_csv(path: Path) -> HeaderTable:
+def read_header_csv(path: Path, *, rows_needed: bool = True) -> HeaderTable:
     """Every row of ``path`` as numbers, under the names of its header line.
 
     Raises FormatError (naming the line and column) for a row that is short, long or not
-    numeric, and for a file with a header but no rows.
+    numeric, and, when ``rows_needed``, for a file with a header but no rows (an optional
+    sensor's file may have none: the sensor is then left out).
     """
     lines = numbered_lines(read_text(path))
     header_no, header = lines[0]
@@ -65,7 +66,7 @@ def read_header_csv(path: Path) -> HeaderTable:
     rows = [(no, _without_trailing(line, sep).replace('"', "")) for no, line in lines[1:]]
     if sep == ";":  # a decimal comma, if any, is a decimal point
         rows = [(no, line.replace(",", ".")) for no, line in rows]
-    if not rows:
+    if not rows and rows_needed:
         raise FormatError("the file holds a header line but no samples", path=str(path),
                           line=header_no)
     return HeaderTable(path, names, parse_table(rows, sep=sep, ncols=len(names),

@@ -50,7 +50,7 @@ from .header_csv import (
 )
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
-from .validate import make_recording, stream_onto
+from .validate import make_recording, optional_stream_onto, stream_onto
 
 NAME = "sensor-logger"
 TOTAL_FILE, USER_FILE, GRAVITY_FILE = "TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv"
@@ -176,7 +176,9 @@ def _stream(files: ExportFolder, names: tuple[str, ...], t: FloatArray, label: s
     if file is None:
         notes.append(f"No {' or '.join(names)}: no {label}.")
         return None
-    return _on(t, file, label, f"{file.name} ({unit})", notes)
+    table = read_header_csv(file, rows_needed=False)
+    return optional_stream_onto(t, label, _time(table), _xyz(table), what=f"{file.name} ({unit})",
+                                path=str(file), lines=table.table.lines, notes=notes)
 
 
 def _median_magnitude(acc: FloatArray) -> float:

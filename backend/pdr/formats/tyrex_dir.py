@@ -39,7 +39,7 @@ from ..samples import FloatArray, Recording
 from .naming import name_tokens, placement_from_name, placement_note
 from .spec import FormatSpec, Probe, is_number
 from .textio import Table, numbered_lines, parse_table, read_text
-from .validate import make_recording, stream_onto
+from .validate import make_recording, optional_stream_onto
 
 NAME = "tyrex-dir"
 ACC_FILE = "accelerometer.txt"
@@ -119,9 +119,9 @@ def _stream(folder: Path, t: FloatArray, sources: tuple[_Source, ...], sensor: s
     if source.with_bias:
         with np.errstate(all="ignore"):
             values = values - table.values[:, 4:7]
-    return stream_onto(t, sensor, table.values[:, 0], values,
-                       what=f"{source.file} ({source.description})",
-                       path=str(folder / source.file), lines=table.lines, notes=notes)
+    return optional_stream_onto(t, sensor, table.values[:, 0], values,
+                                what=f"{source.file} ({source.description})",
+                                path=str(folder / source.file), lines=table.lines, notes=notes)
 
 
 def _meta(folder: Path, notes: list[str]) -> dict[str, Any]:

@@ -164,6 +164,21 @@ def stream_onto(t: FloatArray, label: str, ts: FloatArray, values: FloatArray, *
     return on_t
 
 
+def optional_stream_onto(t: FloatArray, label: str, ts: FloatArray, values: FloatArray, *,
+                         what: str, path: str, lines: IntArray | None,
+                         notes: list[str]) -> FloatArray | None:
+    """:func:`stream_onto` for a sensor the recording can do without (a gyroscope, a
+    magnetometer): one with fewer than two usable samples (time and values finite) is left
+    out with a note, rather than refusing the accelerometer's walk with it."""
+    with np.errstate(invalid="ignore"):
+        usable = int(np.count_nonzero(np.isfinite(ts) & np.isfinite(values).all(axis=1)))
+    if usable < 2:
+        notes.append(f"{label.capitalize()}: {what} holds {counted(usable, 'usable sample')}; "
+                     f"left out: no {label}.")
+        return None
+    return stream_onto(t, label, ts, values, what=what, path=path, lines=lines, notes=notes)
+
+
 def clean_waypoints(table: FloatArray) -> tuple[list[list[float]], list[str]]:
     """Waypoint rows ``[t_s, x_m, y_m]`` sorted by time (stably), without the rows holding NaN
     or infinity or lying beyond ±1e6 m or ±1e10 s; and a note on those dropped."""
