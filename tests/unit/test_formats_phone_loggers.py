@@ -336,7 +336,24 @@ def test_an_optional_sensor_file_without_two_usable_rows_is_left_out(
     sensor = "gyroscope" if file.startswith("Gyro") else "magnetometer"
     assert sensor not in rec.sensors and "accelerometer" in rec.sensors
     _close(rec.acc, reference.acc)
-    assert any(n.startswith(f"{sensor.capitalize()}: {file}") and f"left out: no {sensor}" in n
+    assert any(n.startswith(f"{sensor.capitalize()}: {file}") and "left out (" in n
+               for n in rec.notes), rec.notes
+    assert f"No usable {sensor} file: no {sensor}." in rec.notes
+
+
+def test_sensor_logger_optional_file_empty_or_mostly_bad_is_left_out(tmp_path: Path) -> None:
+    folder = _copy(LOGGER, tmp_path)
+    (folder / "Gyroscope.csv").write_text("", encoding="utf-8")  # 0 bytes
+    lines = (folder / "Magnetometer.csv").read_text(encoding="utf-8").splitlines()
+    header, rows = lines[0], lines[1:]
+    bad = [",".join(["nan"] * len(rows[0].split(",")))] * 3  # 3 of 5 rows bad
+    (folder / "Magnetometer.csv").write_text("\n".join([header, *rows[:2], *bad]) + "\n",
+                                             encoding="utf-8")
+    rec = read_recording(folder)
+    assert rec.sensors == ["accelerometer"]
+    assert any(n.startswith("Gyroscope: Gyroscope.csv") and "is empty; left out" in n
+               for n in rec.notes), rec.notes
+    assert any(n.startswith("Magnetometer: Magnetometer.csv") and "more than half" in n
                for n in rec.notes), rec.notes
 
 

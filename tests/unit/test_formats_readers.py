@@ -456,11 +456,21 @@ def test_a_counter_that_jumps_ahead_over_half_its_range_is_a_long_gap(tmp_path, 
     assert recording.t[-1] - recording.t[0] == pytest.approx(40099 / 50.0)
 
 
-def test_tyrex_gyroscope_of_one_row_is_left_out_not_the_walk(tmp_path: Path) -> None:
+def test_tyrex_unusable_gyroscope_gives_way_then_is_left_out_not_the_walk(
+        tmp_path: Path) -> None:
     folder = tmp_path / "rec"
     shutil.copytree(TYREX, folder)
     (folder / "gyroscope-calibrated.txt").write_text("1.0 1 2 3\n", encoding="utf-8")
     rec = read_recording(folder)
+    # the calibrated file holds one row: the raw one (minus its bias) is read instead
+    assert rec.gyro is not None
+    _close(rec.gyro[0], [0.2, 0.3, 0.4])
+    assert any(n.startswith("Gyroscope: gyroscope-calibrated.txt") and "left out (" in n
+               and "only 1 sample" in n for n in rec.notes), rec.notes
+    assert not any(n.startswith("No usable gyroscope") for n in rec.notes)
+    (folder / "gyroscope.txt").write_text("", encoding="utf-8")  # and the raw one is empty
+    rec = read_recording(folder)
     assert rec.gyro is None and rec.mag is not None and len(rec) == 6
-    assert any(n.startswith("Gyroscope: gyroscope-calibrated.txt") and "1 usable sample; "
-               "left out" in n for n in rec.notes), rec.notes
+    assert any(n.startswith("Gyroscope: gyroscope.txt") and "is empty; left out" in n
+               for n in rec.notes), rec.notes
+    assert "No usable gyroscope file: no gyroscope." in rec.notes

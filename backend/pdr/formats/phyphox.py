@@ -46,7 +46,7 @@ from .header_csv import (
 )
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
-from .validate import make_recording, optional_stream_onto
+from .validate import make_recording, no_usable, optional_stream_onto
 
 NAME = "phyphox"
 TIME = "Time (s)"
@@ -186,9 +186,13 @@ def _stream(folder: ExportFolder, acc_table: HeaderTable, t: FloatArray, sensor:
                      f"another name): no {label}.")
         return None
     table = read_header_csv(file, rows_needed=False)
-    return optional_stream_onto(t, label, table.table.values[:, _time_column(table)],
-                                _values(table, sensor), what=f"{file.name} ({sensor.description})",
-                                path=str(file), lines=table.table.lines, notes=notes)
+    stream = optional_stream_onto(t, label, table.table.values[:, _time_column(table)],
+                                  _values(table, sensor),
+                                  what=f"{file.name} ({sensor.description})", path=str(file),
+                                  lines=table.table.lines, notes=notes)
+    if stream is None:
+        no_usable(label, notes)
+    return stream
 
 
 def _file_with(folder: ExportFolder, sensor: _Sensor) -> Path | None:

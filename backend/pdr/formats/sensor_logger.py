@@ -50,7 +50,7 @@ from .header_csv import (
 )
 from .naming import placement_from_name, placement_note
 from .spec import FormatSpec, Probe
-from .validate import make_recording, optional_stream_onto, stream_onto
+from .validate import make_recording, no_usable, optional_stream_onto, stream_onto
 
 NAME = "sensor-logger"
 TOTAL_FILE, USER_FILE, GRAVITY_FILE = "TotalAcceleration.csv", "Accelerometer.csv", "Gravity.csv"
@@ -171,14 +171,25 @@ def _on(t: FloatArray, file: Path, label: str, what: str, notes: list[str]) -> F
 
 def _stream(files: ExportFolder, names: tuple[str, ...], t: FloatArray, label: str, unit: str,
             notes: list[str]) -> FloatArray | None:
-    """The first of ``names`` present, on the time base ``t``; None (and a note) if none is."""
-    file = next((f for f in map(files.get, names) if f is not None), None)
-    if file is None:
+    """The first of ``names`` present and usable, on the time base ``t``; one that is empty or
+    left out (see ``optional_stream_onto``) gives way to the next; None (and a note) if
+    none is present."""
+    present = [f for f in map(files.get, names) if f is not None]
+    if not present:
         notes.append(f"No {' or '.join(names)}: no {label}.")
         return None
-    table = read_header_csv(file, rows_needed=False)
-    return optional_stream_onto(t, label, _time(table), _xyz(table), what=f"{file.name} ({unit})",
-                                path=str(file), lines=table.table.lines, notes=notes)
+    for file in present:
+        what = f"{file.name} ({unit})"
+        if file.stat().st_size == 0:
+            notes.append(f"{label.capitalize()}: {what} is empty; left out.")
+            continue
+        table = read_header_csv(file, rows_needed=False)
+        stream = optional_stream_onto(t, label, _time(table), _xyz(table), what=what,
+                                      path=str(file), lines=table.table.lines, notes=notes)
+        if stream is not None:
+            return stream
+    no_usable(label, notes)
+    return None
 
 
 def _median_magnitude(acc: FloatArray) -> float:

@@ -39,7 +39,7 @@ from ..samples import FloatArray, Recording
 from .naming import name_tokens, placement_from_name, placement_note
 from .spec import FormatSpec, Probe, is_number
 from .textio import Table, numbered_lines, parse_table, read_text
-from .validate import make_recording, optional_stream_onto
+from .validate import make_recording, no_usable, optional_stream_onto
 
 NAME = "tyrex-dir"
 ACC_FILE = "accelerometer.txt"
@@ -108,20 +108,31 @@ def _load(file: Path, *, with_bias: bool) -> Table:
 
 def _stream(folder: Path, t: FloatArray, sources: tuple[_Source, ...], sensor: str,
             notes: list[str]) -> FloatArray | None:
-    """The first present source of a sensor, in its calibrated form, on the time base ``t``."""
-    source = next((s for s in sources if (folder / s.file).is_file()), None)
-    if source is None:
+    """The first present and usable source of a sensor, in its calibrated form, on the time
+    base ``t``; one that is empty or left out (see ``optional_stream_onto``) gives way to
+    the next."""
+    present = [s for s in sources if (folder / s.file).is_file()]
+    if not present:
         names = " or ".join(s.file for s in sources)
         notes.append(f"No {names}: no {sensor}.")
         return None
-    table = _load(folder / source.file, with_bias=source.with_bias)
-    values = table.values[:, 1:4]
-    if source.with_bias:
-        with np.errstate(all="ignore"):
-            values = values - table.values[:, 4:7]
-    return optional_stream_onto(t, sensor, table.values[:, 0], values,
-                                what=f"{source.file} ({source.description})",
-                                path=str(folder / source.file), lines=table.lines, notes=notes)
+    for source in present:
+        what = f"{source.file} ({source.description})"
+        if (folder / source.file).stat().st_size == 0:
+            notes.append(f"{sensor.capitalize()}: {what} is empty; left out.")
+            continue
+        table = _load(folder / source.file, with_bias=source.with_bias)
+        values = table.values[:, 1:4]
+        if source.with_bias:
+            with np.errstate(all="ignore"):
+                values = values - table.values[:, 4:7]
+        stream = optional_stream_onto(t, sensor, table.values[:, 0], values, what=what,
+                                      path=str(folder / source.file), lines=table.lines,
+                                      notes=notes)
+        if stream is not None:
+            return stream
+    no_usable(sensor, notes)
+    return None
 
 
 def _meta(folder: Path, notes: list[str]) -> dict[str, Any]:

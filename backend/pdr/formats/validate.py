@@ -168,15 +168,21 @@ def optional_stream_onto(t: FloatArray, label: str, ts: FloatArray, values: Floa
                          what: str, path: str, lines: IntArray | None,
                          notes: list[str]) -> FloatArray | None:
     """:func:`stream_onto` for a sensor the recording can do without (a gyroscope, a
-    magnetometer): one with fewer than two usable samples (time and values finite) is left
-    out with a note, rather than refusing the accelerometer's walk with it."""
-    with np.errstate(invalid="ignore"):
-        usable = int(np.count_nonzero(np.isfinite(ts) & np.isfinite(values).all(axis=1)))
-    if usable < 2:
-        notes.append(f"{label.capitalize()}: {what} holds {counted(usable, 'usable sample')}; "
-                     f"left out: no {label}.")
+    magnetometer): samples that do not survive cleaning (fewer than two valid rows, more
+    than half of them bad, time running backwards) leave the sensor out, with a note that
+    says why, rather than refusing the accelerometer's walk. A file that does not parse is
+    still an error, with its line: that is a broken file, not a missing sensor. The caller
+    says when no file of the sensor was usable (:func:`no_usable`)."""
+    try:
+        return stream_onto(t, label, ts, values, what=what, path=path, lines=lines, notes=notes)
+    except FormatError as error:
+        notes.append(f"{label.capitalize()}: {what} left out ({error.reason}).")
         return None
-    return stream_onto(t, label, ts, values, what=what, path=path, lines=lines, notes=notes)
+
+
+def no_usable(label: str, notes: list[str]) -> None:
+    """The note for a sensor whose every file was left out."""
+    notes.append(f"No usable {label} file: no {label}.")
 
 
 def clean_waypoints(table: FloatArray) -> tuple[list[list[float]], list[str]]:

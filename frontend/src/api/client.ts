@@ -275,6 +275,11 @@ export class Client {
 
   // --- settings ----------------------------------------------------------------------------
 
+  /** One profile as the server has it now. */
+  profile(id: string): Promise<ProfileRow> {
+    return this.request("GET", `/api/profiles/${encodeURIComponent(id)}`, undefined, "profile");
+  }
+
   async profiles(): Promise<ProfileRow[]> {
     return listOf<ProfileRow>(await this.request("GET", "/api/profiles", undefined, "profiles"), "profiles");
   }

@@ -221,10 +221,12 @@ export class MonitorView {
   /** The chosen handset runs with the chosen profile's settings from now on. */
   private async applyProfile(): Promise<void> {
     const name = this.settingsHandset.value;
-    const profile = this.ctx.profiles.find((p) => p.id === this.settingsProfile.value);
+    const id = this.settingsProfile.value;
     if (!name) return notify("No handset to set: connect one first.", "error");
-    if (!profile) return notify("No profile chosen: save one in Calibration or Tuning first.", "error");
+    if (!id) return notify("No profile chosen: save one in Calibration or Tuning first.", "error");
     try {
+      // the profile as saved now (another operator may have changed it since it was listed)
+      const profile = await this.ctx.client.profile(id);
       await this.ctx.client.handsetSettings(name, profile.settings);
       notify(`${name} runs with profile ${profile.name} from now on`);
     } catch (e) {
