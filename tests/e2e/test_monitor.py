@@ -235,6 +235,9 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
     form.get_by_role("button", name="Connect").click()
     try:
         nurse = view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+        expect(nurse).to_have_count(1, timeout=10_000)
+        # the next handset is another board: the form offers the automatic choice again
+        expect(choice).to_have_value("")
         expect(nurse).to_contain_text(re.compile(r"[1-9]\d* steps?"), timeout=10_000)
         # the handset runs with the profile's k and compass calibration, not the defaults
         rerun = server.api("POST", "/api/devices/nurse/rerun", json={})

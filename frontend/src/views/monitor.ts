@@ -88,6 +88,7 @@ export class MonitorView {
         const shown = this.ctx.anyMap();
         if (at && shown) Object.assign(body, { start: [at.x, at.y], map: shown });
         await ctx.client.connect(body);
+        profile.value = "";  // the next handset is another board: its own profile is chosen anew
         notify(`Connected ${body.name}`);
       } catch (e) {
         notify(`Cannot connect: ${describe(e)}`, "error");
