@@ -54,3 +54,19 @@ def test_chunked_equals_whole_to_rounding():
 
 def test_empty_chunk():
     assert moving_average(8)(np.empty(0)).shape == (0,)
+
+
+def test_chunked_filter_gives_lfilter_bits_sample_by_sample():
+    """The IIR filters call scipy's compiled loop directly: the same numbers as lfilter."""
+    from scipy.signal import lfilter, lfilter_zi
+
+    x = np.random.default_rng(3).normal(size=(50, 3))
+    for filt in (first_order_low_pass(0.3, 50.0), moving_average_minus_running_mean(9, 2.0, 50.0)):
+        b, a = filt._b, filt._a
+        state = np.multiply.outer(lfilter_zi(b, a), x[0])
+        expected = []
+        for row in x:
+            y, state = lfilter(b, a, row[None, :], axis=0, zi=state)
+            expected.append(y)
+        got = [filt(row[None, :]) for row in x]
+        assert np.array_equal(np.vstack(got), np.vstack(expected))

@@ -8,10 +8,23 @@ rounding: scipy's inner loop may order its additions differently at chunk edges)
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from scipy.signal import lfilter, lfilter_zi
 
 from ..samples import FloatArray
+
+#: The compiled loop ``lfilter`` runs for an IIR filter (``len(a) > 1``), after checks and
+#: conversions that cost more than the loop on a live chunk of a sample or two; None where
+#: scipy has it no more (then ``lfilter`` itself).
+_linear_filter: Callable[..., Any] | None
+try:
+    from scipy.signal._sigtools import _linear_filter as _compiled_loop
+    _linear_filter = _compiled_loop
+except ImportError:  # pragma: no cover - a scipy that moved it
+    _linear_filter = None
 
 
 class ChunkedFilter:
@@ -38,7 +51,10 @@ class ChunkedFilter:
         if self._state is None:
             first = x[0]
             self._state = np.multiply.outer(self._zi_unit, first)
-        y, self._state = lfilter(self._b, self._a, x, axis=0, zi=self._state)
+        if _linear_filter is not None and len(self._a) > 1:  # what lfilter calls, the same
+            y, self._state = _linear_filter(self._b, self._a, np.asarray(x), 0, self._state)
+        else:
+            y, self._state = lfilter(self._b, self._a, x, axis=0, zi=self._state)
         return np.asarray(y, dtype=float)
 
 
