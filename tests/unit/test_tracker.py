@@ -265,3 +265,13 @@ def test_the_turn_factor_streams_as_it_analyses(sizes):
         begin, i = stop, i + 1
     streamed = [e for e in events + tracker.finish() if isinstance(e, StepEvent)]
     assert_same_steps(analyze(rec, _turning(40.0)).steps, streamed)
+
+
+def test_decimator_picks_the_same_one_sample_at_a_time():
+    from pdr.pipeline.tracker import _Decimator
+
+    t = 3.0 + np.arange(400) / 50.0 + np.random.default_rng(1).normal(0, 1e-4, 400)
+    whole, single = _Decimator(0.5), _Decimator(0.5)
+    expected = whole.pick(t).tolist()
+    got = [i for i in range(len(t)) if len(single.pick(t[i:i + 1]))]
+    assert got == expected and len(expected) == 16

@@ -78,7 +78,7 @@ class GravityEstimate:
 def unit_up(gravity: FloatArray) -> FloatArray:
     """Unit up vectors from gravity estimates (rows); a zero estimate gives body z."""
     norm = np.sqrt(np.einsum("ij,ij->i", gravity, gravity))[:, None]
-    if np.all(norm > 1e-9):
+    if (norm > 1e-9).all():  # the method: np.all adds a Python call per chunk
         up: FloatArray = gravity / norm
         return up
     up = gravity / np.where(norm > 1e-9, norm, 1.0)

@@ -135,11 +135,21 @@ class _Decimator:
             return np.empty(0, dtype=np.intp)
         if self._t0 is None:
             self._t0 = float(t[0])
+        if len(t) == 1 and t.dtype == np.float64:  # a live chunk: the same arithmetic
+            return self._pick_one(float(t[0]))
         # a hair over the bin edge, so that samples on a regular grid never fall a bin short
         bins = np.floor((t - self._t0) / self._interval + 1e-6).astype(np.int64)
         previous = np.concatenate(([self._last_bin], bins[:-1]))
         self._last_bin = int(bins[-1])
         return np.flatnonzero(bins != previous)
+
+    def _pick_one(self, t: float) -> np.ndarray:
+        """:meth:`pick` of a single sample."""
+        assert self._t0 is not None
+        bin_ = math.floor((t - self._t0) / self._interval + 1e-6)
+        new = bin_ != self._last_bin
+        self._last_bin = bin_
+        return np.zeros(1 if new else 0, dtype=np.intp)
 
 
 @dataclass(frozen=True)
@@ -477,13 +487,8 @@ class Tracker:
               first_new: int) -> list[Event]:
         self.candidates.extend(candidates)
         events: list[Event] = []
-        spans = [(seg.start, seg.stop) for seg in segments]
-        channels = [n for n in ("gyro", "field", "compass_sin", "compass_cos", "up_x", "up_y",
-                                "up_z")
-                    if n in self._buffer.names]
-        columns = {name: self._buffer.means(name, spans) for name in channels}
-        for i, seg in enumerate(segments):
-            events.extend(self._steps(seg, {n: columns[n][i] for n in channels}, self._buffer))
+        if segments:  # most chunks of a live handset close no step
+            events += self._steps_of(segments)
         series = self._heading_series(first_new)
         if series is not None:
             events.append(series)
@@ -491,6 +496,18 @@ class Tracker:
         if signal is not None:
             events.append(signal)
         self._buffer.drop_before(self._detector.keep_from)
+        return events
+
+    def _steps_of(self, segments: list[Segment]) -> list[Event]:
+        """The events of the steps that ``segments`` closed."""
+        spans = [(seg.start, seg.stop) for seg in segments]
+        names = self._buffer.names
+        channels = [n for n in ("gyro", "field", "compass_sin", "compass_cos", "up_x", "up_y",
+                                "up_z") if n in names]
+        columns = {name: self._buffer.means(name, spans) for name in channels}
+        events: list[Event] = []
+        for i, seg in enumerate(segments):
+            events.extend(self._steps(seg, {n: columns[n][i] for n in channels}, self._buffer))
         return events
 
     def _heading_series(self, first_new: int) -> HeadingSeries | None:
@@ -552,7 +569,7 @@ class Tracker:
             raise PipelineError("the chunk's sensors differ from those the tracker was "
                                 "started with")
         present = [a for a in arrays if a is not None]
-        if len(t) and t[0] > self._last_t and bool(np.all(t[1:] > t[:-1])) and all(
+        if len(t) and t[0] > self._last_t and bool((t[1:] > t[:-1]).all()) and all(
                 np.isfinite(a.sum()) for a in present) and np.isfinite(t[-1]):
             self._last_t = float(t[-1])
             return t, present[0], arrays[1], arrays[2]
