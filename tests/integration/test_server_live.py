@@ -368,3 +368,40 @@ def test_new_settings_for_a_handset_on_a_map_keep_the_maps_north(
         assert settings["smoothing"]["window_s"] == 0.3
         assert settings["tracking"]["north_deg"] == 20.0
         assert client.delete("/api/devices/guard", headers=auth).status_code == 200
+
+
+def test_live_messages_go_out_by_the_frame_writer(live_server: Any,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """On uvicorn the live stream writes waiting messages together (:mod:`pdr.server.frames`),
+    each still a frame of its own, in order."""
+    from pdr.server import frames
+    from pdr.server.hub import Envelope
+    from pdr.server.live import TOPIC
+
+    batches: list[int] = []
+    made = frames.frame_writer
+
+    def counting(send: Any) -> Any:
+        write = made(send)
+        assert write is not None, "uvicorn's WebSocket protocol was not found"
+
+        def counted(texts: list[str]) -> bool:
+            batches.append(len(texts))
+            return write(texts)
+
+        return counted
+
+    monkeypatch.setattr(frames, "frame_writer", counting)
+    hub = live_server.app.state.services.hub
+
+    async def scenario() -> None:
+        async with connect(f"{live_server.ws}/ws/live") as ws:
+            assert (await receive(ws))["type"] == "snapshot"
+            texts = [json.dumps({"type": "probe", "n": i}) for i in range(200)]
+            hub._loop.call_soon_threadsafe(
+                hub.publish_many, TOPIC, [Envelope(text) for text in texts])
+            got = [await asyncio.wait_for(ws.recv(), 10.0) for _ in texts]
+            assert got == texts
+
+    asyncio.run(scenario())
+    assert sum(batches) >= 201 and max(batches) > 1

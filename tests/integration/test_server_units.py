@@ -522,3 +522,22 @@ def test_an_acknowledgement_is_published_on_the_event_loop(
     assert answer.status_code == 200, answer.text
     assert answer.json()["acknowledged"] == ["no_movement"]
     assert on_loop and all(on_loop), on_loop
+
+
+def test_take_many_takes_what_waits_in_order() -> None:
+    queue = ClientQueue(10, 5.0)
+    for i in range(5):
+        queue.put(Envelope(f"m{i}"))
+    assert queue.take_many(3) == ["m0", "m1", "m2"]
+    assert queue.take_many(10) == ["m3", "m4"] and queue.take_many(10) == []
+    queue.sent(5)
+    assert queue.stats.delivered == 5 and not queue.stalled()
+
+
+def test_a_server_without_uvicorns_websocket_protocol_has_no_frame_writer() -> None:
+    from pdr.server.frames import frame_writer
+
+    async def send(message: Any) -> None:
+        pass
+
+    assert frame_writer(send) is None

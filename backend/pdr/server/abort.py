@@ -17,11 +17,14 @@ from collections.abc import Callable
 
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from . import frames
+
 SCOPE_KEY = "pdr.abort"
 
 
 class AbortHandle:
-    """Put ``scope["pdr.abort"]``: a callable that aborts the connection, or None."""
+    """Put ``scope["pdr.abort"]``: a callable that aborts the connection, or None; and
+    ``scope["pdr.frames"]``: the connection's :func:`.frames.frame_writer`, or None."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
@@ -29,6 +32,7 @@ class AbortHandle:
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] == "websocket":
             scope[SCOPE_KEY] = aborter(send)
+            scope[frames.SCOPE_KEY] = frames.frame_writer(send)
         await self.app(scope, receive, send)
 
 

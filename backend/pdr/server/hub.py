@@ -177,6 +177,16 @@ class ClientQueue:
         self._ready.clear()
         return None
 
+    def take_many(self, limit: int) -> list[str]:
+        """Up to ``limit`` waiting messages (fewer when fewer wait)."""
+        out: list[str] = []
+        while len(out) < limit:
+            text = self.take()
+            if text is None:
+                break
+            out.append(text)
+        return out
+
     async def get(self) -> str:
         """Wait for the next message."""
         while True:
@@ -187,9 +197,9 @@ class ClientQueue:
                 raise asyncio.CancelledError("the queue is closed")
             await self._ready.wait()
 
-    def sent(self) -> None:
-        """The client took a message: progress for the stall check."""
-        self.stats.delivered += 1
+    def sent(self, count: int = 1) -> None:
+        """The client took ``count`` messages: progress for the stall check."""
+        self.stats.delivered += count
         self._progress = self._clock()
 
     def stalled(self) -> bool:

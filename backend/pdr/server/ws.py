@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from .abort import SCOPE_KEY
 from .analysis import AnalysisBody, load_inputs
+from .frames import SCOPE_KEY as FRAMES_KEY
 from .hub import ClientQueue, Envelope
 from .live import TOPIC
 from .messages import (
@@ -58,6 +59,8 @@ CLOSE_FORBIDDEN = 4403
 ORIGIN_REFUSED = "this page's origin may not open the stream (PDR_CORS_ORIGINS)"
 #: Time a cut-off client has to take the close frame before its connection is aborted (s).
 CUT_OFF_GRACE_S = 0.5
+#: Most messages one write to a client carries.
+SEND_BATCH = 64
 
 
 @router.websocket("/ws/replay/{rec_id}")
@@ -234,10 +237,19 @@ def _verdict(task: asyncio.Future[Verdict] | asyncio.Future[Verdict | None]) -> 
 
 
 async def _send(websocket: WebSocket, queue: ClientQueue) -> None:
+    """Send what waits, as it comes: every message waiting (up to :data:`SEND_BATCH`) in
+    one write where the connection has a frame writer (:mod:`.frames`), else one by one."""
+    write = websocket.scope.get(FRAMES_KEY)
     while True:
-        text = await queue.get()
-        await websocket.send_text(text)
-        queue.sent()
+        texts = [await queue.get()]
+        if write is not None:
+            texts += queue.take_many(SEND_BATCH - 1)
+            if write(texts):
+                queue.sent(len(texts))
+                continue
+        for text in texts:  # the writer declined (the transport is full): wait in send
+            await websocket.send_text(text)
+            queue.sent()
 
 
 class MessageBudget:
