@@ -381,15 +381,15 @@ def test_live_messages_go_out_by_the_frame_writer(live_server: Any,
     batches: list[int] = []
     made = frames.frame_writer
 
+    class Counting(frames.FrameWriter):
+        def write(self, texts: list[str]) -> None:
+            batches.append(len(texts))
+            super().write(texts)
+
     def counting(send: Any) -> Any:
         write = made(send)
         assert write is not None, "uvicorn's WebSocket protocol was not found"
-
-        def counted(texts: list[str]) -> bool:
-            batches.append(len(texts))
-            return write(texts)
-
-        return counted
+        return Counting(write._protocol)
 
     monkeypatch.setattr(frames, "frame_writer", counting)
     hub = live_server.app.state.services.hub

@@ -237,17 +237,18 @@ def _verdict(task: asyncio.Future[Verdict] | asyncio.Future[Verdict | None]) -> 
 
 
 async def _send(websocket: WebSocket, queue: ClientQueue) -> None:
-    """Send what waits, as it comes: every message waiting (up to :data:`SEND_BATCH`) in
-    one write where the connection has a frame writer (:mod:`.frames`), else one by one."""
-    write = websocket.scope.get(FRAMES_KEY)
+    """Send what waits, as it comes: where the connection has a frame writer
+    (:mod:`.frames`) and the transport takes data, every message waiting (up to
+    :data:`SEND_BATCH`) in one write; else one message through ASGI, which waits while the
+    transport is full."""
+    writer = websocket.scope.get(FRAMES_KEY)
     while True:
-        texts = [await queue.get()]
-        if write is not None:
-            texts += queue.take_many(SEND_BATCH - 1)
-            if write(texts):
-                queue.sent(len(texts))
-                continue
-        for text in texts:  # the writer declined (the transport is full): wait in send
+        text = await queue.get()
+        if writer is not None and writer.ready():
+            texts = [text, *queue.take_many(SEND_BATCH - 1)]
+            writer.write(texts)
+            queue.sent(len(texts))
+        else:
             await websocket.send_text(text)
             queue.sent()
 
