@@ -3,8 +3,9 @@
 Batch: one analysis of the whole hour, after a short one that loads the compiled code
 (numba's cache; reported as ``warmup_seconds``). Streaming: many trackers, one per simulated device,
 fed round-robin in chunks of ``chunk_s`` seconds (as a live server batches serial frames),
-counting samples per second in aggregate. Peak memory is the process's maximum resident
-set size after the batch run.
+counting samples per second in aggregate. ``--chunk-s 0.01`` feeds one sample at a
+time, what a live handset's worker does at every pump: its figure is ``stream_ms_per_chunk``.
+Peak memory is the process's maximum resident set size after the batch run.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def run_bench(hours: float = 1.0, devices: int = 200, stream_s: float = 60.0,
 
     piece = hour.slice(0, int(stream_s * 100))
     trackers = [make_tracker(piece, settings) for _ in range(devices)]
-    step = int(chunk_s * 100)
+    step = max(1, round(chunk_s * 100))
     fed = 0
     started = time.perf_counter()
     for begin in range(0, len(piece), step):
@@ -55,5 +56,6 @@ def run_bench(hours: float = 1.0, devices: int = 200, stream_s: float = 60.0,
         "devices": devices,
         "chunk_samples": step,
         "stream_samples_per_s": fed / stream_s_taken,
+        "stream_ms_per_chunk": 1e3 * stream_s_taken / (fed / step),
         "peak_rss_mb": float(np.round(peak_mb, 1)),
     }

@@ -172,7 +172,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
-    figures = run_bench(hours=args.hours, devices=args.devices)
+    figures = run_bench(hours=args.hours, devices=args.devices, chunk_s=args.chunk_s)
     if args.json:
         json.dump({k: figures[k] for k in ("batch_samples_per_s", "stream_samples_per_s")},
                   sys.stdout)
@@ -257,6 +257,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
     p.add_argument("--hours", type=argtypes.number(0.001, 100.0), default=1.0)
     p.add_argument("--devices", type=argtypes.whole_number(1, 1_000_000), default=200)
+    p.add_argument("--chunk-s", type=argtypes.number(0.01, 60.0), default=0.25,
+                   help="seconds of samples per streamed chunk (0.01: one sample, as live)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
     return parser

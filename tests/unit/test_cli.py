@@ -216,10 +216,18 @@ def test_numbers_given_on_the_command_line_must_be_finite():
     for args in (("analyze", str(DEMO), "--start", "nan,0"), ("analyze", str(DEMO), "--heading",
                                                                 "inf"),
                  ("bench", "--hours", "nan"), ("bench", "--devices", "0"),
+                 ("bench", "--chunk-s", "0"),
                  ("calibrate", str(DEMO), "--distance", "nan")):
         result = run(*args)
         assert result.returncode == 2 and "Traceback" not in result.stderr, args
         assert "expected" in result.stderr, args
+
+
+def test_bench_streams_one_sample_at_a_time_as_live(capsys):
+    assert main(["bench", "--hours", "0.01", "--devices", "2", "--chunk-s", "0.01"]) == 0
+    lines = dict(line.split(None, 1) for line in capsys.readouterr().out.splitlines())
+    assert lines["chunk_samples"].strip() == "1" and lines["samples"].strip() == "3600"
+    assert float(lines["stream_ms_per_chunk"]) > 0.0
 
 
 def test_two_walks_of_one_stem_have_truths_of_their_own(tmp_path, capsys):
