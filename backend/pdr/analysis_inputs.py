@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import maps
+from .errors import PipelineError
 from .pipeline.analyze import analyze, to_json
 from .samples import FloatArray, Recording
 from .settings import Settings, merge, with_changes
@@ -76,10 +77,27 @@ def resolve(settings: Settings, recording: Recording, *, start: tuple[float, flo
                   site)
 
 
+def check_fixes(recording: Recording, fixes: Sequence[tuple[float, float, float]]) -> None:
+    """Refuse a caller's fix outside the recording's time span: one before its first sample
+    would move the start (it applies to the first step), one after its last would be
+    dropped, and either is most likely a mistyped time."""
+    if not len(recording.t):
+        return
+    first, last = float(recording.t[0]), float(recording.t[-1])
+    for number, (t, _, _) in enumerate(fixes, start=1):
+        if not first <= t <= last:
+            raise PipelineError(
+                f"fix {number} is at t = {t:g} s, outside the recording, which runs from "
+                f"{first:.3f} to {last:.3f} s on its clock (give the start as the start "
+                "position instead of a fix before it)")
+
+
 def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
     """What ``pdr analyze --json`` prints for these inputs."""
+    chosen_by = "the walk's ground truth" if "mounting" in inputs.site else "the settings"
     result = analyze(recording, inputs.settings, start=inputs.start,
-                     heading_deg=inputs.heading_deg, walls=inputs.walls, fixes=inputs.fixes)
+                     heading_deg=inputs.heading_deg, walls=inputs.walls, fixes=inputs.fixes,
+                     mounting_from=chosen_by)
     data = to_json(result)
     waypoints = declared_waypoints(recording)
     if waypoints is not None and len(waypoints) >= 2:

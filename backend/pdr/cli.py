@@ -35,7 +35,7 @@ def _without_preset(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from .analysis_inputs import analysis_json, resolve
+    from .analysis_inputs import analysis_json, check_fixes, resolve
     from .formats import read_recording
 
     recording = read_recording(args.path, args.format)
@@ -46,6 +46,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         floor = load_map(args.map)
     truth = _simulated_truth(args)
     fixes = list(args.fix or [])
+    check_fixes(recording, fixes)
     if args.beacons is not None:
         if floor is None or truth is None:
             raise PdrError("--beacons needs --map (its checkpoints are the beacons) and a "

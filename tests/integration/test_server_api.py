@@ -188,6 +188,25 @@ def test_invalid_settings_name_the_field_and_range(client: TestClient, demo_id: 
     assert extra.status_code == 422 and extra.json()["field"] == "body.setings"
 
 
+def test_a_fix_outside_the_recording_is_refused_not_dropped_or_moved_to_the_start(
+        client: TestClient, demo_id: str) -> None:
+    url = f"/api/recordings/{demo_id}/analysis"
+    for t in (1e9, -5.0):
+        answer = client.post(url, json={"fixes": [[10.0, 1.0, 1.0], [t, 2.0, 3.0]]})
+        assert answer.status_code == 422, answer.text
+        assert answer.json()["detail"].startswith(f"fix 2 is at t = {t:g} s, outside the "
+                                                  "recording, which runs from ")
+    inside = client.post(url, json={"fixes": [[10.0, 1.0, 1.0]]})
+    assert inside.status_code == 200 and len(inside.json()["fixes"]) == 1
+
+
+def test_flags_of_a_request_are_booleans_not_words_or_numbers(client: TestClient,
+                                                              demo_id: str) -> None:
+    for value in ("yes", 0, 1):
+        answer = client.post(f"/api/recordings/{demo_id}/analysis", json={"truth": value})
+        assert answer.status_code == 422 and answer.json()["field"] == "body.truth", value
+
+
 def test_settings_nested_too_deeply_are_a_422(client: TestClient, demo_id: str) -> None:
     nested: dict[str, Any] = {"min_interval_s": 0.3}
     for _ in range(300):

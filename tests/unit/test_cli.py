@@ -350,3 +350,10 @@ def test_positions_given_on_the_command_line_must_be_within_the_servers_bounds(a
     result = run("analyze", str(ROOT / "recordings" / "exp1-building-b.txt"), "--json", *args)
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "expected" in result.stderr and "1e+06" in result.stderr
+
+
+def test_a_fix_outside_the_recording_is_an_error_not_a_moved_start(capsys):
+    walk = str(ROOT / "recordings" / "exp1-building-b.txt")
+    assert main(["analyze", walk, "--fix=-5,2,3"]) == 2
+    err = capsys.readouterr().err
+    assert "fix 1 is at t = -5 s, outside the recording, which runs from" in err

@@ -170,15 +170,15 @@ def test_gyro_without_magnetometer_follows_the_gyro():
 @pytest.mark.parametrize(("mounting", "note"), [
     ({"preset": "auto"}, None),
     ({"preset": "flu"}, None),  # the walk declares flu: the same, said once
-    ({"preset": "android-flat"}, "the settings choose 'android-flat', not the recording's 'flu'"),
+    ({"preset": "android-flat"}, "'android-flat' from the settings, not the recording's 'flu'"),
     ({"preset": "matrix", "matrix": [[1, 0, 0], [0, -1, 0], [0, 0, 1]]},
-     "the settings choose a matrix, not the recording's 'flu'")])
+     "a matrix from the settings, not the recording's 'flu'")])
 def test_a_mounting_the_settings_choose_is_said_over_the_recordings(mounting, note):
     """The reader's note names the mounting the file declares; settings that choose
     another say so, or the notes contradict the analysis."""
     result = analyze(walk(duration_s=10.0).recording,
                      settings.with_changes(settings.preset("default"), {"mounting": mounting}))
-    said = [n for n in result.notes if n.startswith("Mounting: the settings")]
+    said = [n for n in result.notes if "from the settings" in n]
     assert said == ([] if note is None else [f"Mounting: {note}."])
 
 

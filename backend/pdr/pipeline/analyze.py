@@ -79,9 +79,11 @@ def make_tracker(recording: Recording, settings: Settings, *,
 
 def analyze(recording: Recording, settings: Settings, *, start: tuple[float, float] = (0.0, 0.0),
             heading_deg: float | None = None, walls: FloatArray | None = None,
-            fixes: Sequence[tuple[float, float, float]] = ()) -> Analysis:
+            fixes: Sequence[tuple[float, float, float]] = (),
+            mounting_from: str = "the settings") -> Analysis:
     """Run the pipeline over a whole recording (matched to ``walls`` when given; ``fixes``
-    are known positions ``(t, x, y)``, see :meth:`Tracker.fix`)."""
+    are known positions ``(t, x, y)``, see :meth:`Tracker.fix`). ``mounting_from`` names
+    what chose the mounting, for the note when it is not the one the recording declares."""
     tracker = make_tracker(recording, settings, start=start, heading_deg=heading_deg,
                            walls=walls, history=True)
     for t, x, y in fixes:
@@ -100,7 +102,8 @@ def analyze(recording: Recording, settings: Settings, *, start: tuple[float, flo
                           [v for p in signals for v in p.vertical_acc])
     return Analysis(recording, settings, steps, disturbances, tracker.candidates, headings,
                     signal, start,
-                    _notes(recording, settings, heading_deg, tracker.dropped_samples),
+                    _notes(recording, settings, heading_deg, tracker.dropped_samples,
+                           mounting_from),
                     tracker.smoothed_positions(),
                     tuple(e for e in events if isinstance(e, FixEvent)))
 
@@ -118,14 +121,14 @@ def join_headings(parts: list[HeadingSeries], has_gyro: bool, has_mag: bool) -> 
 
 
 def _notes(recording: Recording, settings: Settings, heading_deg: float | None,
-           dropped: int) -> tuple[str, ...]:
+           dropped: int, mounting_from: str) -> tuple[str, ...]:
     notes = list(recording.notes)
     declared = recording.meta.get("mounting")
     preset = settings.mounting.preset
     if preset not in ("auto", declared):  # the reader's note named the declared one
         chosen = "a matrix" if preset == "matrix" else repr(preset)
         instead = f", not the recording's {declared!r}" if isinstance(declared, str) else ""
-        notes.append(f"Mounting: the settings choose {chosen}{instead}.")
+        notes.append(f"Mounting: {chosen} from {mounting_from}{instead}.")
     if recording.mag is None and recording.gyro is None:
         notes.append("no magnetometer and no gyroscope: steps and distance only; the track "
                      "runs straight along the initial heading")

@@ -31,10 +31,10 @@ import weakref
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 from .. import __version__, maps
-from ..analysis_inputs import Inputs, analysis_json
+from ..analysis_inputs import Inputs, analysis_json, check_fixes
 from ..analysis_inputs import resolve as resolve_inputs
 from ..samples import Recording
 from ..settings import PRESETS, Settings, preset, with_changes
@@ -67,7 +67,7 @@ class AnalysisBody(BaseModel):
         Field(default=None, description="Initial heading, degrees clockwise from +y.")
     map: StoreId | None = Field(default=None, description="Map whose north, declination and "
                                 "walls apply.")
-    truth: bool = Field(default=True, description="Use the recording's ground truth (site, "
+    truth: StrictBool = Field(default=True, description="Use the recording's ground truth (site, "
                         "mounting, start; a score) when it has one.")
     fixes: list[tuple[Time, Finite, Finite]] | None = Field(
         default=None, max_length=10000,
@@ -163,6 +163,8 @@ def load_inputs(catalog: Catalog, rec_id: str, body: AnalysisBody
     truth = truth_of(catalog.store.recording_path(row))
     if body.fixes is None:  # the recording's own: the fixes of the live session it was
         body = body.model_copy(update={"fixes": [tuple(f) for f in row.info.get("fixes", [])]})
+    else:
+        check_fixes(recording, body.fixes)
     return row, recording, resolve(catalog.store, body, recording, truth)
 
 

@@ -23,7 +23,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, status
 from fastapi.responses import Response
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, model_validator
 
 from ... import maps
 from ...analysis_inputs import Inputs, analysis_json
@@ -77,7 +77,7 @@ class ConnectBody(AnalysisBody):
     rate_hz: Literal[1, 10, 25, 30, 50, 100, 400] = Field(default=50)
     mounting: str = Field(default="inemo-waist", max_length=40,
                           description=f"One of {', '.join(sorted(MOUNTINGS))}.")
-    record: bool = Field(default=True, description="Record to a GUI log.")
+    record: StrictBool = Field(default=True, description="Record to a GUI log.")
 
     @model_validator(mode="after")
     def _one_source(self) -> ConnectBody:
