@@ -259,3 +259,31 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         with contextlib.suppress(Exception):
             server.api("DELETE", "/api/devices/nurse")
     assert page_errors == []
+
+
+def test_a_board_whose_port_vanished_says_why_on_its_card_after_a_reload(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    """The reason is the server's (in the handset's state), not only the problem message a
+    page saw arrive: a reload, or a second operator, sees it too."""
+    from pdr.inemo.emulator import Emulator
+    from pdr.synthetic import walk
+
+    standing = walk(duration_s=10.0, amplitude=0.0).recording
+    with Emulator(standing, loop=True, link=tmp_path / "inemo-desk") as emulator:
+        server.api("POST", "/api/devices", json={"name": "desk", "port": emulator.path})
+        try:
+            open_dashboard(page, server, "monitor")
+            card = page.get_by_role("list", name="Handsets").locator('[data-handset="desk"]')
+            expect(card.get_by_label("desk status", exact=True)).to_have_text("online",
+                                                                               timeout=10_000)
+            expect(card.get_by_label("desk connection", exact=True)).to_have_count(0)
+            emulator.unplug()
+            note = card.get_by_label("desk connection", exact=True)
+            expect(note).to_contain_text("the port vanished", timeout=10_000)
+            page.reload()
+            expect(note).to_contain_text("waiting for it to come back", timeout=10_000)
+            emulator.plug()
+            expect(note).to_have_count(0, timeout=15_000)
+        finally:
+            server.api("DELETE", "/api/devices/desk")
+    assert not page_errors

@@ -150,9 +150,13 @@ def test_alarms_for_a_still_and_then_silent_handset(configure: Any, auth: dict[s
             assert silent["active"]
             state = (await http.get("/api/devices/still")).json()
             assert state["status"] == "offline" and "silent" in state["alarms"]
+            assert "the port vanished" in state["problem"] and not state["given_up"]
             emulator.plug()
             back = await until(ws, lambda m: m["type"] == "alarm" and m["kind"] == "silent")
             assert not back["active"]
+            again = await until(ws, lambda m: m["type"] == "handset"
+                                and m["state"]["status"] == "online")
+            assert again["state"]["problem"] is None and not again["state"]["given_up"]
             await http.delete("/api/devices/still", headers=auth)
 
     # behind a link, as udev's /dev/serial/by-id: unplugged and back, the path stays

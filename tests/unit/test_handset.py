@@ -36,6 +36,24 @@ def problems(messages: list[dict[str, Any]], kind: str) -> list[dict[str, Any]]:
     return [m for m in messages if m["type"] == "problem" and m["kind"] == kind]
 
 
+def test_the_facts_say_why_the_board_is_silent_until_it_is_back() -> None:
+    line = Line()
+    handset = Handset(LiveSource(acquiring(line, reconnect_interval_s=0.2,
+                                           reconnect_timeout_s=3.0), name="h1"),
+                      HandsetSetup(name="h1", settings=settings_mod.preset("default")))
+    pump_for(handset, line, 0.5)
+    assert handset.facts.error is None
+    line.plugged = False
+    pump_for(handset, line, 0.5)
+    assert "the port vanished" in (handset.facts.error or "") and not handset.facts.closed
+    line.plugged = True
+    pump_for(handset, line, 1.0)
+    assert handset.facts.error is None and not handset.facts.port_lost
+    line.plugged = False
+    pump_for(handset, line, 4.0)
+    assert handset.facts.closed and "did not come back within 3 s" in str(handset.facts.error)
+
+
 def test_settings_the_tracker_refuses_keep_the_current_run() -> None:
     line = Line()
     handset = live_handset(line)

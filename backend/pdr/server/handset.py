@@ -234,8 +234,12 @@ class Handset:
             self.facts.lost_frames += problem.count
         elif problem.kind == "disconnected":
             self.facts.port_lost = True
+            self.facts.error = problem.message
+        elif problem.kind == "device_error":
+            self.facts.error = problem.message
         elif problem.kind == "reconnected":
             self.facts.port_lost = False
+            self.facts.error = None
         return self._problem(problem.kind, problem.message, t=problem.t)
 
     def _problem(self, kind: str, message: str, *, t: float | None = None) -> Envelope:

@@ -217,6 +217,14 @@ class HandsetState(BaseModel):
         default_factory=list, description="Its raised alarms an operator has acknowledged "
         "(for every viewer; a cleared alarm raised again is not).")
     recording: str | None = Field(default=None, description="Name of the log being recorded.")
+    problem: str | None = Field(
+        default=None, description="Why the board is not sending, when the server knows: "
+        "the port vanished, another board answered there, it did not come back. Cleared "
+        "when the board is back.")
+    given_up: bool = Field(
+        default=False, description="The server has stopped trying to reach the board (its "
+        "port did not come back in time, or its live worker stopped): disconnect the "
+        "handset and connect it again.")
 
 
 class HandsetMessage(_Message):

@@ -69,6 +69,8 @@ export interface HandsetState {
   readonly alarms: ("no_movement" | "silent")[];
   readonly connected_at: number;
   readonly distance_m: number;
+  /** The server has stopped trying to reach the board (its port did not come back in time, or its live worker stopped): disconnect the handset and connect it again. */
+  readonly given_up: boolean;
   readonly heading_deg: number | null;
   /** Wall clock of the last sample (Unix s). */
   readonly last_sample_at: number | null;
@@ -76,6 +78,8 @@ export interface HandsetState {
   readonly lost_frames: number;
   readonly name: string;
   readonly port: string;
+  /** Why the board is not sending, when the server knows: the port vanished, another board answered there, it did not come back. Cleared when the board is back. */
+  readonly problem: string | null;
   /** Name of the log being recorded. */
   readonly recording: string | null;
   readonly run: number;

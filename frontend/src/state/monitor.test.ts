@@ -1,9 +1,9 @@
 import { describe, expect, it } from "vitest";
 import type { HandsetState, ServerMessage } from "../api/messages";
-import { initialMonitor, reduceMonitor, unacknowledged, type MonitorAction } from "./monitor";
+import { connectionNote, initialMonitor, otherProblem, reduceMonitor, unacknowledged, type MonitorAction } from "./monitor";
 
 function hs(name: string, x: number, status: HandsetState["status"] = "online", alarms: HandsetState["alarms"] = []): HandsetState {
-  return { name, port: "/dev/pts/3", status, run: 1, x, y: 0, heading_deg: 0, steps: 0, distance_m: 0, t: 0, last_sample_at: 0, last_step_at: null, connected_at: 0, samples: 0, lost_frames: 0, alarms, recording: null };
+  return { name, port: "/dev/pts/3", status, run: 1, x, y: 0, heading_deg: 0, steps: 0, distance_m: 0, t: 0, last_sample_at: 0, last_step_at: null, connected_at: 0, samples: 0, lost_frames: 0, alarms, recording: null, problem: null, given_up: false };
 }
 const msg = (at: number, message: ServerMessage): MonitorAction => ({ kind: "message", at, message });
 const pos = (name: string, x: number): ServerMessage => ({ type: "position", version: 1, handset: name, run: 1, t: x, x, y: 0, heading_deg: 45 });
@@ -110,5 +110,20 @@ describe("reduceMonitor", () => {
   });
   it("follows a handset", () => {
     expect(reduceMonitor(initialMonitor, [{ kind: "follow", handset: "a" }]).followed).toBe("a");
+  });
+  it("says why a handset is silent from its state, and what to do once the server gave up", () => {
+    expect(connectionNote(hs("a", 0))).toBeNull();
+    const lost = { ...hs("a", 0, "offline"), problem: "/dev/ttyACM0: the port vanished (EIO)" };
+    expect(connectionNote(lost)).toBe("/dev/ttyACM0: the port vanished (EIO); waiting for it to come back");
+    const gone = { ...lost, problem: "/dev/ttyACM0: the port did not come back within 60 s", given_up: true };
+    expect(connectionNote(gone)).toBe("/dev/ttyACM0: the port did not come back within 60 s. The server has stopped trying: disconnect it and connect it again.");
+    expect(connectionNote({ ...gone, problem: null })).toBe("The server has stopped trying: disconnect it and connect it again.");
+  });
+  it("shows the latest live problem only when the connection note does not say it already", () => {
+    let s = reduceMonitor(initialMonitor, [msg(0, { type: "snapshot", version: 1, handsets: [{ ...hs("a", 0, "offline"), problem: "the port vanished" }] })]);
+    s = reduceMonitor(s, [msg(1000, { type: "problem", version: 1, kind: "disconnected", message: "the port vanished", t: 1, handset: "a", field: null })]);
+    expect(otherProblem(s.handsets.a!)).toBeNull();
+    s = reduceMonitor(s, [msg(2000, { type: "problem", version: 1, kind: "lost_frames", message: "4 data frames lost", t: 2, handset: "a", field: null })]);
+    expect(otherProblem(s.handsets.a!)?.message).toBe("4 data frames lost");
   });
 });

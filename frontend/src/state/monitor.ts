@@ -204,6 +204,22 @@ export function reduceMonitor(state: MonitorState, actions: readonly MonitorActi
   return s;
 }
 
+/** Why a handset is not sending, as the server keeps it (so a reload or a second operator
+ * sees it too), and what the operator must do when the server has given up; null while it
+ * sends. */
+export function connectionNote(state: HandsetState): string | null {
+  if (state.given_up) {
+    const why = state.problem ? `${state.problem}. ` : "";
+    return `${why}The server has stopped trying: disconnect it and connect it again.`;
+  }
+  return state.problem ? `${state.problem}; waiting for it to come back` : null;
+}
+
+/** The latest problem to show beside the connection note: none when it says the same. */
+export function otherProblem(h: Handset): HandsetProblem | null {
+  return h.problem && h.problem.message !== h.state.problem ? h.problem : null;
+}
+
 /** Alarms that are active and not yet acknowledged. */
 export function unacknowledged(s: MonitorState): Alarm[] {
   return s.alarms.filter((a) => a.active && !a.acknowledged);

@@ -10,7 +10,7 @@ import { SocketStream, type StreamState } from "../api/stream";
 import type { Context } from "../context";
 import { HandsetLayer, STATUS_COLOURS } from "../map/layers";
 import { boundsOf } from "../map/scale";
-import { alarmKey, type Handset, initialMonitor, type MonitorAction, type MonitorState, reduceMonitor, unacknowledged } from "../state/monitor";
+import { alarmKey, connectionNote, type Handset, initialMonitor, type MonitorAction, type MonitorState, otherProblem, reduceMonitor, unacknowledged } from "../state/monitor";
 import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { counted } from "../ui/text";
@@ -302,6 +302,8 @@ export class MonitorView {
       ...names.map((name) => {
         const hs = s.handsets[name]!;
         const st = hs.state;
+        const note = connectionNote(st);
+        const other = otherProblem(hs);
         return h(
           "li",
           { className: `handset status-${st.status}`, "data-handset": name },
@@ -310,10 +312,11 @@ export class MonitorView {
             { type: "button", className: "pick", "aria-pressed": String(s.followed === name), "aria-label": `Follow ${name}`, onclick: () => this.follow(name) },
             h("span", { className: "dot", style: `background:${STATUS_COLOURS[st.status] ?? "#999"}` }),
             h("span", { className: "pick-name" }, name),
-            h("span", { className: "status", "aria-label": `${name} status` }, st.status),
+            h("span", { className: "status", "aria-label": `${name} status` }, st.given_up ? `${st.status}, given up` : st.status),
           ),
           h("span", { className: "pick-meta" }, `${counted(st.steps, "step")} · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${counted(st.lost_frames, "frame")} lost` : ""}`),
-          hs.problem ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(hs.problem.at).toLocaleTimeString()}: ${hs.problem.message}`) : null,
+          note ? h("span", { className: "pick-meta problem", "aria-label": `${name} connection` }, note) : null,
+          other ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(other.at).toLocaleTimeString()}: ${other.message}`) : null,
           hs.fix ? h("span", { className: "pick-meta", "aria-label": `${name} last fix` }, `${new Date(hs.fix.at).toLocaleTimeString()}: fixed${hs.fix.checkpoint ? ` at ${hs.fix.checkpoint}` : ""}, ${fmt(hs.fix.moved_m, 1)} m from the track`) : null,
           button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),
         );
