@@ -142,6 +142,7 @@ def test_unrecognised_content(tmp_path: Path) -> None:
     with pytest.raises(FormatError, match="cannot tell the format of this file") as info:
         detect_format(path)
     assert "pass format=" in str(info.value) and "\n" not in str(info.value)
+    assert "(its first line: 'shopping list')" in str(info.value)
 
 
 @pytest.mark.parametrize("encoding", ["utf-16-le", "utf-16-be", "utf-32-le", "utf-32-be"])

@@ -132,5 +132,20 @@ def _detect(probe: Probe) -> str:
         return accepted[0]
     kind = "folder" if probe.is_dir else "file"
     known = "; ".join(f"{spec.name}: {spec.summary}" for spec in _REGISTRY.values())
-    raise FormatError(f"cannot tell the format of this {kind} from its content; pass format= "
-                      f"one of {', '.join(FORMAT_NAMES)} ({known})", path=str(probe.path))
+    raise FormatError(f"cannot tell the format of this {kind} from its content"
+                      f"{_what_it_holds(probe)}; pass format= one of "
+                      f"{', '.join(FORMAT_NAMES)}, and that format's reader says what it "
+                      f"misses. The formats: {known}", path=str(probe.path))
+
+
+def _what_it_holds(probe: Probe) -> str:
+    """What the sniffers saw, for the refusal: a file's first line (cut to 60 characters),
+    a folder's first few names."""
+    if probe.is_dir:
+        names = sorted(probe.folder_names)
+        shown = ", ".join(names[:5]) + (", …" if len(names) > 5 else "")
+        return f" (it holds {shown})"
+    line = probe.first_content_line(comment=None)
+    if line is None:
+        return " (it holds only blank lines)"
+    return f" (its first line: {line[:60] + ('…' if len(line) > 60 else '')!r})"
