@@ -712,3 +712,37 @@ def test_an_uploaded_archive_is_unpacked_once(client: TestClient, auth: dict[str
                        files={"file": ("walk.zip", archive.read_bytes(), "application/zip")})
     assert made.status_code == 201, made.text
     assert made.json()["format"] == "tyrex-dir" and len(unpacks) == 1
+
+
+def test_the_ports_offered_are_those_the_server_may_open_stable_names_first(
+        client: TestClient, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import os
+    from types import SimpleNamespace
+
+    from serial.tools import list_ports
+
+    controller, device = os.openpty()
+    link = tmp_path / "inemo"
+    target = os.ttyname(device)
+    link.symlink_to(target)
+    seen = [SimpleNamespace(device=str(link), description=None, hwid=""),
+            SimpleNamespace(device="/dev/ttyS0", description="n/a", hwid="n/a"),
+            SimpleNamespace(device="/dev/ttyXYZ9", description="a modem", hwid="PNP"),
+            SimpleNamespace(device="/dev/serial/by-id/usb-STMicro_iNEMO-if00",
+                            description="iNEMO", hwid="USB VID:PID=0483:5740")]
+    asked: list[bool] = []
+
+    def comports(include_links: bool = False) -> list[SimpleNamespace]:
+        asked.append(include_links)
+        return seen
+
+    monkeypatch.setattr(list_ports, "comports", comports)
+    try:
+        ports = client.get("/api/devices/ports").json()
+    finally:
+        os.close(controller)
+        os.close(device)
+    assert asked == [True]
+    assert [p["device"] for p in ports] == ["/dev/serial/by-id/usb-STMicro_iNEMO-if00",
+                                             str(link), "/dev/ttyS0"]
+    assert [p["description"] for p in ports] == ["iNEMO", f"link to {target}", ""]

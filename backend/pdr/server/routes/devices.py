@@ -143,11 +143,26 @@ def _checked_port(pattern: str, port: str) -> str:
 
 
 @router.get("/ports", summary="Serial ports on this machine")
-def list_ports() -> list[SerialPortOut]:
+def list_ports(services: Services) -> list[SerialPortOut]:
+    """The serial ports this server may open (``PDR_DEVICE_PORTS``), the stable names udev
+    gives a board (``/dev/serial/by-id/…``, which a replugged board keeps) first."""
     from serial.tools import list_ports as lp
 
-    return [SerialPortOut(device=p.device, description=p.description or "", hwid=p.hwid or "")
-            for p in lp.comports()]
+    allowed = re.compile(services.config.device_ports.removeprefix("^").removesuffix("$"))
+    found = [SerialPortOut(device=p.device, description=_described(p.device, p.description),
+                           hwid=p.hwid or "")
+             for p in lp.comports(include_links=True)
+             if allowed.fullmatch(os.path.realpath(p.device))]
+    return sorted(found, key=lambda p: not p.device.startswith("/dev/serial/by-id/"))
+
+
+def _described(device: str, description: str | None) -> str:
+    """A port's description; a link's names the device it points to."""
+    text = description if description and description != "n/a" else ""
+    target = os.path.realpath(device)
+    if target != device:
+        text = f"{text} (link to {target})" if text else f"link to {target}"
+    return text
 
 
 @router.get("", summary="Connected handsets")
