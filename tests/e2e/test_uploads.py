@@ -68,6 +68,29 @@ def test_a_bad_recording_is_refused_readably_and_nothing_breaks(
     assert page_errors == []
 
 
+def test_a_file_of_unknown_format_is_read_as_the_format_chosen(
+        page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
+    unknown = tmp_path / "unknown.csv"
+    unknown.write_text("foo,bar,baz\n1,2,3\n")
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    fmt = view.get_by_label("Format", exact=True)
+    expect(fmt).to_have_value("auto")
+    expect(fmt.locator("option", has_text="pdr-csv")).to_have_count(1)
+    view.get_by_label("Recording file", exact=True).set_input_files(str(unknown))
+    alert = view.get_by_role("alert").filter(has_text="Upload refused")
+    # the first line says what to do here, the server's whole list of formats is folded
+    expect(alert).to_contain_text("choose the format in the Format selector")
+    expect(alert.get_by_text("the whole message")).to_be_visible()
+    assert "pass format=" not in alert.evaluate("(e) => e.firstChild.textContent")
+    shot("automatic-refused")
+    fmt.select_option("pdr-csv")
+    view.get_by_label("Recording file", exact=True).set_input_files(str(unknown))
+    expect(alert).to_contain_text("line 1: unknown column names 'foo'")
+    expect(alert.get_by_text("the whole message")).to_have_count(0)
+    assert page_errors == []
+
+
 def test_a_zipped_phone_folder_is_uploaded_and_analysed(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
     # a phone logger writes a folder, which a browser cannot upload: zipped, it is one file

@@ -98,6 +98,25 @@ export function listOf<T>(body: unknown, ...keys: string[]): T[] {
   return [];
 }
 
+/** The value at ``keys`` in nested objects, or undefined. */
+function dig(value: unknown, ...keys: string[]): unknown {
+  for (const key of keys) value = value && typeof value === "object" ? (value as Record<string, unknown>)[key] : undefined;
+  return value;
+}
+
+/** The formats an upload may name besides "auto", as the OpenAPI document gives the
+ * upload's ``format`` field: its enum, else the names its description lists ("auto, or one
+ * of pdr-csv, mobgap-csv."). */
+export function uploadFormatNames(openapi: unknown): string[] {
+  let body = dig(openapi, "paths", "/api/recordings", "post", "requestBody", "content", "multipart/form-data", "schema");
+  const ref = dig(body, "$ref");
+  if (typeof ref === "string") body = dig(openapi, "components", "schemas", ref.split("/").pop() ?? "");
+  const enumerated = dig(body, "properties", "format", "enum");
+  const described = /one of ([\w-]+(?:, [\w-]+)*)/.exec(String(dig(body, "properties", "format", "description") ?? ""));
+  const listed: unknown[] = Array.isArray(enumerated) ? enumerated : (described?.[1]?.split(", ") ?? []);
+  return listed.filter((name): name is string => typeof name === "string" && name !== "auto");
+}
+
 /** A map answer: MapSummary (list) or MapOut (one map, its document under ``map``). */
 export function mapEntry(body: unknown): MapEntry {
   const o = (body ?? {}) as Record<string, unknown>;
@@ -204,10 +223,17 @@ export class Client {
     return this.request("POST", `/api/recordings/${encodeURIComponent(id)}/analysis`, body, "analysis");
   }
 
-  /** Upload a recording (multipart field ``file``) with progress; resolves to its row. */
-  uploadRecording(file: File, onProgress?: UploadProgress): Promise<RecordingRow> {
+  /** The formats an upload may name besides "auto" (none when the server does not say). */
+  async uploadFormats(): Promise<string[]> {
+    return uploadFormatNames(await this.request("GET", "/api/openapi.json", undefined, "the API description"));
+  }
+
+  /** Upload a recording (multipart field ``file``, read as ``format``) with progress;
+   * resolves to its row. */
+  uploadRecording(file: File, onProgress?: UploadProgress, format = "auto"): Promise<RecordingRow> {
     const form = new FormData();
     form.append("file", file, file.name);
+    if (format !== "auto") form.append("format", format);
     // a file picked with its folder (a folder drop, a directory picker) names it: the
     // Oxford and Tyrex readers take the placement from the folder's name
     const folder = file.webkitRelativePath.split("/").slice(-2, -1)[0];

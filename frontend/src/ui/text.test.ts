@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { counted } from "./text";
+import { counted, uploadRefusal } from "./text";
 
 describe("counted", () => {
   it("says one thing in the singular and others in the plural", () => {
@@ -7,5 +7,23 @@ describe("counted", () => {
     expect(counted(0, "zone")).toBe("0 zones");
     expect(counted(17, "checkpoint")).toBe("17 checkpoints");
     expect(counted(2, "unsaved drawing")).toBe("2 unsaved drawings");
+  });
+});
+
+describe("uploadRefusal", () => {
+  it("tells to choose the format in the selector when the server cannot tell it", () => {
+    const message = `x.csv: cannot tell the format of this file from its content; pass format= one of pdr-csv, inemo-log (${"pdr-csv: the project's CSV; ".repeat(40)})`;
+    const { headline, whole } = uploadRefusal(message);
+    expect(headline).toBe("Upload refused: x.csv: cannot tell the format of this file from its content; choose the format in the Format selector and upload it again.");
+    expect(whole).toBe(message);
+  });
+  it("says a folder of two formats is read as the one chosen", () => {
+    const { headline } = uploadRefusal("w.zip: this folder holds the files of more than one format (phyphox, sensor-logger); keep one export per folder, or pass format= the one to read");
+    expect(headline).toBe("Upload refused: w.zip: this folder holds the files of more than one format (phyphox, sensor-logger); keep one export per folder, or choose the format in the Format selector and upload it again.");
+  });
+  it("shows a short refusal whole and folds a long one", () => {
+    expect(uploadRefusal("x.csv, line 1: unknown column names 'foo'")).toEqual({ headline: "Upload refused: x.csv, line 1: unknown column names 'foo'", whole: null });
+    const long = "y".repeat(300);
+    expect(uploadRefusal(long)).toEqual({ headline: `Upload refused: ${"y".repeat(200)}…`, whole: long });
   });
 });

@@ -7,6 +7,7 @@ import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer }
 import { type Bounds, boundsOf, grown } from "../map/scale";
 import { CanvasView, zoomControls } from "../map/view";
 import { bytes, button, describe, h, labelled, notify, options } from "../ui/dom";
+import { uploadRefusal } from "../ui/text";
 
 /** Metres kept around a track when a view fits it, so the checkpoints and walls beside it show. */
 const TRACK_MARGIN_M = 2;
@@ -20,6 +21,7 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
   const progress = h("progress", { max: 1, value: 0, "aria-label": "Upload progress", hidden: true });
   const progressText = h("span", { className: "muted" });
   const error = h("p", { className: "error", role: "alert" });
+  const format = formatPicker(ctx);
   const drop = h(
     "div",
     { className: "drop-zone", role: "button", tabindex: 0, "aria-label": "Upload a recording: drop a file here or press to choose one" },
@@ -52,20 +54,19 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
     progress.value = 0;
     progressText.textContent = `Uploading ${file.name} (${bytes(file.size)})…`;
     try {
-      const row = await ctx.client.uploadRecording(file, (loaded, total) => {
+      const onProgress = (loaded: number, total: number): void => {
         progress.value = total ? loaded / total : 0;
         progressText.textContent = total && loaded >= total ? `Checking ${file.name}…` : `Uploading ${file.name}: ${bytes(loaded)} of ${bytes(total || file.size)}`;
-      });
+      };
+      const row = await ctx.client.uploadRecording(file, onProgress, format.value);
       progressText.textContent = `Uploaded ${row.name}.`;
       notify(`Uploaded ${row.name}`);
       await ctx.refreshRecordings();
       onSelect(row.id);
     } catch (e) {
       progressText.textContent = "";
-      const text = describe(e);
-      if (text.length > 240) {
-        error.replaceChildren(`Upload refused: ${text.slice(0, 200)}…`, h("details", {}, h("summary", {}, "the whole message"), text));
-      } else error.textContent = `Upload refused: ${text}`;
+      const { headline, whole } = uploadRefusal(describe(e));
+      error.replaceChildren(headline, ...(whole ? [h("details", {}, h("summary", {}, "the whole message"), whole)] : []));
     } finally {
       progress.hidden = true;
     }
@@ -96,7 +97,16 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
   ctx.on("recordings", render);
   ctx.on("selection", render);
   render();
-  return h("section", { className: "panel", "aria-label": "Recordings panel" }, h("h2", {}, "Recordings"), list, drop, input, progress, progressText, error);
+  return h("section", { className: "panel", "aria-label": "Recordings panel" }, h("h2", {}, "Recordings"), list, labelled("Format", format, "automatic: told from the file's content"), drop, input, progress, progressText, error);
+}
+
+/** The format an upload is read as: automatic, or one the server lists. */
+function formatPicker(ctx: Context): HTMLSelectElement {
+  const select = h("select", {});
+  const fill = (names: string[]): void => options(select, [{ value: "auto", label: "automatic" }, ...names.map((n) => ({ value: n, label: n }))]);
+  fill([]);
+  ctx.client.uploadFormats().then(fill, () => undefined);  // without the list: automatic only
+  return select;
 }
 
 /** A map as the map selects name it. */
