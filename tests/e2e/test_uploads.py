@@ -91,6 +91,22 @@ def test_a_file_of_unknown_format_is_read_as_the_format_chosen(
     assert page_errors == []
 
 
+def test_a_refusal_after_an_upload_takes_its_success_down(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("foo,bar,baz\n1,2,3\n")
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    status = page.locator("#status-region")
+    _upload(view, DEMO_WALK)
+    expect(status).to_have_class(re.compile(r"\bvisible\b"))
+    view.get_by_label("Recording file", exact=True).set_input_files(str(bad))
+    expect(view.get_by_role("alert").filter(has_text="Upload refused")).to_be_visible()
+    expect(status).not_to_have_class(re.compile(r"\bvisible\b"))
+    expect(status).to_have_text("")
+    assert page_errors == []
+
+
 def test_a_zipped_phone_folder_is_uploaded_and_analysed(
         page: Any, server: Server, shot: Any, tmp_path: Path, page_errors: list[str]) -> None:
     # a phone logger writes a folder, which a browser cannot upload: zipped, it is one file

@@ -60,6 +60,11 @@ export function notify(text: string, kind: "info" | "error" = "info"): void {
   if (kind === "info" && text && alert) alert.classList.remove("visible");
 }
 
+/** Take the page's status line down: a later failure makes its success old news. */
+export function clearStatus(): void {
+  notify("");
+}
+
 /** An error as one readable line. */
 export function describe(error: unknown): string {
   if (error && typeof error === "object" && "readable" in error) return String((error as { readable: string }).readable);

@@ -6,7 +6,7 @@ import type { MapDoc, MapEntry, RecordingRow } from "../api/types";
 import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer } from "../map/layers";
 import { type Bounds, boundsOf, grown } from "../map/scale";
 import { CanvasView, zoomControls } from "../map/view";
-import { bytes, button, describe, h, labelled, notify, options } from "../ui/dom";
+import { bytes, button, clearStatus, describe, h, labelled, notify, options } from "../ui/dom";
 import { uploadRefusal } from "../ui/text";
 
 /** Metres kept around a track when a view fits it, so the checkpoints and walls beside it show. */
@@ -65,6 +65,7 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
       onSelect(row.id);
     } catch (e) {
       progressText.textContent = "";
+      clearStatus();
       const { headline, whole } = uploadRefusal(describe(e));
       error.replaceChildren(headline, ...(whole ? [h("details", {}, h("summary", {}, "the whole message"), whole)] : []));
     } finally {
