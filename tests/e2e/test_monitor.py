@@ -287,3 +287,17 @@ def test_a_board_whose_port_vanished_says_why_on_its_card_after_a_reload(
         finally:
             server.api("DELETE", "/api/devices/desk")
     assert not page_errors
+
+
+def test_connect_without_a_port_or_a_recording_says_what_to_enter(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server, "monitor")
+    form = page.get_by_role("region", name="Monitor").get_by_role(
+        "region", name="Connect a handset")
+    expect(form.get_by_label("Emulate recording", exact=True)).to_have_value("")
+    form.get_by_role("button", name="Connect").click()
+    alert = page.locator("#alert-region")
+    expect(alert).to_have_text("Enter a serial port or choose a recording to emulate.")
+    expect(form.get_by_label("Serial port", exact=True)).to_be_focused()
+    assert all(d["name"] != "handset-1" for d in server.api("GET", "/api/devices"))
+    assert page_errors == []

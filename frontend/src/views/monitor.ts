@@ -75,6 +75,10 @@ export class MonitorView {
         name.focus();
         return notify("A handset name is up to 40 letters, digits, '_', '.' or '-', and starts with a letter or a digit.", "error");
       }
+      if (!emulate.value && !port.value.trim()) {
+        port.focus();
+        return notify("Enter a serial port or choose a recording to emulate.", "error");
+      }
       try {
         const body: Parameters<typeof ctx.client.connect>[0] = emulate.value ? { name: name.value.trim(), emulate: emulate.value } : { name: name.value.trim(), port: port.value.trim() };
         // the handset's map: the chosen one, else the emulated walk's own, else the one shown
