@@ -301,3 +301,23 @@ def test_connect_without_a_port_or_a_recording_says_what_to_enter(
     expect(form.get_by_label("Serial port", exact=True)).to_be_focused()
     assert all(d["name"] != "handset-1" for d in server.api("GET", "/api/devices"))
     assert page_errors == []
+
+
+def test_a_trail_of_no_minutes_is_marked_and_the_last_valid_one_stays(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    trail = view.get_by_label("Trail (minutes)", exact=True)
+    trail.fill("2")
+    trail.press("Tab")
+    for typed in ("-5", "0"):
+        trail.fill(typed)
+        trail.press("Tab")
+        expect(trail).to_have_attribute("aria-invalid", "true")
+        expect(view.locator("#trail-error")).to_have_text(
+            "A trail is 0.5 to 240 minutes. The map keeps showing the last 2.")
+    trail.fill("10")
+    trail.press("Tab")
+    expect(trail).not_to_have_attribute("aria-invalid", "true")
+    expect(view.locator("#trail-error")).to_have_text("")
+    assert page_errors == []

@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type { HandsetState, ServerMessage } from "../api/messages";
-import { connectionNote, initialMonitor, otherProblem, reduceMonitor, unacknowledged, type MonitorAction } from "./monitor";
+import { checkTrailMinutes, connectionNote, initialMonitor, otherProblem, reduceMonitor, unacknowledged, type MonitorAction } from "./monitor";
 
 function hs(name: string, x: number, status: HandsetState["status"] = "online", alarms: HandsetState["alarms"] = []): HandsetState {
   return { name, port: "/dev/pts/3", status, run: 1, x, y: 0, heading_deg: 0, steps: 0, distance_m: 0, t: 0, last_sample_at: 0, last_step_at: null, connected_at: 0, samples: 0, lost_frames: 0, alarms, recording: null, problem: null, given_up: false };
@@ -125,5 +125,15 @@ describe("reduceMonitor", () => {
     expect(otherProblem(s.handsets.a!)).toBeNull();
     s = reduceMonitor(s, [msg(2000, { type: "problem", version: 1, kind: "lost_frames", message: "4 data frames lost", t: 2, handset: "a", field: null })]);
     expect(otherProblem(s.handsets.a!)?.message).toBe("4 data frames lost");
+  });
+});
+
+describe("checkTrailMinutes", () => {
+  it("takes 0.5 to 240 minutes", () => {
+    expect(checkTrailMinutes("0.5")).toEqual({ ok: true, minutes: 0.5 });
+    expect(checkTrailMinutes("240")).toEqual({ ok: true, minutes: 240 });
+  });
+  it("refuses none, zero, a negative or too long a trail, saying the range", () => {
+    for (const typed of ["", " ", "0", "-5", "0.4", "241", "abc"]) expect(checkTrailMinutes(typed)).toEqual({ ok: false, error: "A trail is 0.5 to 240 minutes." });
   });
 });

@@ -63,6 +63,17 @@ export type MonitorAction =
   | { readonly kind: "trail"; readonly minutes: number }
   | { readonly kind: "prune"; readonly at: number };
 
+/** The trail lengths the monitor keeps (minutes). */
+export const TRAIL_MINUTES = { min: 0.5, max: 240 } as const;
+
+/** The trail length an operator typed, or what is wrong with it. */
+export function checkTrailMinutes(typed: string): { ok: true; minutes: number } | { ok: false; error: string } {
+  const minutes = Number(typed);
+  const { min, max } = TRAIL_MINUTES;
+  if (typed.trim() === "" || !(minutes >= min && minutes <= max)) return { ok: false, error: `A trail is ${min} to ${max} minutes.` };
+  return { ok: true, minutes };
+}
+
 export const initialMonitor: MonitorState = { handsets: {}, alarms: [], followed: null, trailMinutes: 5, version: 0 };
 
 export const alarmKey = (handset: string, kind: string): string => `${handset}/${kind}`;

@@ -10,7 +10,7 @@ import { SocketStream, type StreamState } from "../api/stream";
 import type { Context } from "../context";
 import { HandsetLayer, STATUS_COLOURS } from "../map/layers";
 import { boundsOf } from "../map/scale";
-import { alarmKey, connectionNote, type Handset, initialMonitor, type MonitorAction, type MonitorState, otherProblem, reduceMonitor, unacknowledged } from "../state/monitor";
+import { alarmKey, checkTrailMinutes, connectionNote, type Handset, initialMonitor, type MonitorAction, type MonitorState, otherProblem, reduceMonitor, TRAIL_MINUTES, unacknowledged } from "../state/monitor";
 import { Store } from "../state/store";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
 import { counted } from "../ui/text";
@@ -28,7 +28,8 @@ export class MonitorView {
   private list = h("ul", { className: "handsets", "aria-label": "Handsets" });
   private alarms = h("ul", { className: "alarms", "aria-label": "Alarms" });
   private connection = h("span", { className: "badge", "aria-label": "Live connection" }, "not connected");
-  private trail = h("input", { type: "number", min: 0.5, max: 240, step: 0.5, value: 5 });
+  private trail = h("input", { type: "number", min: TRAIL_MINUTES.min, max: TRAIL_MINUTES.max, step: 0.5, value: initialMonitor.trailMinutes, "aria-describedby": "trail-error" });
+  private trailError = h("small", { className: "error", id: "trail-error" });
   private fixHandset = h("select", {});
   private fixCheckpoint = h("select", {});
   private startCheckpoint = h("select", {});
@@ -51,10 +52,7 @@ export class MonitorView {
   constructor(private readonly ctx: Context) {
     this.pane = new MapPane(ctx, "Live map", { onClick: (x, y) => (this.placing ? void this.fixAt(this.placing, { x, y }) : this.pick(x, y)) });
     this.pane.view.layers.splice(2, 0, this.handsetLayer);
-    this.trail.addEventListener("change", () => {
-      const minutes = Number(this.trail.value);
-      if (minutes > 0) this.store.dispatch({ kind: "trail", minutes });
-    });
+    this.trail.addEventListener("change", () => this.setTrail());
     this.store.subscribe((s, prev) => this.render(s, prev));
     const name = h("input", { type: "text", value: "handset-1", pattern: HANDSET_NAME.source.slice(1, -1), maxlength: 40 });
     const port = h("input", { type: "text", placeholder: "/dev/ttyACM0", list: "serial-ports" });
@@ -142,7 +140,7 @@ export class MonitorView {
       h("section", { className: "panel" }, h("h2", {}, "Alarms"), this.alarms),
       fixPanel,
       settingsPanel,
-      h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id), () => ctx.anyMap()), labelled("Trail (minutes)", this.trail)),
+      h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id), () => ctx.anyMap()), labelled("Trail (minutes)", this.trail), this.trailError),
       form,
     );
     this.element = h("section", { className: "view two-col", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
@@ -198,6 +196,19 @@ export class MonitorView {
     if (operatorsPick) return;
     if (followed && names.includes(followed)) this.fixHandset.value = followed;
     this.offered = this.fixHandset.value;
+  }
+
+  /** The trail typed, if it is one; else the field says why and the last valid one stays. */
+  private setTrail(): void {
+    const checked = checkTrailMinutes(this.trail.value);
+    if (!checked.ok) {
+      this.trail.setAttribute("aria-invalid", "true");
+      this.trailError.textContent = `${checked.error} The map keeps showing the last ${this.store.state.trailMinutes}.`;
+      return;
+    }
+    this.trail.removeAttribute("aria-invalid");
+    this.trailError.textContent = "";
+    this.store.dispatch({ kind: "trail", minutes: checked.minutes });
   }
 
   private startPlacing(): void {
