@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 import type { Client } from "./api/client";
-import type { Analysis, ProfileRow } from "./api/types";
-import { Context } from "./context";
+import type { Analysis, ProfileRow, RecordingRow } from "./api/types";
+import { Context, defaultRecording } from "./context";
 
 describe("the analysis cache", () => {
   it("analyses again once the profile it ran with was changed (saved again in Tuning)", async () => {
@@ -25,5 +25,18 @@ describe("the analysis cache", () => {
     expect(ctx.profileKey("p1")).not.toBe(key);
     expect(await ctx.analysis("r1", { profile: "p1" })).toEqual({ run: 2 });
     expect(asked).toHaveLength(2);
+  });
+});
+
+describe("defaultRecording", () => {
+  const rec = (name: string, extra: Partial<RecordingRow> = {}): RecordingRow => ({ id: name, name, format: "inemo-log", ...extra });
+  it("opens on the first walk with a ground truth, not on a calibration turn before it", () => {
+    const listed = [rec("compass-calibration.txt"), rec("demo-synthetic-walk.csv"), rec("turns-calibration.txt", { truth: true }), rec("exp1-building-b.txt", { truth: true }), rec("exp2.txt", { truth: true })];
+    expect(defaultRecording(listed)?.name).toBe("exp1-building-b.txt");
+    expect(defaultRecording([rec("a.csv"), rec("walk.csv", { waypoints: 4 })])?.name).toBe("walk.csv");
+  });
+  it("takes the first without a walk of ground truth, none without recordings", () => {
+    expect(defaultRecording([rec("a.csv"), rec("b.csv")])?.name).toBe("a.csv");
+    expect(defaultRecording([])).toBeNull();
   });
 });

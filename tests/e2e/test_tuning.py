@@ -260,3 +260,11 @@ def test_an_edit_the_site_overrides_is_marked_not_claimed(
     expect(run_status(view)).to_contain_text("Not used: tracking.north_deg (set by the ground "
                                              "truth: 20), compass.declination_deg")
     assert page_errors == []
+
+
+def test_tuning_opened_directly_opens_on_a_walk_not_the_calibration_turn(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server, "tuning")
+    expect(tuning_view(page).get_by_label("Recording", exact=True)).to_have_value(
+        server.recording_id("exp1-building-b.txt"))
+    assert page_errors == []

@@ -6,8 +6,8 @@
 import { wsUrl } from "../api/client";
 import { LocalReplay, summaryOf } from "../api/local";
 import { SocketStream, type Stream } from "../api/stream";
-import type { Analysis, RecordingRow, Table42Row } from "../api/types";
-import type { Context } from "../context";
+import type { Analysis, Table42Row } from "../api/types";
+import { type Context, defaultRecording } from "../context";
 import { baseName, composePng, download, type PngPart, trackCsv, trackGeoJson } from "../export/export";
 import { LEVEL_COLOURS, type Track, trackFromSteps } from "../map/layers";
 import { joinSeries, TimePlot } from "../plots/timeplot";
@@ -577,12 +577,6 @@ export function smoothedTrack(a: Analysis, start: [number, number]): Track[] {
 }
 
 export const SMOOTHED_COLOUR = "#7c3aed";
-
-/** The recording Replay opens on: the first walk with a ground truth that is not a
- * calibration recording (the bundled demo's experiment 1), else the first. */
-export function defaultRecording(recordings: readonly RecordingRow[]): RecordingRow | null {
-  return recordings.find((r) => r.truth && !/calibrat/i.test(r.name)) ?? recordings[0] ?? null;
-}
 
 /** Where the walk starts: the first step's start position is not in the JSON, so the
  * point one step length behind the first step along its heading. */

@@ -7,7 +7,7 @@
 import bundledSchema from "../api/settings.schema.json";
 import { type AnalysisRequest, ApiError } from "../api/client";
 import type { Analysis, SettingsTree } from "../api/types";
-import type { Context } from "../context";
+import { type Context, defaultRecording } from "../context";
 import { trackFromSteps } from "../map/layers";
 import { checkValue, fieldProblems, leaves, metricDeltas, type Overridden, overlay, overridden, rangeText, type SettingField, settingsFields, valueAt, withoutValue, withValue } from "../state/settings";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
@@ -132,7 +132,8 @@ export class TuningView {
 
   show(): void {
     this.active = true;
-    if (!this.ctx.recordingId && this.ctx.recordings.length) this.ctx.select(this.ctx.recordings[0]!.id);
+    const first = defaultRecording(this.ctx.recordings);
+    if (!this.ctx.recordingId && first) this.ctx.select(first.id);
     void this.ctx.client
       .settingsSchema()
       .then((schema) => {
