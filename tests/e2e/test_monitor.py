@@ -249,12 +249,22 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         assert other["settings"]["step_length"]["k"] != profile["settings"]["step_length"]["k"]
         panel = view.get_by_role("region", name="Handset settings")
         panel.get_by_label("Handset", exact=True).select_option("nurse")
-        panel.get_by_label("Profile", exact=True).select_option(label="woman-waist")
+        chosen = panel.get_by_label("Profile", exact=True)
+        expect(chosen).to_have_value(profile["id"])  # what it was connected with
+        chosen.select_option(label="woman-waist")
         panel.get_by_role("button", name="Apply profile").click()
         expect(page.get_by_role("status").filter(
             has_text="nurse runs with profile woman-waist from now on")).to_be_visible()
         rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
         assert rerun["settings"]["step_length"]["k"] == other["settings"]["step_length"]["k"]
+        # and back to the defaults
+        chosen.select_option(label="(default preset)")
+        panel.get_by_role("button", name="Apply profile").click()
+        expect(page.get_by_role("status").filter(
+            has_text="nurse runs with the default preset from now on")).to_be_visible()
+        rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
+        default = server.api("GET", "/api/settings/presets")["default"]
+        assert rerun["settings"]["step_length"]["k"] == default["step_length"]["k"]
     finally:
         with contextlib.suppress(Exception):
             server.api("DELETE", "/api/devices/nurse")
@@ -287,6 +297,29 @@ def test_a_board_whose_port_vanished_says_why_on_its_card_after_a_reload(
         finally:
             server.api("DELETE", "/api/devices/desk")
     assert not page_errors
+
+
+def test_a_handset_on_the_default_preset_shows_it_in_the_handset_settings(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    demo = server.recording_id("demo-synthetic-walk.csv")
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    form = view.get_by_role("region", name="Connect a handset")
+    form.get_by_label("Handset name", exact=True).fill("porter2")
+    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    form.get_by_role("button", name="Connect").click()
+    try:
+        expect(view.get_by_role("list", name="Handsets").locator('[data-handset="porter2"]')
+               ).to_have_count(1, timeout=10_000)
+        panel = view.get_by_role("region", name="Handset settings")
+        expect(panel.get_by_label("Handset", exact=True)).to_have_value("porter2")
+        chosen = panel.get_by_label("Profile", exact=True)
+        expect(chosen).to_have_value("")
+        expect(chosen.locator("option:checked")).to_have_text("(default preset)")
+    finally:
+        with contextlib.suppress(Exception):
+            server.api("DELETE", "/api/devices/porter2")
+    assert page_errors == []
 
 
 def test_connect_without_a_port_or_a_recording_says_what_to_enter(

@@ -38,6 +38,11 @@ export class MonitorView {
   private settingsHandset = h("select", {});
   private settingsProfile = h("select", {});
   private fixNames: string | null = null;  // the names the picker was built for
+  /** The profile each handset was connected or set with from this page ("": the default
+   * preset); what it runs is not in its state. */
+  private runsProfile = new Map<string, string>();
+  /** The handset whose profile the settings panel shows. */
+  private profileShownFor: string | null = null;
   /** The handset the view offered (not the operator's pick): it gives way to the followed. */
   private offered = "";
   /** The handset the next click on the map places, if any. */
@@ -64,7 +69,7 @@ export class MonitorView {
     const profile = h("select", {});
     const fillProfiles = (): void => {
       profileOptions(profile, ctx, "(automatic)");
-      profileOptions(this.settingsProfile, ctx);
+      profileOptions(this.settingsProfile, ctx, "(default preset)");
     };
     ctx.on("profiles", fillProfiles);
     fillProfiles();
@@ -90,6 +95,8 @@ export class MonitorView {
         const shown = this.ctx.anyMap();
         if (at && shown) Object.assign(body, { start: [at.x, at.y], map: shown });
         await ctx.client.connect(body);
+        this.runsProfile.set(body.name, body.profile ?? "");
+        this.showHandsetProfile(true);
         profile.value = "";  // the next handset is another board: its own profile is chosen anew
         notify(`Connected ${body.name}`);
       } catch (e) {
@@ -130,6 +137,7 @@ export class MonitorView {
       labelled("Profile", this.settingsProfile, "applies from now on; what the handset walked so far keeps the settings it ran with"),
       button("Apply profile", () => void this.applyProfile()),
     );
+    this.settingsHandset.addEventListener("change", () => this.showHandsetProfile());
     document.addEventListener("keydown", (e) => {
       if (e.key === "Escape" && this.placing) this.stopPlacing("Placing cancelled.");
     });
@@ -191,6 +199,8 @@ export class MonitorView {
       const listed = names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }];
       options(this.fixHandset, listed);
       options(this.settingsHandset, listed, this.settingsHandset.value);
+      for (const gone of [...this.runsProfile.keys()].filter((n) => !names.includes(n))) this.runsProfile.delete(gone);
+      this.showHandsetProfile();
     }
     const operatorsPick = picked !== "" && names.includes(picked) && picked !== this.offered;
     if (operatorsPick) return;
@@ -234,17 +244,34 @@ export class MonitorView {
     await this.fixAt(name, { checkpoint, map });
   }
 
-  /** The chosen handset runs with the chosen profile's settings from now on. */
+  /** The settings panel's profile: what the chosen handset runs as far as this page knows,
+   * else the default preset; kept while the same handset stays chosen. */
+  private showHandsetProfile(force = false): void {
+    const name = this.settingsHandset.value;
+    if (name === this.profileShownFor && !force) return;
+    this.profileShownFor = name;
+    const runs = this.runsProfile.get(name) ?? "";
+    const offered = [...this.settingsProfile.options].some((o) => o.value === runs);
+    this.settingsProfile.value = offered ? runs : "";
+  }
+
+  /** The chosen handset runs with the chosen profile's settings (or the default preset)
+   * from now on. */
   private async applyProfile(): Promise<void> {
     const name = this.settingsHandset.value;
     const id = this.settingsProfile.value;
     if (!name) return notify("No handset to set: connect one first.", "error");
-    if (!id) return notify("No profile chosen: save one in Calibration or Tuning first.", "error");
     try {
-      // the profile as saved now (another operator may have changed it since it was listed)
-      const profile = await this.ctx.client.profile(id);
-      await this.ctx.client.handsetSettings(name, profile.settings);
-      notify(`${name} runs with profile ${profile.name} from now on`);
+      if (id) {
+        // the profile as saved now (another operator may have changed it since it was listed)
+        const profile = await this.ctx.client.profile(id);
+        await this.ctx.client.handsetSettings(name, profile.settings);
+        notify(`${name} runs with profile ${profile.name} from now on`);
+      } else {
+        await this.ctx.client.handsetSettings(name, { preset: "default" });
+        notify(`${name} runs with the default preset from now on`);
+      }
+      this.runsProfile.set(name, id);
     } catch (e) {
       notify(`Cannot change ${name}'s settings: ${describe(e)}`, "error");
     }
@@ -398,9 +425,7 @@ export class MonitorView {
   }
 }
 
-/** ``select`` offers the saved profiles (after ``first``, if given), keeping its choice. */
-function profileOptions(select: HTMLSelectElement, ctx: Context, first?: string): void {
-  const rows = ctx.profiles.map((p) => ({ value: p.id, label: p.name }));
-  if (first !== undefined) options(select, [{ value: "", label: first }, ...rows]);
-  else options(select, rows.length ? rows : [{ value: "", label: "(no profile saved)" }]);
+/** ``select`` offers ``first`` (the value "") and the saved profiles, keeping its choice. */
+function profileOptions(select: HTMLSelectElement, ctx: Context, first: string): void {
+  options(select, [{ value: "", label: first }, ...ctx.profiles.map((p) => ({ value: p.id, label: p.name }))]);
 }
