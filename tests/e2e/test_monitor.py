@@ -354,3 +354,17 @@ def test_a_trail_of_no_minutes_is_marked_and_the_last_valid_one_stays(
     expect(trail).not_to_have_attribute("aria-invalid", "true")
     expect(view.locator("#trail-error")).to_have_text("")
     assert page_errors == []
+
+
+def test_the_live_map_stays_in_view_while_the_side_column_scrolls(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    page.set_viewport_size({"width": 1400, "height": 900})
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    view.get_by_role("region", name="Connect a handset").get_by_role(
+        "button", name="Connect").scroll_into_view_if_needed()
+    assert page.evaluate("window.scrollY") > 300  # the side column is taller than the window
+    box = page.get_by_role("img", name="Live map").bounding_box()
+    assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= 900, box
+    shot("scrolled")
+    assert page_errors == []

@@ -151,7 +151,7 @@ export class MonitorView {
       h("section", { className: "panel" }, mapPicker(ctx, (id) => ctx.select(ctx.recordingId, id), () => ctx.anyMap()), labelled("Trail (minutes)", this.trail), this.trailError),
       form,
     );
-    this.element = h("section", { className: "view two-col", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
+    this.element = h("section", { className: "view two-col monitor", "aria-label": "Monitor" }, side, h("div", { className: "main" }, h("h2", {}, "Monitor"), this.pane.element));
     ctx.on("selection", () => {
       if (this.active) void this.showMap();
     });
