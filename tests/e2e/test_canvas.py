@@ -4,6 +4,7 @@ devicePixelRatio (crisp at any DPR)."""
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
 from e2e_support import Server, open_dashboard
@@ -87,4 +88,25 @@ def test_every_view_fits_a_narrow_window(page: Any, server: Server, shot: Any,
         width = page.evaluate("() => [document.documentElement.scrollWidth, innerWidth]")
         assert width[0] <= width[1], f"#/{view} is {width[0]} px wide in a {width[1]} px window"
         shot(f"narrow-{view}")
+    assert page_errors == []
+
+
+def test_the_fitted_track_leaves_room_for_the_names_beside_it(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    campus = next(m for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
+    checkpoints = server.api("GET", f"/api/maps/{campus['id']}")["map"]["checkpoints"]
+    in_b = [c for c in checkpoints if c["name"].startswith("B-")]
+    open_dashboard(page, server)  # on exp1-building-b.txt, a walk around building B
+    region = page.get_by_role("region", name="Replay and analysis")
+    for width in (1400, 800):
+        page.set_viewport_size({"width": width, "height": 900})
+        expect(region.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+        page.wait_for_timeout(300)
+        view = view_of(page.get_by_role("img", name="Track map"))
+        for c in in_b:
+            x = view["width"] / 2 + (c["x"] - view["cx"]) * view["ppm"]
+            y = view["height"] / 2 - (c["y"] - view["cy"]) * view["ppm"]
+            room = min(x, view["width"] - x, y, view["height"] - y)
+            assert room >= 40, f"{c['name']} is {room:.0f} px from the edge at {width} px: {view}"
+        shot(f"fitted-{width}")
     assert page_errors == []

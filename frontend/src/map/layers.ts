@@ -321,9 +321,11 @@ export class FloorPlanLayer implements Layer {
       ctx.closePath();
       ctx.fill();
     }
-    // names beside their marks, none over another (a crowded one is left out until zoomed in)
+    // names beside their marks, none over another name or mark, inside the view (a crowded
+    // one is left out until zoomed in)
     const size = 11 * vp.dpr;
-    const spots = placeLabels(marks.map((m) => ({ x: m.x, y: m.y, w: ctx.measureText(m.name).width, h: size })), 6 * vp.dpr);
+    const area = { w: vp.width * vp.dpr, h: vp.height * vp.dpr };
+    const spots = placeLabels(marks.map((m) => ({ x: m.x, y: m.y, w: ctx.measureText(m.name).width, h: size })), 6 * vp.dpr, { area, clearance: 12 * vp.dpr });
     ctx.fillStyle = "#064e3b";
     ctx.textBaseline = "top";
     marks.forEach((m, i) => {

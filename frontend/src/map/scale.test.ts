@@ -55,6 +55,10 @@ describe("scale", () => {
     expect(v.xmin).toBeCloseTo(0);
     expect(v.xmax).toBeCloseTo(100);
   });
+  it("fits with a margin in pixels, at most a quarter of a small view", () => {
+    expect(fitBounds(vp, { xmin: 0, ymin: 0, xmax: 100, ymax: 10 }, 20).ppm).toBe(1.6);  // (200 − 40) / 100
+    expect(fitBounds(vp, { xmin: 0, ymin: 0, xmax: 100, ymax: 10 }, 500).ppm).toBe(1);  // (200 − 100) / 100
+  });
   it("bounds skip non-finite points and an empty set is null", () => {
     expect(boundsOf([1, NaN, 3], [2, 5, -1])).toEqual({ xmin: 1, ymin: -1, xmax: 3, ymax: 2 });
     expect(boundsOf([], [])).toBeNull();

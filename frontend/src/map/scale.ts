@@ -79,11 +79,14 @@ export function pinch(vp: Viewport, m0: [number, number], m1: [number, number], 
   return panBy(zoomed, m1[0] - m0[0], m1[1] - m0[1]);
 }
 
-/** A view showing ``bounds`` whole, with ``pad`` CSS pixels of margin. */
+/** A view showing ``bounds`` whole, with ``pad`` CSS pixels of margin (at most a quarter
+ * of the view's side, so a small view still shows them). */
 export function fitBounds(vp: Viewport, b: Bounds, pad = 24): Viewport {
   const w = Math.max(b.xmax - b.xmin, 1e-6);
   const h = Math.max(b.ymax - b.ymin, 1e-6);
-  const ppm = clampPpm(Math.min((vp.width - 2 * pad) / w, (vp.height - 2 * pad) / h));
+  const padX = Math.min(pad, vp.width / 4);
+  const padY = Math.min(pad, vp.height / 4);
+  const ppm = clampPpm(Math.min((vp.width - 2 * padX) / w, (vp.height - 2 * padY) / h));
   return { ...vp, ppm: Number.isFinite(ppm) && ppm > 0 ? ppm : vp.ppm, cx: (b.xmin + b.xmax) / 2, cy: (b.ymin + b.ymax) / 2 };
 }
 

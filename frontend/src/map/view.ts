@@ -43,6 +43,7 @@ export class CanvasView {
   private resizeObserver: ResizeObserver;
   private dprQuery: MediaQueryList | null = null;
   private fitTarget: Bounds | null = null;
+  private fitPad: number | undefined;
   private background: string | null = null;
 
   constructor(
@@ -106,12 +107,14 @@ export class CanvasView {
     this.invalidate();
   }
 
-  /** Show ``bounds``; unless ``force``, only while the user has not moved the view. */
-  fit(bounds: Bounds | null, force = false): void {
+  /** Show ``bounds`` with ``pad`` CSS pixels around (default: fitBounds'); unless
+   * ``force``, only while the user has not moved the view. */
+  fit(bounds: Bounds | null, force = false, pad?: number): void {
     if (!bounds) return;
     this.fitTarget = bounds;
+    this.fitPad = pad;
     if (force) this.userMoved = false;
-    if (!this.userMoved) this.setView(fitBounds(this.vp, bounds));
+    if (!this.userMoved) this.setView(fitBounds(this.vp, bounds, pad));
   }
 
   /** Keep the map point (x, y) in the middle (following a handset). */
@@ -140,7 +143,7 @@ export class CanvasView {
     this.canvas.width = Math.round(width * dpr);
     this.canvas.height = Math.round(height * dpr);
     this.vp = { ...this.vp, width, height, dpr };
-    if (!this.userMoved && this.fitTarget) this.vp = fitBounds(this.vp, this.fitTarget);
+    if (!this.userMoved && this.fitTarget) this.vp = fitBounds(this.vp, this.fitTarget, this.fitPad);
     this.dirty = true;
     this.commit(); // a resized canvas is blank until drawn: draw it in the same frame
   }
@@ -224,7 +227,7 @@ export class CanvasView {
         this.setView(panBy(this.vp, move[0], move[1]));
       } else if (e.key === "+" || e.key === "=") this.zoomBy(1.25);
       else if (e.key === "-" || e.key === "_") this.zoomBy(0.8);
-      else if (e.key === "0") this.fit(this.fitTarget, true);
+      else if (e.key === "0") this.fit(this.fitTarget, true, this.fitPad);
       else if (e.key === "Enter" && this.options.onClick) this.options.onClick(this.vp.cx, this.vp.cy, e);
       else return;
       e.preventDefault();

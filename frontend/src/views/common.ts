@@ -11,6 +11,9 @@ import { uploadRefusal } from "../ui/text";
 
 /** Metres kept around a track when a view fits it, so the checkpoints and walls beside it show. */
 const TRACK_MARGIN_M = 2;
+/** CSS pixels kept around what a map view fits, so the names beside its edge (a
+ * checkpoint's, a building's letter on the plan) show whole. */
+const LABEL_ROOM_PX = 64;
 
 /** The list of recordings with an upload zone; ``onSelect`` when one is picked. */
 export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): HTMLElement {
@@ -237,7 +240,7 @@ export class MapPane {
   fit(force = false): void {
     const planBounds = this.plan.doc ? mapExtent(this.plan.doc) : null;
     const b = this.trackBounds ? grown(this.trackBounds, TRACK_MARGIN_M) : planBounds;
-    this.view.fit(b ?? { xmin: -10, ymin: -10, xmax: 10, ymax: 10 }, force);
+    this.view.fit(b ?? { xmin: -10, ymin: -10, xmax: 10, ymax: 10 }, force, LABEL_ROOM_PX);
   }
 }
 
