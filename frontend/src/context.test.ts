@@ -31,7 +31,8 @@ describe("the analysis cache", () => {
 describe("defaultRecording", () => {
   const rec = (name: string, extra: Partial<RecordingRow> = {}): RecordingRow => ({ id: name, name, format: "inemo-log", ...extra });
   it("opens on the first walk with a ground truth, not on a calibration turn before it", () => {
-    const listed = [rec("compass-calibration.txt"), rec("demo-synthetic-walk.csv"), rec("turns-calibration.txt", { truth: true }), rec("exp1-building-b.txt", { truth: true }), rec("exp2.txt", { truth: true })];
+    // a calibration turn's truth names no walker; a walk's does
+    const listed = [rec("compass-calibration.txt", { truth: true, walker: null }), rec("demo-synthetic-walk.csv"), rec("turns.txt", { truth: true }), rec("exp1-building-b.txt", { truth: true, walker: "man-waist" }), rec("exp2.txt", { truth: true, walker: "woman-front-pocket" })];
     expect(defaultRecording(listed)?.name).toBe("exp1-building-b.txt");
     expect(defaultRecording([rec("a.csv"), rec("walk.csv", { waypoints: 4 })])?.name).toBe("walk.csv");
   });

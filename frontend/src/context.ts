@@ -5,11 +5,11 @@ import type { Analysis, MapEntry, ProfileRow, RecordingRow } from "./api/types";
 import type { AnalysisRequest } from "./api/client";
 import { loadImage } from "./ui/dom";
 
-/** The recording a view opens on when none is selected: the first walk with a ground truth
- * (a simulator's, or waypoints) that is not a calibration recording (the bundled demo's
- * experiment 1), else the first. */
+/** The recording a view opens on when none is selected: the first walk with a ground truth,
+ * a simulated walk's (which names its walker; a calibration turn's names none) or waypoints
+ * (the bundled demo's experiment 1), else the first. */
 export function defaultRecording(recordings: readonly RecordingRow[]): RecordingRow | null {
-  return recordings.find((r) => (r.truth || (r.waypoints ?? 0) > 0) && !/calibrat/i.test(r.name)) ?? recordings[0] ?? null;
+  return recordings.find((r) => r.walker || (r.waypoints ?? 0) > 0) ?? recordings[0] ?? null;
 }
 
 export type Topic = "recordings" | "maps" | "profiles" | "selection";

@@ -77,10 +77,14 @@ def test_a_file_of_unknown_format_is_read_as_the_format_chosen(
     fmt = view.get_by_label("Format", exact=True)
     expect(fmt).to_have_value("auto")
     expect(fmt.locator("option", has_text="pdr-csv")).to_have_count(1)
+    # each format says what its reader expects
+    expect(fmt.locator('option[value="pdr-csv"]')).to_have_attribute(
+        "title", re.compile("the project's CSV"))
     view.get_by_label("Recording file", exact=True).set_input_files(str(unknown))
     alert = view.get_by_role("alert").filter(has_text="Upload refused")
     # the first line says what to do here, the server's whole list of formats is folded
-    expect(alert).to_contain_text("choose the format in the Format selector")
+    expect(alert).to_contain_text("(its first line: 'foo,bar,baz'); choose the format in "
+                                  "the Format selector")
     expect(alert.get_by_text("the whole message")).to_be_visible()
     assert "pass format=" not in alert.evaluate("(e) => e.firstChild.textContent")
     shot("automatic-refused")
@@ -95,15 +99,22 @@ def test_a_refusal_after_an_upload_takes_its_success_down(
         page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
     bad = tmp_path / "bad.csv"
     bad.write_text("foo,bar,baz\n1,2,3\n")
+    good = tmp_path / "uploaded-before-a-refusal.csv"  # a name no other test lists
+    good.write_bytes(DEMO_WALK.read_bytes())
     open_dashboard(page, server)
     view = page.get_by_role("region", name="Replay and analysis")
     status = page.locator("#status-region")
-    _upload(view, DEMO_WALK)
-    expect(status).to_have_class(re.compile(r"\bvisible\b"))
-    view.get_by_label("Recording file", exact=True).set_input_files(str(bad))
-    expect(view.get_by_role("alert").filter(has_text="Upload refused")).to_be_visible()
-    expect(status).not_to_have_class(re.compile(r"\bvisible\b"))
-    expect(status).to_have_text("")
+    _upload(view, good)
+    try:
+        expect(status).to_have_class(re.compile(r"\bvisible\b"))
+        view.get_by_label("Recording file", exact=True).set_input_files(str(bad))
+        expect(view.get_by_role("alert").filter(has_text="Upload refused")).to_be_visible()
+        expect(status).not_to_have_class(re.compile(r"\bvisible\b"))
+        expect(status).to_have_text("")
+    finally:
+        for row in server.api("GET", "/api/recordings"):
+            if row["name"] == good.name:
+                server.api("DELETE", f"/api/recordings/{row['id']}")
     assert page_errors == []
 
 

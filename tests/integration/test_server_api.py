@@ -746,3 +746,13 @@ def test_the_ports_offered_are_those_the_server_may_open_stable_names_first(
     assert [p["device"] for p in ports] == ["/dev/serial/by-id/usb-STMicro_iNEMO-if00",
                                              str(link), "/dev/ttyS0"]
     assert [p["description"] for p in ports] == ["iNEMO", f"link to {target}", ""]
+
+
+def test_the_formats_an_upload_may_name_are_listed_with_what_they_expect(
+        client: TestClient) -> None:
+    from pdr.formats import FORMAT_NAMES
+
+    listed = client.get("/api/recordings/formats").json()
+    assert [f["name"] for f in listed] == list(FORMAT_NAMES)
+    assert all(f["summary"] for f in listed)
+    assert client.get("/api/recordings/0123456789abcdef").status_code == 404  # ids still

@@ -26,7 +26,7 @@ from .spec import FormatSpec, Probe
 from .validate import clean_samples
 
 __all__ = ["FORMAT_NAMES", "FormatSpec", "Probe", "clean_samples", "detect_format",
-           "read_recording", "write_pdr_csv"]
+           "format_summaries", "read_recording", "write_pdr_csv"]
 
 #: Format modules, most specific sniffer first.
 _FORMAT_MODULES: tuple[str, ...] = (
@@ -56,6 +56,11 @@ _REGISTRY = _load_registry()
 
 #: Names accepted by ``read_recording(format=...)``, besides ``"auto"``.
 FORMAT_NAMES: tuple[str, ...] = tuple(_REGISTRY)
+
+
+def format_summaries() -> dict[str, str]:
+    """Each format's name and the line saying what its reader expects, in detection order."""
+    return {spec.name: spec.summary for spec in _REGISTRY.values()}
 
 
 def read_recording(path: str | Path, format: str = "auto") -> Recording:

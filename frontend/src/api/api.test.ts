@@ -2,7 +2,7 @@ import { readFileSync, existsSync } from "node:fs";
 import { afterEach, describe, expect, it, vi } from "vitest";
 // @ts-expect-error: a plain .mjs script without types
 import { schemaToTs } from "../../scripts/schema-types.mjs";
-import { ApiError, Client, listOf, mapEntry, toProblem, uploadFormatNames, wsUrl } from "./client";
+import { ApiError, Client, listOf, mapEntry, toProblem, wsUrl } from "./client";
 import { eventsBetween } from "./local";
 import { backoffMs, closeReason, parseMessage } from "./stream";
 import type { Analysis } from "./types";
@@ -25,16 +25,6 @@ describe("REST helpers", () => {
     expect(e.readable).toBe("walk.csv: not a recording (line 3, column 7)");
     expect(toProblem(413, "too big", "walk.csv").detail).toMatch(/too large/);
     expect(toProblem(422, { detail: [{ loc: ["body", "file"], msg: "field required" }] }, "x").detail).toBe("body.file: field required");
-  });
-  it("the upload's format names come from the OpenAPI document", () => {
-    const withBody = (format: unknown) => ({
-      paths: { "/api/recordings": { post: { requestBody: { content: { "multipart/form-data": { schema: { $ref: "#/components/schemas/Body_upload" } } } } } } },
-      components: { schemas: { Body_upload: { properties: { file: {}, format } } } },
-    });
-    expect(uploadFormatNames(withBody({ type: "string", description: "auto, or one of pdr-csv, msft-txt, inemo-log.", default: "auto" }))).toEqual(["pdr-csv", "msft-txt", "inemo-log"]);
-    expect(uploadFormatNames(withBody({ enum: ["auto", "pdr-csv", "phyphox"] }))).toEqual(["pdr-csv", "phyphox"]);
-    expect(uploadFormatNames(withBody({ type: "string" }))).toEqual([]);
-    expect(uploadFormatNames({})).toEqual([]);
   });
   it("WebSocket URLs follow the page's scheme", () => {
     expect(wsUrl("/ws/live", { protocol: "https:", host: "h:1" })).toBe("wss://h:1/ws/live");

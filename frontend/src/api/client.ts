@@ -98,23 +98,10 @@ export function listOf<T>(body: unknown, ...keys: string[]): T[] {
   return [];
 }
 
-/** The value at ``keys`` in nested objects, or undefined. */
-function dig(value: unknown, ...keys: string[]): unknown {
-  for (const key of keys) value = value && typeof value === "object" ? (value as Record<string, unknown>)[key] : undefined;
-  return value;
-}
-
-/** The formats an upload may name besides "auto", as the OpenAPI document gives the
- * upload's ``format`` field: its enum, else the names its description lists ("auto, or one
- * of pdr-csv, mobgap-csv."). */
-export function uploadFormatNames(openapi: unknown): string[] {
-  let body = dig(openapi, "paths", "/api/recordings", "post", "requestBody", "content", "multipart/form-data", "schema");
-  const ref = dig(body, "$ref");
-  if (typeof ref === "string") body = dig(openapi, "components", "schemas", ref.split("/").pop() ?? "");
-  const enumerated = dig(body, "properties", "format", "enum");
-  const described = /one of ([\w-]+(?:, [\w-]+)*)/.exec(String(dig(body, "properties", "format", "description") ?? ""));
-  const listed: unknown[] = Array.isArray(enumerated) ? enumerated : (described?.[1]?.split(", ") ?? []);
-  return listed.filter((name): name is string => typeof name === "string" && name !== "auto");
+/** A format an upload may be read as (``GET /api/recordings/formats``). */
+export interface UploadFormat {
+  readonly name: string;
+  readonly summary: string;
 }
 
 /** A map answer: MapSummary (list) or MapOut (one map, its document under ``map``). */
@@ -223,9 +210,9 @@ export class Client {
     return this.request("POST", `/api/recordings/${encodeURIComponent(id)}/analysis`, body, "analysis");
   }
 
-  /** The formats an upload may name besides "auto" (none when the server does not say). */
-  async uploadFormats(): Promise<string[]> {
-    return uploadFormatNames(await this.request("GET", "/api/openapi.json", undefined, "the API description"));
+  /** The formats an upload may name besides "auto", with what each reader expects. */
+  async uploadFormats(): Promise<UploadFormat[]> {
+    return listOf(await this.request("GET", "/api/recordings/formats", undefined, "the formats")) as UploadFormat[];
   }
 
   /** Upload a recording (multipart field ``file``, read as ``format``) with progress;

@@ -12,9 +12,9 @@ describe("counted", () => {
 
 describe("uploadRefusal", () => {
   it("tells to choose the format in the selector when the server cannot tell it", () => {
-    const message = `x.csv: cannot tell the format of this file from its content; pass format= one of pdr-csv, inemo-log (${"pdr-csv: the project's CSV; ".repeat(40)})`;
+    const message = `x.csv: cannot tell the format of this file from its content (its first line: 'foo,bar'); pass format= one of pdr-csv, inemo-log, and that format's reader says what it misses. The formats: ${"pdr-csv: the project's CSV; ".repeat(40)}`;
     const { headline, whole } = uploadRefusal(message);
-    expect(headline).toBe("Upload refused: x.csv: cannot tell the format of this file from its content; choose the format in the Format selector and upload it again.");
+    expect(headline).toBe("Upload refused: x.csv: cannot tell the format of this file from its content (its first line: 'foo,bar'); choose the format in the Format selector and upload it again.");
     expect(whole).toBe(message);
   });
   it("says a folder of two formats is read as the one chosen", () => {

@@ -3,6 +3,7 @@
 // cursor, scale bar, legend, zoom buttons).
 import type { Context } from "../context";
 import type { MapDoc, MapEntry, RecordingRow } from "../api/types";
+import type { UploadFormat } from "../api/client";
 import { CursorLayer, FloorPlanLayer, LEVEL_COLOURS, ScaleBarLayer, TrackLayer } from "../map/layers";
 import { type Bounds, boundsOf, grown } from "../map/scale";
 import { CanvasView, zoomControls } from "../map/view";
@@ -107,7 +108,10 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
 /** The format an upload is read as: automatic, or one the server lists. */
 function formatPicker(ctx: Context): HTMLSelectElement {
   const select = h("select", {});
-  const fill = (names: string[]): void => options(select, [{ value: "auto", label: "automatic" }, ...names.map((n) => ({ value: n, label: n }))]);
+  const fill = (formats: UploadFormat[]): void => {
+    options(select, [{ value: "auto", label: "automatic" }, ...formats.map((f) => ({ value: f.name, label: f.name }))]);
+    for (const f of formats) select.querySelector(`option[value="${CSS.escape(f.name)}"]`)?.setAttribute("title", f.summary);
+  };
   fill([]);
   ctx.client.uploadFormats().then(fill, () => undefined);  // without the list: automatic only
   return select;

@@ -9,7 +9,7 @@ from fastapi import APIRouter, File, Form, UploadFile, status
 from fastapi.responses import FileResponse
 from pydantic import BaseModel, Field
 
-from ...formats import FORMAT_NAMES
+from ...formats import FORMAT_NAMES, format_summaries
 from ..auth import Operator
 from ..catalog import discard, staging_dir
 from ..problems import responses
@@ -65,6 +65,20 @@ FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT
 FolderName = Annotated[str | None, Form(
     description="The name of the folder the file came from: formats that read the "
     "placement or the walk's name from it (Oxford, Tyrex) see it.", max_length=100)]
+
+
+class FormatOut(BaseModel):
+    """A format an upload may be read as."""
+
+    name: str
+    summary: str = Field(description="What its reader expects.")
+
+
+@router.get("/formats", summary="The formats a recording may be read as")
+def list_formats() -> list[FormatOut]:
+    """In the order detection tries them (``format`` of an upload: one of these, or auto)."""
+    return [FormatOut(name=name, summary=summary)
+            for name, summary in format_summaries().items()]
 
 
 @router.get("", summary="List the recordings")
