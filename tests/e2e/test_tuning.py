@@ -268,3 +268,32 @@ def test_tuning_opened_directly_opens_on_a_walk_not_the_calibration_turn(
     expect(tuning_view(page).get_by_label("Recording", exact=True)).to_have_value(
         server.recording_id("exp1-building-b.txt"))
     assert page_errors == []
+
+
+def test_saving_over_a_profile_asks_first_and_keeps_it_when_declined(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    """The name field starts as the walker's profile (man-waist, calibrated): one click on
+    Save replaced it without a word, and the bundled calibration was gone for good."""
+    before = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
+    view = open_tuning(page, server, "exp1-building-b.txt")
+    expect(view.get_by_label("Profile name", exact=True)).to_have_value("man-waist")
+    set_setting(view, "disturbance.rate_threshold_dps", "5")
+    expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
+    asked: list[str] = []
+    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    view.get_by_role("button", name="Save profile").click()
+    expect(page.get_by_role("status").filter(
+        has_text="Not saved: the profile man-waist is kept as it was.")).to_be_visible()
+    assert asked and asked[0].startswith("Replace the saved profile man-waist")
+    after = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
+    assert after["settings"] == before["settings"]
+    # a new name saves without asking
+    view.get_by_label("Profile name", exact=True).fill("e2e man-waist touchy detector")
+    view.get_by_role("button", name="Save profile").click()
+    expect(page.get_by_role("status").filter(
+        has_text="Saved profile e2e man-waist touchy detector")).to_be_visible(timeout=15_000)
+    assert len(asked) == 1
+    made = [p for p in server.api("GET", "/api/profiles")
+            if p["name"] == "e2e man-waist touchy detector"]
+    server.api("DELETE", f"/api/profiles/{made[0]['id']}")
+    assert page_errors == []

@@ -428,6 +428,9 @@ export class TuningView {
     const settings = this.profileSettings();
     if (!settings) return notify("Not saved: the profile this started from is gone; pick a preset or a profile.", "error");
     const existing = this.ctx.profiles.find((p) => p.name === name);
+    if (existing && !window.confirm(`Replace the saved profile ${name} with these settings? What it holds now (a walker's calibration, a site's settings) is lost; give another name to keep it.`)) {
+      return notify(`Not saved: the profile ${name} is kept as it was.`, "info");
+    }
     try {
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
       this.startChosen = true;
