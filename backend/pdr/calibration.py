@@ -43,5 +43,6 @@ def calibrate_compass(path: str | Path, method: str, base: Settings,
         else compass.fit_ellipsoid(recording.mag)
     updated = settings_mod.with_changes(base, {"compass": fitted.as_settings()})
     hard = ", ".join(f"{v:.2f}" for v in fitted.hard_iron_uT)
+    warnings = "".join(f"\nwarning: {w}" for w in compass.fit_warnings(recording.mag, fitted))
     return updated, (f"{fitted.method} fit on {len(recording)} samples: hard iron ({hard}) µT,"
-                     f" field {fitted.field_uT:.1f} µT")
+                     f" field {fitted.field_uT:.1f} µT{warnings}")

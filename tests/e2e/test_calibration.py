@@ -48,6 +48,13 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
         (hard.inner_text(), backend.hard_iron_uT)
     radius = numbers(view.get_by_label("Field radius", exact=True).inner_text())[0]
     assert abs(radius - backend.field_uT) < 0.05 * backend.field_uT
+    # a walk through the building fits an ellipsoid of a plausible radius: said untrustworthy
+    picker.select_option(server.recording_id("exp1-building-b.txt"))
+    expect(view.get_by_role("alert").filter(has_text="magnitude varies by 8.")).to_be_visible()
+    expect(view.get_by_role("alert").filter(has_text="enough orientations")).to_be_visible()
+    picker.select_option(server.recording_id(TURN.name))
+    expect(view.get_by_role("alert")).to_have_count(0)
+    expect(hard).to_have_text(re.compile(r"^-?\d"))
     shot("fitted")
     for plane, (i, j) in {"xz": (0, 2), "yz": (1, 2), "xy": (0, 1)}.items():
         drawn = canvas_stats(page, PLOT)["view"]["draws"]

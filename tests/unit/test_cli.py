@@ -303,6 +303,19 @@ def test_the_clock_origin_does_not_change_the_result(tmp_path, capsys):
     assert results[0]["distance_m"] == pytest.approx(results[1]["distance_m"], abs=1e-6)
 
 
+def test_a_compass_fit_on_a_walk_says_it_is_not_to_be_trusted(capsys):
+    """A walk through the building fits an ellipsoid of a plausible 25 µT: the field that
+    changed under it and its level orientations are said (the fit was printed as good)."""
+    assert main(["calibrate", str(ROOT / "recordings" / "exp1-building-b.txt"),
+                 "--compass"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split(":")[0] for line in out[1:]] == ["warning", "warning"]
+    assert "magnitude varies by 8.7 %" in out[1] and "orientations" in out[2]
+    assert main(["calibrate", str(ROOT / "recordings" / "compass-calibration.txt"),
+                 "--compass"]) == 0
+    assert "warning" not in capsys.readouterr().out
+
+
 def test_calibrate_keeps_a_partial_profile_partial(tmp_path, capsys):
     profile = tmp_path / "walker.json"
     profile.write_text(json.dumps({"tracking": {"north_deg": 20.0}}))

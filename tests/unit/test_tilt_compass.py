@@ -123,3 +123,17 @@ def test_a_calibration_that_did_not_go_round_is_refused():
     assert compass.fit_caruso(level_turn(360.0, field_uT=14.0)).field_uT == \
         pytest.approx(14.0, rel=1e-3)
     assert compass.fit_ellipsoid(tumble * 25.0).field_uT == pytest.approx(50.0, rel=1e-3)
+
+
+def test_an_ellipsoid_over_a_changing_field_or_a_level_turn_is_warned_of():
+    rng = np.random.default_rng(4)
+    directions = rng.normal(size=(600, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    offset = np.array([6.0, -2.0, 9.0])
+    steady = compass.fit_ellipsoid(48.0 * directions + offset)
+    assert compass.fit_warnings(48.0 * directions + offset, steady) == []
+    # the field's magnitude changing by ±15 % along the recording, as a walk past steel
+    changing = 48.0 * directions * (1 + 0.15 * np.sin(np.arange(600) / 9.0))[:, None] + offset
+    said = compass.fit_warnings(changing, compass.fit_ellipsoid(changing))
+    assert len(said) == 1 and "magnitude varies by 10." in said[0]
+    assert compass.fit_warnings(changing, compass.fit_caruso(changing)) == []  # not its

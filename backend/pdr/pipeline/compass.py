@@ -129,6 +129,40 @@ def _checked(mag: FloatArray, fit: IronCalibration) -> IronCalibration:
     return fit
 
 
+#: An ellipsoid fit is not to be trusted when the calibrated field's magnitude varies by
+#: more than this (relative standard deviation): a turn in one place varies by 1-2 %; a
+#: walk through a building, whose steel changes the field, by 9-11 % (the demo walks).
+MAX_FIELD_SPREAD = 0.05
+#: ... or when the calibrated field's directions span less than this in their narrowest
+#: direction (the smallest eigenvalue of their covariance; a uniform sphere gives 1/3,
+#: the demo's turn level, on its side and on its end 0.032, a walk 0.007-0.009, a level
+#: turn about 0): the fit then guesses the axis the device never turned about.
+MIN_DIRECTION_SPREAD = 0.01
+
+
+def fit_warnings(mag: FloatArray, fit: IronCalibration) -> list[str]:
+    """Why a fit that passed :func:`_checked` may still be wrong (empty: none). Only the
+    ellipsoid's: Caruso's level turn sees the horizontal part of the field, which any tilt
+    of the hand changes by far more than the iron does."""
+    if fit.method != "ellipsoid":
+        return []
+    calibrated = (mag - np.array(fit.hard_iron_uT)) @ np.array(fit.soft_iron).T
+    norms = np.linalg.norm(calibrated, axis=1)
+    out = []
+    spread = float(np.std(norms) / np.median(norms))
+    if spread > MAX_FIELD_SPREAD:
+        out.append(f"the calibrated field's magnitude varies by {100 * spread:.1f} % (a turn "
+                   f"in one place: 1-2 %): the recording moved through changing fields (a "
+                   "walk?) or turned near iron; the fit is not reliable")
+    directions = calibrated / np.where(norms > 0, norms, 1.0)[:, None]
+    narrowest = float(np.linalg.eigvalsh(np.cov(directions.T))[0])
+    if narrowest < MIN_DIRECTION_SPREAD:
+        out.append("the device was not turned through enough orientations for an ellipsoid "
+                   "(level only?): turn it on its side and on its end too, or fit the level "
+                   "turn with caruso")
+    return out
+
+
 def _require_turn(mag: FloatArray) -> None:
     if len(mag) < 10:
         raise PipelineError("a compass calibration needs at least 10 magnetometer samples")

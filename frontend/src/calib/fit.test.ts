@@ -87,7 +87,18 @@ describe("3-D ellipsoid fit", () => {
 describe("fit warnings", () => {
   const circle = (r: number, degrees: number) => {
     const a = Array.from({ length: 200 }, (_, i) => ((i / 199) * degrees * Math.PI) / 180);
-    return { x: a.map((t) => r * Math.cos(t)), y: a.map((t) => r * Math.sin(t)) };
+    return { x: a.map((t) => r * Math.cos(t)), y: a.map((t) => r * Math.sin(t)), z: a.map(() => 0) };
+  };
+  // field directions over the whole sphere (a Fibonacci lattice) of radius r, scaled by 1 + wobble·sin(7i)
+  const sphere = (r: number, wobble = 0) => {
+    const n = 400;
+    const p = Array.from({ length: n }, (_, i) => {
+      const z = 1 - (2 * (i + 0.5)) / n;
+      const t = i * Math.PI * (3 - Math.sqrt(5));
+      const s = r * (1 + wobble * Math.sin(7 * i));
+      return [s * Math.sqrt(1 - z * z) * Math.cos(t), s * Math.sqrt(1 - z * z) * Math.sin(t), s * z];
+    });
+    return { x: p.map((v) => v[0]!), y: p.map((v) => v[1]!), z: p.map((v) => v[2]!) };
   };
   it("a full turn in the Earth's field is fine", () => {
     expect(fitWarnings("ellipse", 20, circle(20, 360))).toEqual([]);
@@ -95,5 +106,12 @@ describe("fit warnings", () => {
   it("a straight walk's few µT or a part of the circle is said", () => {
     expect(fitWarnings("ellipsoid", 2.3, circle(2.3, 360))[0]).toMatch(/2\.3 µT, not the Earth's/);
     expect(fitWarnings("caruso", 20, circle(20, 90))[0]).toMatch(/cover 100° of the circle/);
+  });
+  it("an ellipsoid over a changing field, or from a level turn only, is said", () => {
+    expect(fitWarnings("ellipsoid", 48, sphere(48))).toEqual([]);
+    expect(fitWarnings("ellipsoid", 48, sphere(48, 0.15))[0]).toMatch(/magnitude varies by 10\.\d %/);
+    const level = fitWarnings("ellipsoid", 40, circle(40, 360));
+    expect(level).toHaveLength(1);
+    expect(level[0]).toMatch(/not turned through enough orientations/);
   });
 });

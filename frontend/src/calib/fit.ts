@@ -281,9 +281,18 @@ export const FIELD_RANGE_UT = { ellipsoid: [15, 150], ellipse: [3, 150], caruso:
 /** A calibration must sweep this much of the circle (degrees, in 10° bins). */
 export const MIN_TURN_DEG = 270;
 
-/** Why a fit should not be trusted (empty: none): a field that is not the Earth's, or a
- * turn that did not go round (a straight walk fits an ellipse of a few µT). */
-export function fitWarnings(method: keyof typeof FIELD_RANGE_UT, radius: number, calibrated: { x: number[]; y: number[] }): string[] {
+/** An ellipsoid fit whose calibrated field's magnitude varies by more than this (relative
+ * standard deviation) is not reliable: MAX_FIELD_SPREAD of backend/pdr/pipeline/compass.py. */
+export const MAX_FIELD_SPREAD = 0.05;
+/** ... nor one whose calibrated directions span less than this in their narrowest
+ * direction (smallest eigenvalue of their covariance): MIN_DIRECTION_SPREAD there. */
+export const MIN_DIRECTION_SPREAD = 0.01;
+
+/** Why a fit should not be trusted (empty: none): a field that is not the Earth's, a
+ * turn that did not go round (a straight walk fits an ellipse of a few µT), and for an
+ * ellipsoid a field that changed during the recording or orientations about one axis only
+ * (a walk fits an ellipsoid of a plausible radius), as fit_warnings in compass.py. */
+export function fitWarnings(method: keyof typeof FIELD_RANGE_UT, radius: number, calibrated: MagSamples): string[] {
   const out: string[] = [];
   const [low, high] = FIELD_RANGE_UT[method];
   if (!(radius >= low && radius <= high)) {
@@ -293,5 +302,23 @@ export function fitWarnings(method: keyof typeof FIELD_RANGE_UT, radius: number,
   calibrated.x.forEach((x, i) => bins.add(Math.floor((Math.atan2(calibrated.y[i]!, x) * 180) / Math.PI / 10 + 18) % 36));
   const swept = 10 * bins.size;
   if (swept < MIN_TURN_DEG) out.push(`The samples cover ${swept}° of the circle, less than ${MIN_TURN_DEG}°: turn the device through a full circle.`);
+  if (method === "ellipsoid") out.push(...ellipsoidWarnings(calibrated));
+  return out;
+}
+
+function ellipsoidWarnings(c: MagSamples): string[] {
+  const n = c.x.length;
+  if (n < 2) return [];
+  const norms = c.x.map((x, i) => Math.hypot(x, c.y[i]!, c.z[i]!));
+  const sorted = [...norms].sort((a, b) => a - b);
+  const median = sorted[Math.floor(n / 2)]!;
+  const mean = norms.reduce((a, b) => a + b, 0) / n;
+  const spread = Math.sqrt(norms.reduce((a, b) => a + (b - mean) ** 2, 0) / n) / median;
+  const out: string[] = [];
+  if (spread > MAX_FIELD_SPREAD) out.push(`The calibrated field's magnitude varies by ${(100 * spread).toFixed(1)} % (a turn in one place: 1-2 %): the recording moved through changing fields (a walk?) or turned near iron; the fit is not reliable.`);
+  const units = norms.map((r, i) => [c.x[i]! / (r || 1), c.y[i]! / (r || 1), c.z[i]! / (r || 1)]);
+  const centre = [0, 1, 2].map((k) => units.reduce((a, u) => a + u[k]!, 0) / n);
+  const cov = [0, 1, 2].map((p) => [0, 1, 2].map((q) => units.reduce((a, u) => a + (u[p]! - centre[p]!) * (u[q]! - centre[q]!), 0) / (n - 1)));
+  if (Math.min(...eigSym3(cov).values) < MIN_DIRECTION_SPREAD) out.push("The device was not turned through enough orientations for an ellipsoid (level only?): turn it on its side and on its end too, or fit the level turn with the ellipse or Caruso.");
   return out;
 }
