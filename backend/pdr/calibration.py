@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from . import settings as settings_mod
@@ -10,23 +12,49 @@ from .formats import read_recording
 from .pipeline import compass
 from .pipeline.analyze import analyze
 from .pipeline.step_length import fit_k_to_sums
+from .samples import Recording
 from .settings import MAX_K, Settings
+
+
+@dataclass(frozen=True)
+class StepLengthFit:
+    """Weinberg's k fitted on a walk of known length (section 3.1.2)."""
+
+    k: float
+    previous_k: float
+    steps: int
+    estimated_m: float  # the distance the walk's steps gave with ``previous_k``
+    distance_m: float  # the distance walked
+
+    def report(self) -> str:
+        return (f"k = {self.k:.4f} from {self.steps} steps over {self.distance_m:g} m "
+                f"(was {self.previous_k:.4f}, which gave {self.estimated_m:.1f} m)")
+
+
+def fit_step_length(recording: Recording, distance_m: float, base: Settings, *,
+                    name: str = "the walk") -> StepLengthFit:
+    """Fit k on ``recording``, a walk of ``distance_m`` analysed with ``base``: the least
+    squares of section 3.1.2, the distance per unit k being the sum of Weinberg's fourth
+    roots (eq. 2.1), with each step's turn factor if on."""
+    if not (math.isfinite(distance_m) and distance_m > 0):
+        raise PipelineError(f"the distance walked must be a positive number of metres, not "
+                            f"{distance_m:g}")
+    result = analyze(recording, base)
+    k = fit_k_to_sums([result.distance_m / base.step_length.k], [distance_m])
+    if not 0.0 < k <= MAX_K:
+        raise PipelineError(f"{name}: {len(result.steps)} steps cannot have walked "
+                            f"{distance_m:g} m (k would be {k:.3g}, above {MAX_K:g}): check "
+                            "the distance, or that the recording is the whole walk")
+    return StepLengthFit(k, base.step_length.k, len(result.steps), result.distance_m,
+                         distance_m)
 
 
 def calibrate_step_length(path: str | Path, distance_m: float, base: Settings,
                           fmt: str = "auto") -> tuple[Settings, str]:
     """Fit k on a walk of known length; returns the updated settings and a report line."""
-    recording = read_recording(path, fmt)
-    result = analyze(recording, base)
-    # the distance per unit k: Weinberg's fourth roots, with each step's turn factor if on
-    k = fit_k_to_sums([result.distance_m / base.step_length.k], [distance_m])
-    if not 0.0 < k <= MAX_K:
-        raise PipelineError(f"{path}: {len(result.steps)} steps cannot have walked "
-                            f"{distance_m:g} m (k would be {k:.3g}, above {MAX_K:g}): check "
-                            "the distance, or that the recording is the whole walk")
-    updated = settings_mod.with_changes(base, {"step_length": {"k": k}})
-    return updated, (f"k = {k:.4f} from {len(result.steps)} steps over {distance_m:g} m "
-                     f"(was {base.step_length.k:.4f}, which gave {result.distance_m:.1f} m)")
+    fitted = fit_step_length(read_recording(path, fmt), distance_m, base, name=str(path))
+    updated = settings_mod.with_changes(base, {"step_length": {"k": fitted.k}})
+    return updated, fitted.report()
 
 
 def calibrate_compass(path: str | Path, method: str, base: Settings,

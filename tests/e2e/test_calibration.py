@@ -6,6 +6,7 @@ import re
 from typing import Any
 
 import numpy as np
+import pytest
 from e2e_support import ROOT, Server, canvas_stats, open_dashboard
 from playwright.sync_api import expect
 
@@ -85,4 +86,44 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
     assert [p["id"] for p in again] == [saved[0]["id"]]
     assert not np.allclose(again[0]["settings"]["compass"]["hard_iron_uT"],
                            stored["settings"]["compass"]["hard_iron_uT"], atol=1e-6)
+    assert page_errors == []
+
+
+def test_k_is_fitted_on_a_walk_of_known_length_and_kept_in_a_profile(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    from pdr.calibration import fit_step_length
+    from pdr.settings import preset
+
+    walk = ROOT / "recordings" / "calibration" / "k-man-waist.txt"
+    open_dashboard(page, server, "calibration")
+    panel = page.get_by_role("region", name="Step length calibration")
+    panel.get_by_label("Walk", exact=True).select_option(server.recording_id(walk.name))
+    # the walk's walker's profile is what it is analysed with, and where k goes
+    expect(panel.get_by_label("Analysed with", exact=True).locator("option:checked")
+           ).to_have_text("profile: man-waist")
+    expect(panel.get_by_label("Profile to keep k in", exact=True)).to_have_value("man-waist")
+    distance = panel.get_by_label("Distance walked (m)", exact=True)
+    distance.fill("-40")
+    panel.get_by_role("button", name="Fit k").click()
+    expect(distance).to_have_attribute("aria-invalid", "true")
+    expect(panel).to_contain_text("The distance must be greater than 0 m.")
+    distance.fill("40")
+    panel.get_by_role("button", name="Fit k").click()
+    fitted = panel.get_by_label("Fitted k", exact=True)
+    expect(fitted).to_have_text(re.compile(r"^k = 0\.\d{4} from \d+ steps over 40 m"))
+    expect(distance).not_to_have_attribute("aria-invalid", "true")
+    # the fit is the command line's (the profile's k does not change it: k scales the sum)
+    expected = fit_step_length(read_recording(walk), 40.0, preset("default")).k
+    assert numbers(fitted.inner_text())[0] == round(expected, 4)
+    shot("k-fitted")
+    # kept in a new profile (the walker's is left alone here)
+    panel.get_by_label("Profile to keep k in", exact=True).fill("e2e k from a walk")
+    panel.get_by_role("button", name="Save k to profile").click()
+    expect(page.get_by_role("status").filter(has_text="Saved profile e2e k from a walk")
+           ).to_be_visible()
+    saved = [p for p in server.api("GET", "/api/profiles") if p["name"] == "e2e k from a walk"]
+    assert len(saved) == 1
+    stored = server.api("GET", f"/api/profiles/{saved[0]['id']}")
+    assert stored["settings"]["step_length"]["k"] == pytest.approx(expected, abs=1e-9)
+    server.api("DELETE", f"/api/profiles/{saved[0]['id']}")
     assert page_errors == []

@@ -756,3 +756,27 @@ def test_the_formats_an_upload_may_name_are_listed_with_what_they_expect(
     assert [f["name"] for f in listed] == list(FORMAT_NAMES)
     assert all(f["summary"] for f in listed)
     assert client.get("/api/recordings/0123456789abcdef").status_code == 404  # ids still
+
+
+def test_weinbergs_k_is_fitted_on_a_stored_walk_as_pdr_calibrate_fits_it(
+        client: TestClient, demo_id: str, demo_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    from pdr.cli import main
+
+    url = f"/api/recordings/{demo_id}/step-length-fit"
+    answer = client.post(url, json={"distance_m": 120.0, "settings": {"preset": "thesis"}})
+    assert answer.status_code == 200, answer.text
+    fitted = answer.json()
+    assert main(["calibrate", str(demo_path), "--distance", "120", "--preset", "thesis"]) == 0
+    assert fitted["report"] == capsys.readouterr().out.strip()
+    assert fitted["k"] == pytest.approx(fitted["previous_k"] * 120.0 / fitted["estimated_m"])
+    from pdr.settings import preset
+
+    assert fitted["previous_k"] == preset("thesis").step_length.k and fitted["steps"] > 0
+    for bad in (0.0, -5.0, "far"):
+        refused = client.post(url, json={"distance_m": bad})
+        assert refused.status_code == 422 and refused.json()["field"] == "body.distance_m"
+    impossible = client.post(url, json={"distance_m": 90000.0})
+    assert impossible.status_code == 422 and "cannot have walked" in impossible.json()["detail"]
+    assert client.post("/api/recordings/0123456789abcdef/step-length-fit",
+                       json={"distance_m": 40.0}).status_code == 404

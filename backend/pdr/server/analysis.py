@@ -36,6 +36,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool
 from .. import __version__, maps
 from ..analysis_inputs import Inputs, analysis_json, check_fixes
 from ..analysis_inputs import resolve as resolve_inputs
+from ..calibration import StepLengthFit, fit_step_length
 from ..samples import Recording
 from ..settings import PRESETS, Settings, preset, with_changes
 from ..simulate.truth import GroundTruth, TruthError, load_truth, truth_path
@@ -202,6 +203,14 @@ def _analyse(catalog: Catalog, rec_id: str, body: AnalysisBody) -> tuple[str, bo
         except (sqlite3.Error, OSError) as error:  # a full disk: the answer still goes out
             log.warning("analysis of %s not cached: %s", rec_id, error)
     return text, False
+
+
+def fit_step_length_of(catalog: Catalog, rec_id: str, body: AnalysisBody,
+                       distance_m: float) -> StepLengthFit:
+    """Weinberg's k fitted on the stored walk ``rec_id`` with the request's settings and
+    what its ground truth declares (:func:`load_inputs`)."""
+    row, recording, inputs = load_inputs(catalog, rec_id, body)
+    return fit_step_length(recording, distance_m, inputs.settings, name=row.name)
 
 
 #: Analyses computed at once (more wait): the pipeline is CPU-bound, and the web server's

@@ -98,6 +98,17 @@ export function listOf<T>(body: unknown, ...keys: string[]): T[] {
   return [];
 }
 
+/** Weinberg's k that makes a walk's steps add up to its distance (section 3.1.2). */
+export interface StepLengthFit {
+  readonly k: number;
+  readonly previous_k: number;
+  readonly steps: number;
+  /** The distance the steps gave with ``previous_k`` (m). */
+  readonly estimated_m: number;
+  readonly distance_m: number;
+  readonly report: string;
+}
+
 /** A format an upload may be read as (``GET /api/recordings/formats``). */
 export interface UploadFormat {
   readonly name: string;
@@ -204,6 +215,11 @@ export class Client {
 
   deleteRecording(id: string): Promise<unknown> {
     return this.request("DELETE", `/api/recordings/${encodeURIComponent(id)}`);
+  }
+
+  /** Weinberg's k fitted on a walk of ``distance_m`` (``pdr calibrate --distance``). */
+  stepLengthFit(id: string, body: { distance_m: number; profile?: string; settings?: SettingsTree }): Promise<StepLengthFit> {
+    return this.request("POST", `/api/recordings/${encodeURIComponent(id)}/step-length-fit`, body, "the step-length fit");
   }
 
   analysis(id: string, body: AnalysisRequest = {}): Promise<Analysis> {

@@ -3,13 +3,15 @@
 // hard- and soft-iron values; they can be saved as a settings profile.
 // The fit runs in the browser (calib/fit.ts) on the recording's file (pdr-csv or iNEMO
 // GUI log): the 3-D ellipsoid (device turned through all orientations) or, for a level
-// turn, the 2-D ellipse or Caruso's method; the plot shows one plane at a time.
+// turn, the 2-D ellipse or Caruso's method; the plot shows one plane at a time. Beside it,
+// the step length's k from a walk of known length (steplength.ts).
 import { applyFit, applyFit3, asSettings, type Fit2D, type Fit3D, fitCaruso, fitEllipse, fitEllipsoid, fitWarnings, type MagSamples, parseMagCsv } from "../calib/fit";
 import type { Context } from "../context";
 import { drawCross } from "../map/layers";
 import { boundsOf, type Viewport, toDevice } from "../map/scale";
 import { CanvasView, type Layer, zoomControls } from "../map/view";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { StepLengthPanel } from "./steplength";
 
 class ScatterLayer implements Layer {
   raw: { x: number[]; y: number[] } = { x: [], y: [] };
@@ -69,8 +71,10 @@ export class CalibrationView {
   private samples: MagSamples | null = null;
   private fit: Fit2D | Fit3D | null = null;
   private loaded = "";
+  private stepLength: StepLengthPanel;
 
   constructor(private readonly ctx: Context) {
+    this.stepLength = new StepLengthPanel(ctx);
     const host = h("div", { className: "map-host square" });
     this.view = new CanvasView(host, { label: "Magnetometer samples: raw ellipse and calibrated circle" });
     this.view.layers = [this.layer];
@@ -105,6 +109,7 @@ export class CalibrationView {
       ),
       h("section", { className: "panel" }, h("h2", {}, "Fitted values"), this.result),
       h("section", { className: "panel" }, h("h2", {}, "Keep it"), labelled("Profile name", this.profileName), button("Save as profile", () => void this.save(), { className: "primary" })),
+      this.stepLength.element,
     );
     const legendEl = h(
       "ul",
@@ -129,6 +134,7 @@ export class CalibrationView {
       if (chosen) this.recording.value = chosen.id;
     }
     void this.load();
+    this.stepLength.show();
     this.view.invalidate();
   }
 

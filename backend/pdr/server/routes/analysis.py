@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
 from fastapi.responses import Response
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 
-from ..analysis import AnalysisBody, cached_analysis
+from ..analysis import (
+    AnalysisBody,
+    StoreId,
+    analysis_slot,
+    cached_analysis,
+    fit_step_length_of,
+)
 from ..problems import responses
 from ..services import Services
 from .common import StoreIdPath, check_id
@@ -48,3 +55,44 @@ async def analyse_recording(services: Services, rec_id: StoreIdPath,
                                       body or AnalysisBody())
     return Response(text, media_type="application/json",
                     headers={"X-PDR-Cache": "hit" if hit else "miss"})
+
+
+class StepLengthBody(BaseModel):
+    """A walk of known length, and the settings it is analysed with."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    distance_m: float = Field(gt=0.0, le=1e5, allow_inf_nan=False,
+                              description="The distance walked, start to end (m).")
+    profile: StoreId | None = Field(default=None, description="Profile to start from.")
+    settings: dict[str, Any] | None = Field(default=None, description="Partial settings "
+                                            "tree (over the preset, or over ``profile``).")
+
+
+class StepLengthOut(BaseModel):
+    """Weinberg's k that makes the walk's steps add up to the distance (section 3.1.2)."""
+
+    k: float
+    previous_k: float = Field(description="The k of the settings the walk was analysed "
+                              "with.")
+    steps: int
+    estimated_m: float = Field(description="The distance with ``previous_k``.")
+    distance_m: float
+    report: str
+
+
+@router.post("/recordings/{rec_id}/step-length-fit", summary="Fit Weinberg's k on a walk",
+             response_model=StepLengthOut, responses=responses(404, 422))
+async def fit_step_length(services: Services, rec_id: StoreIdPath,
+                          body: StepLengthBody) -> StepLengthOut:
+    """Fit k on the recording, a walk of ``distance_m`` (what ``pdr calibrate --distance``
+    does), analysed with the profile and settings given and what its ground truth declares
+    (mounting, site)."""
+    request = AnalysisBody(profile=body.profile, settings=body.settings)
+    async with analysis_slot():
+        fitted = await asyncio.to_thread(fit_step_length_of, services.catalog,
+                                         check_id(rec_id, "recording"), request,
+                                         body.distance_m)
+    return StepLengthOut(k=fitted.k, previous_k=fitted.previous_k, steps=fitted.steps,
+                        estimated_m=fitted.estimated_m, distance_m=fitted.distance_m,
+                        report=fitted.report())

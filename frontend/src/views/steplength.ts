@@ -1,0 +1,109 @@
+// Step length calibration (section 3.1.2): Weinberg's k fitted on a walk of known length,
+// start to end, by the server (the same fit as `pdr calibrate --distance`), with the
+// settings the walk is analysed with; the k can be kept in a settings profile.
+import type { StepLengthFit } from "../api/client";
+import { type Context, defaultRecording } from "../context";
+import { checkValue, type SettingField } from "../state/settings";
+import { button, describe, h, labelled, notify, options } from "../ui/dom";
+
+/** The distance field's range: what the server takes (m). */
+const DISTANCE: SettingField = {
+  group: "calibration", name: "distance_m", path: "distance_m", kind: "number", integer: false, unit: "m",
+  description: "", default: null, min: 0, max: 1e5, minExclusive: true, maxExclusive: false, choices: [], groupTitle: "",
+};
+
+/** The typed distance walked (m), or why it is not one. */
+export function checkDistance(text: string): { ok: true; metres: number } | { ok: false; error: string } {
+  const checked = checkValue(DISTANCE, text);
+  if (checked.ok) return { ok: true, metres: checked.value as number };
+  return { ok: false, error: checked.error.startsWith("enter") ? "Enter the distance walked in metres." : `The distance ${checked.error}.` };
+}
+
+export class StepLengthPanel {
+  readonly element: HTMLElement;
+  private walk = h("select", {});
+  private distance = h("input", { type: "text", inputMode: "decimal", value: "40" });
+  private distanceNote = h("p", { className: "error small", id: "k-distance-note" });
+  private base = h("select", {});
+  private result = h("output", { "aria-label": "Fitted k" });
+  private profileName = h("input", { type: "text", maxlength: 80 });
+  private fitted: StepLengthFit | null = null;
+
+  constructor(private readonly ctx: Context) {
+    this.distance.setAttribute("aria-describedby", this.distanceNote.id);
+    const fillWalks = (): void => options(this.walk, ctx.recordings.map((r) => ({ value: r.id, label: r.name })));
+    const fillBases = (): void => options(this.base, [{ value: "", label: "(default preset)" }, ...ctx.profiles.map((p) => ({ value: p.id, label: `profile: ${p.name}` }))]);
+    ctx.on("recordings", fillWalks);
+    ctx.on("profiles", fillBases);
+    fillWalks();
+    fillBases();
+    this.walk.addEventListener("change", () => this.followWalk());
+    this.base.addEventListener("change", () => this.nameAfterBase());
+    this.element = h(
+      "section",
+      { className: "panel", "aria-label": "Step length calibration" },
+      h("h2", {}, "Step length (Weinberg's k)"),
+      h("p", { className: "muted small" }, "A walk of known length, start to end: k makes its steps add up to the distance (thesis section 3.1.2)."),
+      labelled("Walk", this.walk),
+      labelled("Distance walked (m)", this.distance),
+      this.distanceNote,
+      labelled("Analysed with", this.base),
+      button("Fit k", () => void this.fit()),
+      h("p", {}, this.result),
+      labelled("Profile to keep k in", this.profileName),
+      button("Save k to profile", () => void this.save()),
+    );
+  }
+
+  /** A walk with a walker's profile is analysed with it, and its k kept there. */
+  show(): void {
+    if (this.fitted || this.result.textContent) return;
+    this.walk.value = defaultRecording(this.ctx.recordings)?.id ?? this.walk.value;
+    this.followWalk();
+  }
+
+  private followWalk(): void {
+    this.base.value = this.ctx.walkerProfile(this.walk.value) ?? "";
+    this.nameAfterBase();
+    this.fitted = null;
+    this.result.textContent = "";
+  }
+
+  private nameAfterBase(): void {
+    this.profileName.value = this.ctx.profiles.find((p) => p.id === this.base.value)?.name ?? "step-length";
+  }
+
+  private async fit(): Promise<void> {
+    const distance = checkDistance(this.distance.value);
+    if (distance.ok) this.distance.removeAttribute("aria-invalid");
+    else this.distance.setAttribute("aria-invalid", "true");
+    this.distanceNote.textContent = distance.ok ? "" : distance.error;
+    if (!distance.ok) return;
+    this.fitted = null;
+    this.result.textContent = "Fitting…";
+    try {
+      this.fitted = await this.ctx.client.stepLengthFit(this.walk.value, { distance_m: distance.metres, ...(this.base.value ? { profile: this.base.value } : {}) });
+      this.result.textContent = this.fitted.report;
+    } catch (e) {
+      this.result.textContent = `Not fitted: ${describe(e)}`;
+    }
+  }
+
+  private async save(): Promise<void> {
+    const fitted = this.fitted;
+    if (!fitted) return notify("Fit k on a walk first.", "error");
+    const name = this.profileName.value.trim();
+    if (!name) return notify("Give the profile a name first.", "error");
+    // a profile of that name keeps its other settings and takes the new k
+    const existing = this.ctx.profiles.find((p) => p.name === name);
+    const stepLength = { ...(existing?.settings.step_length as object | undefined), k: fitted.k };
+    try {
+      const settings = existing ? { ...existing.settings, step_length: stepLength } : { preset: "default", step_length: stepLength };
+      const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
+      await this.ctx.refreshProfiles();
+      notify(existing ? `Updated k of profile ${row.name} to ${fitted.k.toFixed(4)}` : `Saved profile ${row.name} with k = ${fitted.k.toFixed(4)}`);
+    } catch (e) {
+      notify(`The profile was not saved: ${describe(e)}`, "error");
+    }
+  }
+}
