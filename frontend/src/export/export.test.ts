@@ -33,6 +33,18 @@ describe("exports", () => {
     const row = trackCsv(noisy).trim().split("\n")[2]!.split(",");
     expect(row.slice(3, 5)).toEqual(["3.022", "0.3"]);
   });
+  it("with a hindsight track both carry it; without one neither has its columns", () => {
+    const matched = { ...a, smoothed_track: [[0.1, 0.5], [0.2, 1.1]] } as unknown as Analysis;
+    const g = trackGeoJson(matched) as { features: { geometry: { coordinates: unknown }; properties: Record<string, unknown> }[] };
+    expect(g.features[1]!.properties.kind).toBe("hindsight");
+    expect(g.features[1]!.geometry.coordinates).toEqual([[0, 0], [0.1, 0.5], [0.2, 1.1]]);
+    expect(g.features.length).toBe(4);
+    const lines = trackCsv(matched).trim().split("\n");
+    expect(lines[0]!.endsWith(",closed_by,hindsight_x,hindsight_y")).toBe(true);
+    expect(lines[1]!.split(",").slice(-2)).toEqual(["0", "0"]);  // the start
+    expect(lines[3]!.split(",").slice(-2)).toEqual(["0.2", "1.1"]);
+    expect(trackCsv(a).split("\n")[0]!.includes("hindsight")).toBe(false);
+  });
   it("file names are safe", () => {
     expect(baseName("my walk (1).csv")).toBe("my_walk_1_");
   });

@@ -10,7 +10,20 @@ function trackPoints(a: Analysis): number[][] {
   return a.start ? [[a.start[0], a.start[1]], ...points] : points;
 }
 
-/** A FeatureCollection: the track as a LineString (from the start) and each step as a
+/** The map-matched track smoothed with hindsight (one point per step), when there is one. */
+function hindsight(a: Analysis): readonly [number, number][] | null {
+  const track = a.smoothed_track;
+  return track && track.length === a.steps.length && track.length ? track : null;
+}
+
+/** The hindsight track's points, from the start as the map draws it. */
+function hindsightPoints(a: Analysis): number[][] {
+  const points = (hindsight(a) ?? []).map(([x, y]) => [x, y]);
+  return a.start ? [[a.start[0], a.start[1]], ...points] : points;
+}
+
+/** A FeatureCollection: the track as a LineString (from the start), the hindsight track
+ * when the analysis has one (a map with walls), and each step as a
  * Point; ``mapName`` is the pdr map's name, which the frame refers to. */
 export function trackGeoJson(a: Analysis, mapName: string | null = null): object {
   const coordinates = trackPoints(a);
@@ -20,6 +33,7 @@ export function trackGeoJson(a: Analysis, mapName: string | null = null): object
     properties: { frame: "pdr-map metres: x right, y up", map: mapName, recording: a.recording.source, steps: a.summary.steps, distance_m: a.summary.distance_m },
     features: [
       { type: "Feature", geometry: { type: "LineString", coordinates }, properties: { kind: "track", recording: a.recording.source } },
+      ...(hindsight(a) ? [{ type: "Feature", geometry: { type: "LineString", coordinates: hindsightPoints(a) }, properties: { kind: "hindsight", recording: a.recording.source } }] : []),
       ...a.steps.map((s) => ({
         type: "Feature",
         geometry: { type: "Point", coordinates: [s.x, s.y] },
@@ -38,15 +52,18 @@ function csvCell(v: unknown): string {
 
 /** A row for the start (index empty, t of the recording's first sample), then one per
  * step, with a header; x, y are the reported (map-matched) track, dr_x, dr_y dead
- * reckoning. */
+ * reckoning, and hindsight_x, hindsight_y (with a map's walls) the map-matched track
+ * smoothed with hindsight. */
 export function trackCsv(a: Analysis): string {
-  const lines = [STEP_COLUMNS.join(",")];
+  const smoothed = hindsight(a);
+  const columns: readonly string[] = smoothed ? [...STEP_COLUMNS, "hindsight_x", "hindsight_y"] : STEP_COLUMNS;
+  const lines = [columns.join(",")];
+  const row = (values: Record<string, unknown>): string => columns.map((k) => csvCell(values[k])).join(",");
   if (a.start) {
     const [x, y] = a.start;
-    const start: Record<string, unknown> = { t: a.recording.t0, x, y, dr_x: x, dr_y: y };
-    lines.push(STEP_COLUMNS.map((k) => csvCell(start[k])).join(","));
+    lines.push(row({ t: a.recording.t0, x, y, dr_x: x, dr_y: y, hindsight_x: x, hindsight_y: y }));
   }
-  for (const s of a.steps) lines.push(STEP_COLUMNS.map((k) => csvCell(s[k])).join(","));
+  a.steps.forEach((s, i) => lines.push(row({ ...s, hindsight_x: smoothed?.[i]?.[0], hindsight_y: smoothed?.[i]?.[1] })));
   return lines.join("\n") + "\n";
 }
 

@@ -116,6 +116,7 @@ export class CalibrationView {
       { className: "legend" },
       h("li", {}, h("span", { className: "swatch", style: "background:#e69a00" }), "raw field (µT)"),
       h("li", {}, h("span", { className: "swatch", style: "background:#1f6fb2" }), "calibrated"),
+      h("li", {}, h("span", { className: "swatch dashed" }), "fitted field radius (the 3-D ellipsoid's sphere: in one plane the calibrated points of a tilted device fall inside it)"),
     );
     this.element = h(
       "section",
