@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import re
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +42,61 @@ def upload_plan(page: Any, server: Server, tmp_path: Path, name: str) -> Any:
     expect(view.get_by_label("Map scale", exact=True)).to_contain_text("800×400 px")
     page.wait_for_timeout(300)  # the plan drawn, before a test clicks on it
     return view
+
+
+@contextmanager
+def own_plan(page: Any, server: Server, tmp_path: Path, prefix: str) -> Iterator[tuple[Any, str]]:
+    """Upload ``PLAN`` under a name of its own (the server is shared); the Maps view and the
+    map's id. The map is deleted afterwards."""
+    name = f"{prefix}-{uuid.uuid4().hex[:8]}"
+    view = upload_plan(page, server, tmp_path, name)
+    map_id = next(m["id"] for m in server.api("GET", "/api/maps") if m["name"] == name)
+    try:
+        yield view, map_id
+    finally:
+        server.api("DELETE", f"/api/maps/{map_id}")
+
+
+def georeference(page: Any, view: Any, distance_m: str) -> None:
+    """Scale the plan by its two red dots (400 px apart), ``distance_m`` apart."""
+    view.get_by_role("radio", name="Scale: two points").check()
+    click_image_pixel(page, 100, 100)
+    click_image_pixel(page, 500, 100)
+    view.get_by_label("Distance between the points (m)", exact=True).fill(distance_m)
+    view.get_by_role("button", name="Save georeference").click()
+    expect(page.get_by_role("status").filter(has_text="Georeferenced")).to_be_visible()
+
+
+def test_a_bad_zone_strength_or_radius_is_refused_not_replaced(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    with own_plan(page, server, tmp_path, "e2e-zone-limits") as (view, map_id):
+        georeference(page, view, "400")  # 1 m per pixel
+        scale = view.get_by_label("Map scale", exact=True)
+        strength = view.get_by_label("Zone strength (µT)", exact=True)
+        view.get_by_role("radio", name="Circle zone").check()
+        for text, why in [("-5", "must be greater than 0 µT"), ("abc", "enter a number"),
+                          ("1000", "must be at most 500 µT")]:
+            strength.fill(text)
+            expect(strength).to_have_attribute("aria-invalid", "true")
+            expect(view.get_by_text(why)).to_be_visible()
+            click_image_pixel(page, 300, 200)
+            expect(page.get_by_role("alert").filter(has_text="Not drawn: the zone strength")) \
+                .to_be_visible()
+            expect(scale).to_contain_text("0 zones")
+        strength.fill("30")
+        expect(strength).not_to_have_attribute("aria-invalid", "true")
+        # 150 m is more than a zone's radius can be: refused, the centre kept for another edge
+        click_image_pixel(page, 300, 200)
+        click_image_pixel(page, 450, 200)
+        expect(page.get_by_role("alert").filter(has_text="radius is at most 100 m")).to_be_visible()
+        expect(scale).to_contain_text("0 zones")
+        click_image_pixel(page, 340, 200)
+        expect(scale).to_contain_text("1 zone ")
+        view.get_by_role("button", name="Save drawing").click()
+        expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        (zone,) = server.api("GET", f"/api/maps/{map_id}")["map"]["disturbance_zones"]
+        assert zone["strength_uT"] == 30 and abs(zone["radius_m"] - 40) < 1.5, zone
+    assert page_errors == []
 
 
 def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, shot: Any,

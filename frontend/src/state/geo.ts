@@ -3,6 +3,17 @@
 // px = ox + x / mpp, py = oy − y / mpp. Two clicked pixels and their distance give the
 // scale; one click gives the origin; north is typed or given by two clicks.
 import type { MapDoc, Point } from "../api/types";
+import type { NumberRange } from "../ui/number";
+
+/** What the map format allows for the numbers the editor takes (backend/pdr/maps.py: a
+ * zone's strength_uT and radius_m, the map's north_deg; server/routes/maps.py: the
+ * georeference's distance_m). */
+export const MAP_LIMITS = {
+  strength: { min: 0, minExclusive: true, max: 500, maxExclusive: false, unit: "µT" },
+  radius: { min: 0, minExclusive: true, max: 100, maxExclusive: false, unit: "m" },
+  distance: { min: 0, minExclusive: true, max: 1e5, maxExclusive: false, unit: "m" },
+  north: { min: -360, minExclusive: false, max: 360, maxExclusive: false, unit: "deg" },
+} as const satisfies Record<string, NumberRange>;
 
 export function toPixel(doc: Pick<MapDoc, "origin_px" | "metres_per_pixel">, x: number, y: number): Point {
   return [doc.origin_px[0] + x / doc.metres_per_pixel, doc.origin_px[1] - y / doc.metres_per_pixel];

@@ -3,6 +3,9 @@
 // default, range and kind, value checks against the same bounds the server enforces,
 // the partial tree of what changed, and the metric deltas between two analyses.
 import type { Analysis, Problem, SettingsTree, Table42Row } from "../api/types";
+import { type Checked, outOfRange, parseDecimal, rangeText } from "../ui/number";
+
+export { type Checked, rangeText };
 
 export type FieldKind = "number" | "optional-number" | "choice" | "flag" | "fixed";
 
@@ -119,18 +122,6 @@ export function settingsFields(schema: unknown): SettingField[] {
   return out;
 }
 
-/** The range as text, e.g. "0.05 … 2" or "> 0 … 30". */
-export function rangeText(f: SettingField): string {
-  if (f.min === null && f.max === null) return "";
-  const lo = f.min === null ? "" : `${f.minExclusive ? "> " : ""}${f.min}`;
-  const hi = f.max === null ? "" : `${f.maxExclusive ? "< " : ""}${f.max}`;
-  return `${lo} … ${hi}`.trim();
-}
-
-const DECIMAL = /^[+-]?(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$/i;
-
-export type Checked = { readonly ok: true; readonly value: unknown } | { readonly ok: false; readonly error: string };
-
 /** Check a typed value for a field (the text of an input, a choice, a flag). */
 export function checkValue(f: SettingField, raw: string | boolean): Checked {
   if (f.kind === "flag") return { ok: true, value: Boolean(raw) };
@@ -138,13 +129,12 @@ export function checkValue(f: SettingField, raw: string | boolean): Checked {
   if (f.kind === "fixed") return { ok: false, error: "not editable here" };
   const text = String(raw).trim();
   if (f.kind === "optional-number" && text === "") return { ok: true, value: null };
-  // decimal text only: Number() also takes "0x1", "0b1" and "Infinity"
-  if (!DECIMAL.test(text)) return { ok: false, error: f.integer ? "enter a whole number" : "enter a number" };
-  const value = Number(text);
-  if (!Number.isFinite(value)) return { ok: false, error: "enter a number" };
+  // decimal text only (an exponent too: some settings are as small as 1e-6)
+  const value = parseDecimal(text, { exponent: true });
+  if (value === null) return { ok: false, error: f.integer ? "enter a whole number" : "enter a number" };
   if (f.integer && !Number.isInteger(value)) return { ok: false, error: "enter a whole number" };
-  if (f.min !== null && (f.minExclusive ? value <= f.min : value < f.min)) return { ok: false, error: `must be ${f.minExclusive ? "greater than" : "at least"} ${f.min}${f.unit ? " " + f.unit : ""}` };
-  if (f.max !== null && (f.maxExclusive ? value >= f.max : value > f.max)) return { ok: false, error: `must be ${f.maxExclusive ? "less than" : "at most"} ${f.max}${f.unit ? " " + f.unit : ""}` };
+  const error = outOfRange(value, f);
+  if (error) return { ok: false, error };
   return { ok: true, value };
 }
 

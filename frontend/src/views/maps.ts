@@ -8,8 +8,9 @@ import type { MapDoc, MapEntry, Point, Zone } from "../api/types";
 import type { Context } from "../context";
 import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
-import { bearingDeg, fromPixel, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
-import { button, describe, fmt, h, labelled, loadImage, notify, options } from "../ui/dom";
+import { bearingDeg, fromPixel, MAP_LIMITS, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
+import { button, describe, fmt, h, labelled, loadImage, newId, notify, options } from "../ui/dom";
+import { checkNumber, type NumberRange, rangeText } from "../ui/number";
 import { counted } from "../ui/text";
 import { mapLabel } from "./common";
 
@@ -60,6 +61,8 @@ export class MapsView {
   /** The drawing before each edit since the map was opened: what "Undo last" goes back to. */
   private drawn: MapDoc[] = [];
   private saveButton = button("Save drawing", () => void this.saveContents(), { disabled: true });
+  /** The message beside each number field the editor checks. */
+  private fieldErrors = new Map<HTMLInputElement, HTMLElement>();
   private active = false;
 
   constructor(private readonly ctx: Context) {
@@ -145,7 +148,7 @@ export class MapsView {
         h("h2", {}, "Draw"),
         drawTools,
         labelled("Checkpoint name", this.checkpointName),
-        labelled("Zone strength (µT)", this.strength),
+        this.numberField("Zone strength (µT)", this.strength, MAP_LIMITS.strength),
         labelled("Wall kind", this.wallKind),
         h("small", { className: "muted" }, "Polygon zone and wall: click their corners, then Finish shape. Erase: click what to remove."),
         h("div", { className: "row" }, button("Finish shape", () => this.finishShape()), button("Undo last", () => this.undo()), this.saveButton),
@@ -247,13 +250,10 @@ export class MapsView {
         break;
       }
       case "circle":
-        if (!this.circleCentre) this.circleCentre = px;
-        else {
-          const c = fromPixel(doc, this.circleCentre[0], this.circleCentre[1]);
-          const r = Math.hypot(px[0] - this.circleCentre[0], px[1] - this.circleCentre[1]) * doc.metres_per_pixel;
-          this.circleCentre = null;
-          if (r > 0) this.addZone({ shape: "circle", id: "zone", center: c, radius_m: Math.min(100, r), strength_uT: this.zoneStrength() });
-        }
+        if (!this.circleCentre) {
+          if (this.zoneStrength() === null) return this.refuseZone();
+          this.circleCentre = px;
+        } else this.finishCircle(px);
         break;
       case "polygon":
       case "wall":
@@ -274,9 +274,50 @@ export class MapsView {
     this.updatePicks();
   }
 
-  private zoneStrength(): number {
-    const v = Number(this.strength.value);
-    return v > 0 && v <= 500 ? v : 20;
+  /** The strength typed for a new zone, or null (the field says why). */
+  private zoneStrength(): number | null {
+    return this.numberIn(this.strength, MAP_LIMITS.strength);
+  }
+
+  private refuseZone(): void {
+    this.strength.focus();
+    notify(`Not drawn: the zone strength ${this.fieldErrors.get(this.strength)!.textContent}; correct it first.`, "error");
+  }
+
+  /** The circle zone whose centre was clicked, out to the edge clicked at ``edge``. A radius
+   * the map format does not take is refused (the centre stays for another edge click). */
+  private finishCircle(edge: Point): void {
+    const doc = this.doc!;
+    const centre = this.circleCentre!;
+    const r = Math.hypot(edge[0] - centre[0], edge[1] - centre[1]) * doc.metres_per_pixel;
+    if (!(r > 0)) return;
+    if (r > MAP_LIMITS.radius.max) return notify(`Not drawn: a zone's radius is at most ${MAP_LIMITS.radius.max} m and this one is ${fmt(r, 1)} m; click its edge nearer the centre.`, "error");
+    const strength = this.zoneStrength();
+    if (strength === null) return this.refuseZone();
+    this.circleCentre = null;
+    this.addZone({ shape: "circle", id: "zone", center: fromPixel(doc, centre[0], centre[1]), radius_m: r, strength_uT: strength });
+  }
+
+  /** A label, a number field and the range it allows, with the message beside it when
+   * what is typed is not a number in that range. */
+  private numberField(label: string, input: HTMLInputElement, range: NumberRange): HTMLElement {
+    const wrap = labelled(label, input, `allowed: ${rangeText(range)}`);
+    const error = h("small", { className: "error", id: newId("error") });
+    input.setAttribute("aria-describedby", `${input.getAttribute("aria-describedby") ?? ""} ${error.id}`.trim());
+    wrap.append(error);
+    this.fieldErrors.set(input, error);
+    input.addEventListener("input", () => void this.numberIn(input, range));
+    return wrap;
+  }
+
+  /** The number typed in ``input`` if ``range`` allows it, else null, the field marked. */
+  private numberIn(input: HTMLInputElement, range: NumberRange): number | null {
+    const checked = checkNumber(input.value, range);
+    const error = this.fieldErrors.get(input);
+    if (checked.ok) input.removeAttribute("aria-invalid");
+    else input.setAttribute("aria-invalid", "true");
+    if (error) error.textContent = checked.ok ? "" : checked.error;
+    return checked.ok ? checked.value : null;
   }
 
   private addZone(zone: Zone): void {
@@ -297,7 +338,9 @@ export class MapsView {
       this.edit({ walls: [...(doc.walls ?? []), { points, kind }] });
     } else {
       if (points.length < 3) return notify("A polygon zone needs at least three clicked points (choose Polygon zone or Wall).", "error");
-      this.addZone({ shape: "polygon", id: "zone", points, strength_uT: this.zoneStrength() });
+      const strength = this.zoneStrength();
+      if (strength === null) return this.refuseZone(); // its corners stay, for Finish again
+      this.addZone({ shape: "polygon", id: "zone", points, strength_uT: strength });
     }
     this.polygon = [];
     this.updatePicks();
