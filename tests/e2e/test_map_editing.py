@@ -99,6 +99,42 @@ def test_a_bad_zone_strength_or_radius_is_refused_not_replaced(
     assert page_errors == []
 
 
+def test_georeference_numbers_are_checked_on_their_fields(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    with own_plan(page, server, tmp_path, "e2e-georef-fields") as (view, map_id):
+        click_image_pixel(page, 100, 100)  # the scale tool is chosen after an upload
+        click_image_pixel(page, 500, 100)
+        distance = view.get_by_label("Distance between the points (m)", exact=True)
+        north = view.get_by_label("North (deg, clockwise from image up)", exact=True)
+        save = view.get_by_role("button", name="Save georeference")
+        # Number() would take these: hexadecimal, an exponent
+        for text in ["0x10", "1e3", "-20"]:
+            distance.fill(text)
+            save.click()
+            expect(distance).to_have_attribute("aria-invalid", "true")
+            expect(distance).to_be_focused()
+        distance.fill("20")
+        expect(distance).not_to_have_attribute("aria-invalid", "true")
+        north.fill("400")
+        save.click()
+        expect(north).to_have_attribute("aria-invalid", "true")
+        expect(view.get_by_text("must be at most 360 deg")).to_be_visible()
+        # a distance the server refuses (250 m per pixel) is marked on its field too
+        north.fill("10")
+        distance.fill("100000")
+        save.click()
+        expect(page.get_by_role("alert").filter(has_text="The georeference was refused")) \
+            .to_be_visible()
+        expect(distance).to_have_attribute("aria-invalid", "true")
+        expect(view.get_by_text("m per pixel; a map has at most 100")).to_be_visible()
+        assert server.api("GET", f"/api/maps/{map_id}")["georeferenced"] is False
+        distance.fill("20")
+        save.click()
+        expect(page.get_by_role("status").filter(has_text="Georeferenced")).to_be_visible()
+        assert server.api("GET", f"/api/maps/{map_id}")["map"]["north_deg"] == 10
+    assert page_errors == []
+
+
 def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, shot: Any,
                                                      tmp_path: Path,
                                                      page_errors: list[str]) -> None:

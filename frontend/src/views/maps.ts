@@ -3,7 +3,7 @@
 // walls (which map matching keeps the track out of), or erase what is drawn.
 // The canvas works in image pixels (x right, y = −row) so a plan can be drawn on before it
 // has a scale; what is drawn is stored in map metres (backend/pdr/maps.py).
-import type { Georeference } from "../api/client";
+import { ApiError, type Georeference } from "../api/client";
 import type { MapDoc, MapEntry, Point, Zone } from "../api/types";
 import type { Context } from "../context";
 import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
@@ -138,8 +138,8 @@ export class MapsView {
         h("h2", {}, "Georeference"),
         tools,
         this.picked,
-        labelled("Distance between the points (m)", this.distance),
-        labelled("North (deg, clockwise from image up)", this.north),
+        this.numberField("Distance between the points (m)", this.distance, MAP_LIMITS.distance),
+        this.numberField("North (deg, clockwise from image up)", this.north, MAP_LIMITS.north),
         button("Save georeference", () => void this.saveGeoreference(), { className: "primary" }),
       ),
       h(
@@ -196,6 +196,7 @@ export class MapsView {
       this.plan.doc = entry.doc;
       this.plan.image = image ?? (await loadImage(this.ctx.client.mapImageUrl(id, entry.revision)));
       this.north.value = String(entry.doc?.north_deg ?? 0);
+      this.numberIn(this.north, MAP_LIMITS.north);
       this.fit();
       this.updatePicks();
     } catch (e) {
@@ -313,11 +314,24 @@ export class MapsView {
   /** The number typed in ``input`` if ``range`` allows it, else null, the field marked. */
   private numberIn(input: HTMLInputElement, range: NumberRange): number | null {
     const checked = checkNumber(input.value, range);
-    const error = this.fieldErrors.get(input);
-    if (checked.ok) input.removeAttribute("aria-invalid");
-    else input.setAttribute("aria-invalid", "true");
-    if (error) error.textContent = checked.ok ? "" : checked.error;
+    this.markField(input, checked.ok ? null : checked.error);
     return checked.ok ? checked.value : null;
+  }
+
+  /** Mark ``input`` invalid with ``message`` beside it, or (null) valid. */
+  private markField(input: HTMLInputElement, message: string | null): void {
+    if (message === null) input.removeAttribute("aria-invalid");
+    else input.setAttribute("aria-invalid", "true");
+    const error = this.fieldErrors.get(input);
+    if (error) error.textContent = message ?? "";
+  }
+
+  /** The georeference's fields a refusal names, marked with its message. */
+  private markRefusal(e: unknown): void {
+    if (!(e instanceof ApiError) || !e.problem.field) return;
+    const fields: Record<string, HTMLInputElement> = { distance_m: this.distance, north_deg: this.north };
+    const input = fields[e.problem.field];
+    if (input) this.markField(input, e.problem.detail);
   }
 
   private addZone(zone: Zone): void {
@@ -406,15 +420,18 @@ export class MapsView {
     const doc = this.doc;
     if (!entry || !doc) return notify("Choose or upload a map first.", "error");
     if (!this.a || !this.b) return notify("Pick tool “Scale: two points” and click two points on the plan.", "error");
-    const distance = Number(this.distance.value);
-    const north = Number(this.north.value || "0");
+    const distance = this.numberIn(this.distance, MAP_LIMITS.distance);
+    const north = this.numberIn(this.north, MAP_LIMITS.north);
+    if (distance === null || north === null) {
+      (distance === null ? this.distance : this.north).focus();
+      return notify(`Not georeferenced: correct the ${distance === null ? "distance" : "north"} first; the field says why.`, "error");
+    }
     let mpp: number;
     try {
       mpp = scaleFromTwoPoints(this.a, this.b, distance);
     } catch (e) {
       return notify(describe(e), "error");
     }
-    if (!Number.isFinite(north) || Math.abs(north) > 360) return notify("North must be a number of degrees between −360 and 360.", "error");
     const body: Georeference = { points_px: [this.a, this.b], distance_m: distance, north_deg: north, revision: entry.revision };
     if (this.origin) body.origin_px = this.origin;
     try {
@@ -435,6 +452,7 @@ export class MapsView {
       await this.ctx.refreshMaps();
       await this.open(entry.id);
     } catch (e) {
+      this.markRefusal(e);
       notify(`The georeference was refused: ${describe(e)}`, "error");
     }
   }
