@@ -135,6 +135,109 @@ def test_georeference_numbers_are_checked_on_their_fields(
     assert page_errors == []
 
 
+def open_map(page: Any, server: Server, map_id: str) -> Any:
+    """Open Maps in ``page`` on the map ``map_id``; the Maps view."""
+    open_dashboard(page, server, "maps")
+    view = page.get_by_role("region", name="Maps")
+    view.get_by_label("Map to edit", exact=True).select_option(map_id)
+    expect(view.get_by_label("Map scale", exact=True)).to_contain_text("800×400 px")
+    page.wait_for_timeout(300)
+    return view
+
+
+def add_checkpoint(page: Any, view: Any, name: str, px: float, py: float) -> None:
+    view.get_by_role("radio", name="Checkpoint").check()
+    view.get_by_label("Checkpoint name", exact=True).fill(name)
+    click_image_pixel(page, px, py)
+
+
+def pixel_of(doc: dict[str, Any], checkpoint: dict[str, Any]) -> tuple[float, float]:
+    return (doc["origin_px"][0] + checkpoint["x"] / doc["metres_per_pixel"],
+            doc["origin_px"][1] - checkpoint["y"] / doc["metres_per_pixel"])
+
+
+def two_tabs(context: Any) -> tuple[Any, Any, list[str]]:
+    """Two pages of one browser, as two tabs, and their uncaught errors."""
+    tabs = context.new_page(), context.new_page()
+    errors: list[str] = []
+    for tab in tabs:
+        tab.on("pageerror", lambda error: errors.append(str(error)))
+    return *tabs, errors
+
+
+def test_a_drawing_saved_after_someone_else_is_reapplied_on_their_version(
+        context: Any, server: Server, tmp_path: Path) -> None:
+    tab_a, tab_b, errors = two_tabs(context)
+    with own_plan(tab_a, server, tmp_path, "e2e-two-tabs") as (view_a, map_id):
+        server.api("PATCH", f"/api/maps/{map_id}", json={"checkpoints": [
+            {"name": "old", "x": 5, "y": 5}]})
+        view_a = open_map(tab_a, server, map_id)
+        view_b = open_map(tab_b, server, map_id)
+        # tab A erases old, draws door, saves, then georeferences (another scale and origin)
+        view_a.get_by_role("radio", name="Erase").check()
+        click_image_pixel(tab_a, 100, 300)  # old: 5 m right of and above (0, 400) at 0.05 m/px
+        add_checkpoint(tab_a, view_a, "door", 200, 200)
+        view_a.get_by_role("button", name="Save drawing").click()
+        expect(tab_a.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        georeference(tab_a, view_a, "40")  # 0.1 m per pixel, the origin at (100, 100)
+        # tab B, on the map as it was: erases old too, draws door and from-b, saves
+        view_b.get_by_role("radio", name="Erase").check()
+        click_image_pixel(tab_b, 100, 300)
+        add_checkpoint(tab_b, view_b, "door", 300, 200)
+        add_checkpoint(tab_b, view_b, "from-b", 400, 200)
+        scale_b = view_b.get_by_label("Map scale", exact=True)
+        expect(scale_b).to_contain_text("2 checkpoints")
+        view_b.get_by_role("button", name="Save drawing").click()
+        alert = tab_b.get_by_role("alert")
+        expect(alert).to_contain_text("Someone else saved this map meanwhile: your 2 unsaved "
+                                      "changes are re-applied on their version; check and "
+                                      "save again.")
+        expect(alert).to_contain_text("Erasing checkpoint old is skipped")
+        expect(alert).to_contain_text("Your checkpoint door is now door-2")
+        expect(scale_b).to_contain_text("0.1000 m/px")
+        expect(scale_b).to_contain_text("3 checkpoints")
+        expect(view_b.get_by_role("button", name="Save drawing")).to_be_enabled()
+        assert server.api("GET", f"/api/maps/{map_id}")["map"]["checkpoints"][0]["name"] == "door"
+        view_b.get_by_role("button", name="Save drawing").click()
+        expect(tab_b.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        doc = server.api("GET", f"/api/maps/{map_id}")["map"]
+        where = {c["name"]: pixel_of(doc, c) for c in doc["checkpoints"]}
+        assert sorted(where) == ["door", "door-2", "from-b"], where
+        # each where it was clicked on the plan, whatever scale the map had then
+        for name, (px, py) in [("door", (200, 200)), ("door-2", (300, 200)),
+                               ("from-b", (400, 200))]:
+            assert abs(where[name][0] - px) < 1.5 and abs(where[name][1] - py) < 1.5, where
+    assert errors == []
+
+
+def test_a_georeference_saved_after_someone_else_keeps_the_drawing_and_the_picks(
+        context: Any, server: Server, tmp_path: Path) -> None:
+    tab_a, tab_b, errors = two_tabs(context)
+    with own_plan(tab_a, server, tmp_path, "e2e-two-tabs-georef") as (view_a, map_id):
+        view_b = open_map(tab_b, server, map_id)
+        add_checkpoint(tab_b, view_b, "pending", 300, 200)
+        add_checkpoint(tab_a, view_a, "theirs", 200, 200)
+        view_a.get_by_role("button", name="Save drawing").click()
+        expect(tab_a.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        view_b.get_by_role("radio", name="Scale: two points").check()
+        click_image_pixel(tab_b, 100, 100)
+        click_image_pixel(tab_b, 500, 100)
+        view_b.get_by_label("Distance between the points (m)", exact=True).fill("20")
+        save = view_b.get_by_role("button", name="Save georeference")
+        save.click()
+        expect(tab_b.get_by_role("alert")).to_contain_text(
+            "your 1 unsaved change is re-applied on their version")
+        expect(tab_b.get_by_role("alert")).to_contain_text("Save georeference again")
+        expect(view_b.get_by_label("Map scale", exact=True)).to_contain_text("2 checkpoints")
+        save.click()
+        expect(tab_b.get_by_role("status").filter(has_text="with the drawing")).to_be_visible()
+        entry = server.api("GET", f"/api/maps/{map_id}")
+        assert entry["georeferenced"] is True
+        names = sorted(c["name"] for c in entry["map"]["checkpoints"])
+        assert names == ["pending", "theirs"], names
+    assert errors == []
+
+
 def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, shot: Any,
                                                      tmp_path: Path,
                                                      page_errors: list[str]) -> None:

@@ -8,6 +8,7 @@ import type { MapDoc, MapEntry, Point, Zone } from "../api/types";
 import type { Context } from "../context";
 import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
+import { drawingChanges, reapplied, reappliedText } from "../state/redraw";
 import { bearingDeg, fromPixel, MAP_LIMITS, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
 import { button, describe, fmt, h, labelled, loadImage, newId, notify, options } from "../ui/dom";
 import { checkNumber, type NumberRange, rangeText } from "../ui/number";
@@ -442,6 +443,7 @@ export class MapsView {
         const stored = await this.ctx.client.editMap(entry.id, drawingOf(doc), entry.revision);
         // the drawing is saved whatever becomes of the georeference: the editor knows it
         this.entry = stored;
+        this.doc = this.plan.doc = stored.doc;
         this.drawn = [];
         this.dirty = false;
         this.saveButton.disabled = true;
@@ -452,6 +454,8 @@ export class MapsView {
       await this.ctx.refreshMaps();
       await this.open(entry.id);
     } catch (e) {
+      // the picked points and the typed numbers stay for Save georeference again
+      if (isRevisionConflict(e)) return this.reapplyOnLatest(" The georeference is not saved yet: Save georeference again.");
       this.markRefusal(e);
       notify(`The georeference was refused: ${describe(e)}`, "error");
     }
@@ -467,9 +471,37 @@ export class MapsView {
       await this.ctx.refreshMaps();
       await this.open(entry.id);
     } catch (e) {
+      if (isRevisionConflict(e)) return this.reapplyOnLatest();
       notify(`The drawing was not saved: ${describe(e)}`, "error");
     }
   }
+
+  /** Someone else saved the map since it was opened: show their version with this drawing
+   * re-applied on it, unsaved (each change a step for Undo last), and say what happened. */
+  private async reapplyOnLatest(more = ""): Promise<void> {
+    const entry = this.entry!;
+    const opened = entry.doc!;
+    try {
+      this.ctx.forgetMap(entry.id);
+      const latest = await this.ctx.client.map(entry.id);
+      const result = reapplied(latest.doc!, opened, drawingChanges(opened, this.doc!));
+      this.entry = latest;
+      this.drawn = result.docs.length ? [latest.doc!, ...result.docs.slice(0, -1)] : [];
+      this.doc = this.plan.doc = result.docs.at(-1) ?? latest.doc;
+      this.dirty = result.docs.length > 0;
+      this.saveButton.disabled = !this.dirty;
+      this.updatePicks();
+      notify(reappliedText(result) + more, "error");
+      await this.ctx.refreshMaps();
+    } catch (e) {
+      notify(`Someone else saved this map meanwhile, and their version cannot be fetched: ${describe(e)}`, "error");
+    }
+  }
+}
+
+/** The server's refusal of a save made on an older revision of the map. */
+function isRevisionConflict(e: unknown): boolean {
+  return e instanceof ApiError && e.status === 409 && e.problem.field === "revision";
 }
 
 /** What the editor draws, as the map's PATCH takes it. */
