@@ -61,7 +61,7 @@ def test_a_threshold_change_reruns_the_analysis_and_saves_as_a_profile(
     # an out-of-range value is refused with its bound, and nothing re-runs
     field.fill("99")
     field.press("Enter")
-    expect(view.get_by_text("must be at most 50 m/s²")).to_be_visible()
+    expect(view.get_by_text("must be at most 50 m/s²", exact=True)).to_be_visible()
     # the demo walk's steps swing by about 3.2 m/s²: 3.25 rejects some of them
     field.fill("3.25")
     field.press("Enter")
@@ -105,9 +105,13 @@ def test_integer_settings_refuse_fractions_and_the_servers_refusal_marks_its_row
         particles = set_setting(view, "map_matching.particles", text)
         expect(particles).to_have_attribute("aria-invalid", "true")
         expect(setting_row(view, "map_matching.particles")).to_contain_text("enter a whole number")
-    expect(run_status(view)).to_have_text("Change a setting to re-run the analysis.")
+    # the status says the refused text is not what the map shows
+    expect(run_status(view)).to_have_text(
+        "Change a setting to re-run the analysis. Not applied: map_matching.particles = 0x1F4 "
+        "(enter a whole number); the map and the deltas still show the baseline.")
     set_setting(view, "map_matching.particles", "300")
     expect(particles).not_to_have_attribute("aria-invalid", "true")
+    expect(run_status(view)).not_to_contain_text("Not applied")
     # a check only the server makes (across two fields) marks both rows with its message
     set_setting(view, "steps.max_duration_s", "0.25")
     expect(run_status(view)).to_contain_text("Refused:", timeout=15_000)
@@ -128,6 +132,9 @@ def test_a_profile_is_not_saved_while_a_field_is_invalid(
     set_setting(view, "steps.min_amplitude", "3.25")
     expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
     field = set_setting(view, "steps.min_amplitude", "99")
+    expect(run_status(view)).to_have_text(
+        "Re-run with steps.min_amplitude = 3.25. Not applied: steps.min_amplitude = 99 (must be "
+        "at most 50 m/s²); the map and the deltas still show the last run.")
     view.get_by_label("Profile name", exact=True).fill("e2e refused while invalid")
     view.get_by_role("button", name="Save profile").click()
     expect(page.get_by_role("alert")).to_have_text(

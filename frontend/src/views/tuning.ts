@@ -37,6 +37,8 @@ export class TuningView {
   private form = h("div", { className: "settings-form" });
   private deltas = h("div", {});
   private status = h("p", { className: "muted", role: "status", "aria-label": "Run status" });
+  /** What the last run (or baseline) did, as the status says it. */
+  private runStatus = "";
   private recording = h("select", {});
   private profile = h("select", {});
   private profileName = h("input", { type: "text", maxlength: 80, placeholder: "e.g. pocket walks" });
@@ -171,13 +173,13 @@ export class TuningView {
     this.loadedKey = key;
     void this.pane.setMap(this.ctx.mapId);
     if (!id) {
-      this.status.textContent = "Pick a recording.";
+      this.setStatus("Pick a recording.");
       return;
     }
     const token = ++this.runToken;
     clearTimeout(this.timer);
     this.loading = true;
-    this.status.textContent = "Analysing the baseline…";
+    this.setStatus("Analysing the baseline…");
     try {
       const a = await this.ctx.analysis(id, this.baseRequest());
       if (token !== this.runToken) return;
@@ -189,11 +191,11 @@ export class TuningView {
       this.showDeltas();
       // trying one tuning on several recordings: the edits follow to the new baseline
       if (Object.keys(this.edits).length) void this.rerun();
-      else this.status.textContent = "Change a setting to re-run the analysis.";
+      else this.setStatus("Change a setting to re-run the analysis.");
     } catch (e) {
       if (token !== this.runToken) return;
       this.loading = false;
-      this.status.textContent = `The analysis failed: ${describe(e)}`;
+      this.setStatus(`The analysis failed: ${describe(e)}`);
     }
   }
 
@@ -302,14 +304,29 @@ export class TuningView {
     this.errors.get(path)!.textContent = message;
     this.invalid.set(path, message);
     if (byServer) this.serverMarked.add(path);
+    this.showStatus();
   }
 
   private unmark(path: string): void {
     this.inputs.get(path)?.removeAttribute("aria-invalid");
     const error = this.errors.get(path);
     if (error) error.textContent = "";
-    this.invalid.delete(path);
+    const was = this.invalid.delete(path);
     this.serverMarked.delete(path);
+    if (was) this.showStatus();
+  }
+
+  private setStatus(text: string): void {
+    this.runStatus = text;
+    this.showStatus();
+  }
+
+  /** The last run's status, then the values refused here, which no run uses (the server's
+   * refusals the status says already). */
+  private showStatus(): void {
+    const refused = [...this.invalid].filter(([path]) => !this.serverMarked.has(path)).map(([path, why]) => ({ path, text: this.inputs.get(path)?.value.trim() ?? "", why }));
+    const shown = this.tuned && this.tuned !== this.baseline ? "the last run" : "the baseline";
+    this.status.textContent = refused.length ? `${this.runStatus} ${notAppliedText(refused, shown)}`.trim() : this.runStatus;
   }
 
   private unmarkServer(): void {
@@ -328,7 +345,7 @@ export class TuningView {
     const token = ++this.runToken;
     const changes = this.edits;
     const request = this.tunedRequest();
-    this.status.textContent = Object.keys(changes).length ? "Re-running the analysis…" : "Back at the baseline.";
+    this.setStatus(Object.keys(changes).length ? "Re-running the analysis…" : "Back at the baseline.");
     try {
       const a = Object.keys(changes).length ? await this.ctx.analysis(id, request) : this.baseline;
       if (token !== this.runToken) return;
@@ -338,11 +355,11 @@ export class TuningView {
       // say only what took effect: the site's values hold over some edits
       const ignored = overridden(changes, a.settings).map((o) => ({ ...o, by: imposedBy(o.path, request, a) }));
       this.showOverridden(ignored);
-      this.status.textContent = Object.keys(changes).length ? runText(changes, ignored) : "Back at the baseline.";
+      this.setStatus(Object.keys(changes).length ? runText(changes, ignored) : "Back at the baseline.");
     } catch (e) {
       if (token !== this.runToken) return;
       this.showOverridden([]);
-      this.status.textContent = `Refused: ${describe(e)}`;
+      this.setStatus(`Refused: ${describe(e)}`);
       this.markRefusal(e);
     }
   }
@@ -411,7 +428,7 @@ export class TuningView {
     this.fillForm();
     this.draw(false);
     this.showDeltas();
-    this.status.textContent = "Back at the baseline.";
+    this.setStatus("Back at the baseline.");
   }
 
   private async save(): Promise<void> {
@@ -494,6 +511,12 @@ function runText(changes: SettingsTree, ignored: readonly Imposed[]): string {
   const used = ignored.reduce((tree, o) => withoutValue(tree, o.path), changes);
   const head = Object.keys(used).length ? `Re-run with ${describeChanges(used)}.` : "Re-run, but none of the changes took effect.";
   return ignored.length ? `${head} Not used: ${ignored.map((o) => `${o.path} (${imposedText(o)})`).join(", ")}.` : head;
+}
+
+/** The values refused here, and what the map and the deltas show instead. */
+function notAppliedText(refused: readonly { path: string; text: string; why: string }[], shown: string): string {
+  const parts = refused.map((r) => `${r.path} = ${r.text} (${r.why})`);
+  return `Not applied: ${parts.join(", ")}; the map and the deltas still show ${shown}.`;
 }
 
 function describeChanges(changes: SettingsTree): string {
