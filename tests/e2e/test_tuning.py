@@ -303,4 +303,25 @@ def test_saving_over_a_profile_asks_first_and_keeps_it_when_declined(
     made = [p for p in server.api("GET", "/api/profiles")
             if p["name"] == "e2e man-waist touchy detector"]
     server.api("DELETE", f"/api/profiles/{made[0]['id']}")
+
+
+def test_at_800_px_the_controls_and_deltas_come_before_the_settings_table(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    page.set_viewport_size({"width": 800, "height": 900})
+    view = open_tuning(page, server, "demo-synthetic-walk.csv")
+    deltas = view.get_by_role("region", name="Metric deltas")
+    save = view.get_by_role("button", name="Save profile")
+    table = view.get_by_role("table", name="Settings")
+    shot("narrow")
+    table_top = table.bounding_box()["y"]
+    for control in (view.get_by_label("Start from", exact=True), deltas, save):
+        assert control.bounding_box()["y"] < table_top, control
+    assert deltas.bounding_box()["y"] < 1800, "the deltas are far down the page"
+    # the table fits its box (it wraps or scrolls inside it): the page does not scroll sideways
+    form = view.locator(".settings-form")
+    box = form.bounding_box()
+    assert box["x"] >= 0 and box["x"] + box["width"] <= 800, box
+    assert page.evaluate("document.documentElement.scrollWidth") <= 800
+    assert table.bounding_box()["width"] <= box["width"] + 0.5, "the table is wider than its box"
+    expect(setting_row(view, "steps.min_amplitude")).to_contain_text("0 … 50")  # still a table
     assert page_errors == []
