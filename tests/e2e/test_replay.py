@@ -205,6 +205,29 @@ def test_play_pause_seek_and_speed_move_the_cursor_and_the_plots(
     assert page_errors == []
 
 
+def test_the_plots_show_round_heading_ticks_and_the_disturbance_thresholds(
+        page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    view.get_by_role("button", name=re.compile(r"^demo-synthetic-walk\.csv")).click()
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+    # the semicircle turns through some 180°: ticks at multiples of 45°, three or more
+    headings = page.get_by_role("figure", name="Headings plot")
+    expect(headings).to_have_attribute("data-ticks-deg", re.compile(r"\d \S+ \S"))
+    ticks = [float(v) for v in (headings.get_attribute("data-ticks-deg") or "").split()]
+    assert len(ticks) >= 3 and all(v % 45 == 0 for v in ticks), ticks
+    # a walk whose |m| deviation stays under 1.5 µT: its axis still reaches the high
+    # threshold (10 µT), as the plot's title promises
+    view.get_by_role("button", name=re.compile(r"^k-woman-waist\.txt")).click()
+    expect(view.get_by_label("Steps", exact=True)).to_have_text("59")
+    disturbance = page.get_by_role("figure", name="Disturbance plot")
+    expect(disturbance).to_have_attribute("data-range-ut", re.compile(r"\S+ \S+"))
+    low, high = (float(v) for v in (disturbance.get_attribute("data-range-ut") or "").split())
+    assert low <= 5 and high > 10, (low, high)
+    shot("plots")
+    assert page_errors == []
+
+
 def test_a_walk_on_a_map_with_walls_shows_its_hindsight_track(
         page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
     open_dashboard(page, server)

@@ -2,7 +2,7 @@
 // moves the cursor of every plot of the same sync group (uPlot's cursor sync) and reports
 // the time to the view (which moves the map marker); the replay's position is a vertical
 // line drawn by a draw hook, so moving it costs a redraw from cached paths only.
-// Thresholds are horizontal dashed lines on a scale.
+// Thresholds are horizontal dashed lines on a scale, whose range always takes them in.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import { minMaxDecimate } from "../map/decimate";
@@ -29,8 +29,9 @@ export interface PlotSpec {
   /** Accessible name of the plot's figure. */
   label: string;
   series: SeriesSpec[];
-  /** Scale name → axis label (left for the first, right for the second). */
-  axes: { scale: string; label: string }[];
+  /** Scale name → axis label (left for the first, right for the second), and the tick
+   * steps to choose from (e.g. degrees: 45, 90), else uPlot's own. */
+  axes: { scale: string; label: string; steps?: readonly number[] }[];
   height?: number;
   sync?: string;
 }
@@ -54,6 +55,28 @@ export function timeGaps(xs: ArrayLike<number>, ys: ArrayLike<number | null | un
   }
   return gaps;
 }
+
+/** Ticks at the multiples of the finest of ``steps`` that puts at most ``most`` of them
+ * between ``min`` and ``max`` (the coarsest when none does). */
+export function stepTicks(min: number, max: number, steps: readonly number[], most: number): number[] {
+  const count = (step: number): number => Math.floor(max / step) - Math.ceil(min / step) + 1;
+  const step = steps.find((s) => count(s) <= most) ?? steps[steps.length - 1]!;
+  const out: number[] = [];
+  for (let k = Math.ceil(min / step); k * step <= max; k++) out.push(k * step + 0); // + 0: no "-0"
+  return out;
+}
+
+/** A scale's range: the data's (``min`` … ``max``, null without data) and ``values`` (its
+ * thresholds) in it, padded as uPlot pads. */
+export function rangeIncluding(min: number | null, max: number | null, values: readonly number[]): [number, number] {
+  const all = [min, max, ...values].filter((v): v is number => v != null && Number.isFinite(v));
+  if (!all.length) return [0, 1];
+  const [lo, hi] = uPlot.rangeNum(Math.min(...all), Math.max(...all), 0.1, true);
+  return [lo ?? 0, hi ?? 1];
+}
+
+/** Least room (CSS px) between two ticks of a stepped axis. */
+const TICK_SPACE_PX = 22;
 
 export class TimePlot {
   readonly figure: HTMLElement;
@@ -91,9 +114,13 @@ export class TimePlot {
 
   private options(width: number): uPlot.Options {
     const axes: uPlot.Axis[] = [{ label: "t (s)", stroke: "#4b5563", grid: { stroke: "#eceef1" }, ticks: { stroke: "#d1d5db" } }];
-    this.spec.axes.forEach((a, i) => axes.push({ scale: a.scale, label: a.label, side: i === 0 ? 3 : 1, stroke: "#4b5563", grid: { show: i === 0, stroke: "#eceef1" }, ticks: { stroke: "#d1d5db" }, size: 52 }));
+    this.spec.axes.forEach((a, i) => {
+      const steps = a.steps;
+      const splits: uPlot.Axis.Splits | undefined = steps ? (u, _axis, min, max) => this.ticked(a.scale, stepTicks(min, max, steps, Math.max(2, Math.floor(u.bbox.height / uPlot.pxRatio / TICK_SPACE_PX)))) : undefined;
+      axes.push({ scale: a.scale, label: a.label, side: i === 0 ? 3 : 1, stroke: "#4b5563", grid: { show: i === 0, stroke: "#eceef1" }, ticks: { stroke: "#d1d5db" }, size: 52, splits });
+    });
     const scales: uPlot.Scales = { x: { time: false } };
-    for (const a of this.spec.axes) scales[a.scale] = { auto: true };
+    for (const a of this.spec.axes) scales[a.scale] = { auto: true, range: (_u, min, max) => this.ranged(a.scale, rangeIncluding(min, max, this.thresholds.filter((t) => t.scale === a.scale).map((t) => t.value))) };
     return {
       width,
       height: this.spec.height ?? 170,
@@ -137,6 +164,19 @@ export class TimePlot {
         ],
       },
     };
+  }
+
+  /** ``ticks`` of ``scale``, noted on the figure (``data-ticks-<scale>``, lower case) for a
+   * reader of the page. */
+  private ticked(scale: string, ticks: number[]): number[] {
+    this.figure.setAttribute(`data-ticks-${scale.toLowerCase()}`, ticks.join(" "));
+    return ticks;
+  }
+
+  /** ``range`` of ``scale``, noted on the figure likewise (``data-range-<scale>``). */
+  private ranged(scale: string, range: [number, number]): [number, number] {
+    this.figure.setAttribute(`data-range-${scale.toLowerCase()}`, range.map((v) => +v.toFixed(3)).join(" "));
+    return range;
   }
 
   private drawOverlay(u: uPlot): void {

@@ -90,7 +90,8 @@ export class ReplayView {
     const headings = new TimePlot(plotsBox, {
       title: "Headings (deg, clockwise from the map's +y)",
       label: "Headings plot",
-      axes: [{ scale: "deg", label: "deg" }],
+      axes: [{ scale: "deg", label: "deg", steps: [15, 30, 45, 90, 180, 360] }],
+      height: 220, // room for a tick every 90° over a whole turn
       series: [
         { label: "compass", stroke: "#e69a00", scale: "deg", width: 1 },
         { label: "integrated gyro", stroke: "#7c3aed", scale: "deg", width: 1 },
@@ -512,6 +513,8 @@ export class ReplayView {
     const soon = cand("too_soon");
     const accepted = a.candidates.filter((c) => c.verdict === "step" || c.verdict === "timeout" || c.verdict === "end");
     const sig = a.signals;
+    const set = a.settings as Record<string, Record<string, number | null>>;
+    accel.thresholds = [{ scale: "acc", value: Number(set.steps?.min_amplitude ?? 1), colour: "#107a57", label: "min amplitude" }];
     accel.setData(
       joinSeries([
         { t: sig?.t ?? [], values: [sig?.vertical_acc ?? [], [], [], [], [], []] },
@@ -521,16 +524,15 @@ export class ReplayView {
         { t: soon.map((c) => c.t), values: [soon.map(() => null), soon.map(() => null), soon.map(() => null), soon.map(() => null), soon.map(() => null), soon.map(() => 0)] },
       ].filter((p) => p.t.length)),
     );
-    const set = a.settings as Record<string, Record<string, number | null>>;
-    accel.thresholds = [{ scale: "acc", value: Number(set.steps?.min_amplitude ?? 1), colour: "#107a57", label: "min amplitude" }];
     const hd = a.headings;
     headings.setData([hd.t.slice(), (hd.compass_deg ?? hd.t.map(() => null)).slice(), (hd.gyro_deg ?? hd.t.map(() => null)).slice(), hd.heading_deg.slice()]);
-    dist.setData([steps.map((s) => s.t), steps.map((s) => s.rate_difference_dps), steps.map((s) => s.m2_deviation_uT)]);
+    // thresholds before the data: the new data's ranges take them in
     dist.thresholds = [
       { scale: "dps", value: Number(set.disturbance?.rate_threshold_dps ?? 20), colour: "#1f6fb2", label: "rate threshold" },
       { scale: "uT", value: Number(set.disturbance?.m2_medium_uT ?? 5), colour: "#e69a00", label: "m2 medium" },
       { scale: "uT", value: Number(set.disturbance?.m2_high_uT ?? 10), colour: "#d1293d", label: "m2 high" },
     ];
+    dist.setData([steps.map((s) => s.t), steps.map((s) => s.rate_difference_dps), steps.map((s) => s.m2_deviation_uT)]);
     for (const p of this.plots) p.redraw();
   }
 
