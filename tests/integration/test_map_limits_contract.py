@@ -1,0 +1,47 @@
+"""The map editor's number limits (frontend/src/state/geo.ts, MAP_LIMITS) are the map
+format's and the georeference route's: a drift would refuse in the page what the server
+takes, or send what it refuses."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pydantic import BaseModel
+
+from pdr.maps import CircleZone, Map
+from pdr.server.routes.maps import Georeference
+
+GEO_TS = Path(__file__).resolve().parents[2] / "frontend" / "src" / "state" / "geo.ts"
+
+
+def page_limits() -> dict[str, dict[str, Any]]:
+    text = GEO_TS.read_text(encoding="utf-8")
+    limits = {}
+    for name, body in re.findall(r"^\s+(\w+): \{ (min: [^}]*)\},?$", text, flags=re.M):
+        fields = dict(re.findall(r"(\w+): ([^,]+)", body))
+        limits[name] = {k: v.strip().strip('"') for k, v in fields.items()}
+    return limits
+
+
+def server_limits(model: type[BaseModel], field: str) -> tuple[float, bool, float, bool]:
+    """(min, exclusive, max, exclusive) of a model's number field, from its JSON Schema."""
+    schema = model.model_json_schema()["properties"][field]
+    schema = next((s for s in schema.get("anyOf", [schema]) if s.get("type") == "number"),
+                  schema)
+    low = schema.get("exclusiveMinimum", schema.get("minimum"))
+    high = schema.get("exclusiveMaximum", schema.get("maximum"))
+    return low, "exclusiveMinimum" in schema, high, "exclusiveMaximum" in schema
+
+
+@pytest.mark.parametrize(("name", "model", "field"), [
+    ("strength", CircleZone, "strength_uT"), ("radius", CircleZone, "radius_m"),
+    ("distance", Georeference, "distance_m"), ("north", Map, "north_deg")])
+def test_the_editors_limits_are_the_servers(name: str, model: type[BaseModel],
+                                            field: str) -> None:
+    page = page_limits()[name]
+    shown = (float(page["min"]), page["minExclusive"] == "true", float(page["max"]),
+             page["maxExclusive"] == "true")
+    assert shown == server_limits(model, field)
