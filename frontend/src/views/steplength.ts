@@ -3,19 +3,16 @@
 // settings the walk is analysed with; the k can be kept in a settings profile.
 import type { StepLengthFit } from "../api/client";
 import { type Context, defaultRecording } from "../context";
-import { checkValue, type SettingField } from "../state/settings";
 import { button, describe, h, labelled, notify, options } from "../ui/dom";
+import { checkNumber, type NumberRange } from "../ui/number";
 
 /** The distance field's range: what the server takes (m). */
-const DISTANCE: SettingField = {
-  group: "calibration", name: "distance_m", path: "distance_m", kind: "number", integer: false, unit: "m",
-  description: "", default: null, min: 0, max: 1e5, minExclusive: true, maxExclusive: false, choices: [], groupTitle: "",
-};
+const DISTANCE: NumberRange = { min: 0, minExclusive: true, max: 1e5, maxExclusive: false, unit: "m" };
 
 /** The typed distance walked (m), or why it is not one. */
 export function checkDistance(text: string): { ok: true; metres: number } | { ok: false; error: string } {
-  const checked = checkValue(DISTANCE, text);
-  if (checked.ok) return { ok: true, metres: checked.value as number };
+  const checked = checkNumber(text, DISTANCE);
+  if (checked.ok) return { ok: true, metres: checked.value };
   return { ok: false, error: checked.error.startsWith("enter") ? "Enter the distance walked in metres." : `The distance ${checked.error}.` };
 }
 
