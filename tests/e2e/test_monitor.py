@@ -29,6 +29,17 @@ def stopping_recording(server: Server, tmp_path: Path) -> Iterator[str]:
             server.api("DELETE", f"/api/devices/{name}")
 
 
+def connect_form(page: Any, server: Server, name: str) -> tuple[Any, Any]:
+    """The Monitor view and its Connect form, filled to emulate the demo walk as ``name``."""
+    open_dashboard(page, server, "monitor")
+    view = page.get_by_role("region", name="Monitor")
+    form = view.get_by_role("region", name="Connect a handset")
+    form.get_by_label("Handset name", exact=True).fill(name)
+    form.get_by_label("Emulate recording", exact=True).select_option(
+        server.recording_id("demo-synthetic-walk.csv"))
+    return view, form
+
+
 def coordinates(item: Any) -> str:
     match = re.search(r"\(([-\d.]+), ([-\d.]+)\) m", item.inner_text())
     assert match, item.inner_text()
@@ -193,12 +204,7 @@ def test_the_handset_to_fix_stays_the_one_picked_while_another_is_followed(
 
 def test_a_handset_connected_at_a_checkpoint_starts_there(
         page: Any, server: Server, page_errors: list[str]) -> None:
-    demo = server.recording_id("demo-synthetic-walk.csv")
-    open_dashboard(page, server, "monitor")
-    view = page.get_by_role("region", name="Monitor")
-    form = view.get_by_role("region", name="Connect a handset")
-    form.get_by_label("Handset name", exact=True).fill("porter")
-    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    view, form = connect_form(page, server, "porter")
     # the serial ports the server sees are offered for the port field
     ports = [p["device"] for p in server.api("GET", "/api/devices/ports")]
     offered = form.locator("datalist#serial-ports option")
@@ -222,13 +228,8 @@ def test_a_handset_connected_at_a_checkpoint_starts_there(
 
 def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         page: Any, server: Server, page_errors: list[str]) -> None:
-    demo = server.recording_id("demo-synthetic-walk.csv")
     profile = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
-    open_dashboard(page, server, "monitor")
-    view = page.get_by_role("region", name="Monitor")
-    form = view.get_by_role("region", name="Connect a handset")
-    form.get_by_label("Handset name", exact=True).fill("nurse")
-    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    view, form = connect_form(page, server, "nurse")
     choice = form.get_by_label("Settings profile", exact=True)
     expect(choice.locator("option", has_text=re.compile(r"^man-waist$"))).to_have_count(1)
     choice.select_option(label="man-waist")
@@ -301,12 +302,7 @@ def test_a_board_whose_port_vanished_says_why_on_its_card_after_a_reload(
 
 def test_a_handset_on_the_default_preset_shows_it_in_the_handset_settings(
         page: Any, server: Server, page_errors: list[str]) -> None:
-    demo = server.recording_id("demo-synthetic-walk.csv")
-    open_dashboard(page, server, "monitor")
-    view = page.get_by_role("region", name="Monitor")
-    form = view.get_by_role("region", name="Connect a handset")
-    form.get_by_label("Handset name", exact=True).fill("porter2")
-    form.get_by_label("Emulate recording", exact=True).select_option(demo)
+    view, form = connect_form(page, server, "porter2")
     form.get_by_role("button", name="Connect").click()
     try:
         expect(view.get_by_role("list", name="Handsets").locator('[data-handset="porter2"]')
