@@ -129,6 +129,10 @@ def test_integer_settings_refuse_fractions_and_the_servers_refusal_marks_its_row
 def test_a_profile_is_not_saved_while_a_field_is_invalid(
         page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
     view = open_tuning(page, server, "demo-synthetic-walk.csv")
+    # a null default reads as what it means: a reference the pipeline finds, or no matrix
+    expect(setting_row(view, "disturbance.m2_reference_uT").locator("td.default")
+           ).to_have_text("auto")
+    expect(setting_row(view, "mounting.matrix").locator("td.default")).to_have_text("none")
     set_setting(view, "steps.min_amplitude", "3.25")
     expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
     field = set_setting(view, "steps.min_amplitude", "99")

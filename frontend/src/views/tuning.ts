@@ -244,7 +244,8 @@ export class TuningView {
     this.inputs.set(f.path, control);
     this.errors.set(f.path, error);
     this.notes.set(f.path, note);
-    const def = f.default === null ? "auto" : typeof f.default === "object" ? "(matrix)" : String(f.default);
+    // null: a number the pipeline finds itself ("auto"), or nothing (mounting.matrix: none)
+    const def = f.default === null ? (f.kind === "optional-number" ? "auto" : "none") : typeof f.default === "object" ? "(matrix)" : String(f.default);
     return h(
       "tr",
       {},
