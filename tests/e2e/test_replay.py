@@ -373,3 +373,22 @@ def test_the_map_follows_the_recording_until_the_operator_chooses_one(
     expect(picker).to_have_value(campus)
     expect(page).to_have_url(re.compile(rf"#/replay\?recording={rec_id}&map={campus}$"))
     assert page_errors == []
+
+
+def test_a_keyboard_skips_past_the_recordings_to_the_timeline(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_dashboard(page, server)
+    view = replay_view(page)
+    expect(view.get_by_label("Steps", exact=True)).to_have_text(re.compile(r"^\d+$"))
+    skip = view.get_by_role("link", name="Skip to the timeline")
+    page.get_by_role("navigation", name="Views").get_by_role("link").last.focus()
+    for _ in range(6):  # the token field, its button, then the view's first stop
+        page.keyboard.press("Tab")
+        if skip.evaluate("(e) => e === document.activeElement"):
+            break
+    expect(skip).to_be_focused()
+    page.keyboard.press("Enter")
+    expect(view.get_by_role("button", name="Play")).to_be_focused()
+    page.keyboard.press("Enter")
+    expect(view.get_by_role("button", name="Pause")).to_be_visible()
+    assert page_errors == []

@@ -138,9 +138,15 @@ export class ReplayView {
       h("div", { className: "row" }, button("Apply start", () => this.applyStart()), this.pickStart, button("Clear", () => this.clearStart())),
       h("small", { className: "muted" }, "Empty: the recording's own start (its first waypoint, else the origin) and the compass's heading."),
     );
+    // a keyboard's way past the recordings list and the start fields (a dozen Tab stops)
+    const skip = h("a", { href: "#", className: "skip-link", onclick: ((e: Event) => {
+      e.preventDefault();
+      this.playButton.focus();
+    }) as EventListener }, "Skip to the timeline");
     const side = h(
       "aside",
       { className: "side" },
+      skip,
       // the recording shown, picked again, is analysed again if it failed
       recordingsPanel(ctx, (id) => (id === ctx.recordingId ? void this.load() : ctx.select(id))),
       startPanel,
