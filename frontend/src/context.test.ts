@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type { Client } from "./api/client";
-import type { Analysis, ProfileRow, RecordingRow } from "./api/types";
+import type { Analysis, MapEntry, ProfileRow, RecordingRow } from "./api/types";
 import { Context, defaultRecording } from "./context";
 
 describe("the analysis cache", () => {
@@ -39,5 +39,20 @@ describe("defaultRecording", () => {
   it("takes the first without a walk of ground truth, none without recordings", () => {
     expect(defaultRecording([rec("a.csv"), rec("b.csv")])?.name).toBe("a.csv");
     expect(defaultRecording([])).toBeNull();
+  });
+});
+
+describe("the maps list", () => {
+  it("drops a deleted map from the selection, and says so to the views", async () => {
+    let maps: MapEntry[] = [{ id: "m1", name: "floor-1", title: "", revision: 1, georeferenced: true, image_size_px: [10, 10], doc: null, image_url: null }];
+    const ctx = new Context({ maps: () => Promise.resolve(maps) } as unknown as Client);
+    await ctx.refreshMaps();
+    ctx.select(null, "m1");
+    const selections: (string | null)[] = [];
+    ctx.on("selection", () => selections.push(ctx.mapId));
+    maps = [];
+    await ctx.refreshMaps();
+    expect(ctx.mapId).toBeNull();
+    expect(selections).toEqual([null]);
   });
 });

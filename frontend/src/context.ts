@@ -59,9 +59,12 @@ export class Context {
   async refreshMaps(): Promise<void> {
     this.maps = await this.client.maps();
     this.mapDocs.clear();
+    const before = this.mapId;
     if (this.mapId && !this.maps.some((m) => m.id === this.mapId)) this.mapId = null;
     if (!this.mapChosen) this.mapId = this.siteMap(this.recordingId);
     this.emit("maps");
+    // a deleted map is no longer shown or analysed on
+    if (this.mapId !== before) this.emit("selection");
   }
 
   async refreshProfiles(): Promise<void> {

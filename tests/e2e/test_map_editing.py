@@ -54,7 +54,8 @@ def own_plan(page: Any, server: Server, tmp_path: Path, prefix: str) -> Iterator
     try:
         yield view, map_id
     finally:
-        server.api("DELETE", f"/api/maps/{map_id}")
+        if any(m["id"] == map_id for m in server.api("GET", "/api/maps")):  # a test may delete it
+            server.api("DELETE", f"/api/maps/{map_id}")
 
 
 def georeference(page: Any, view: Any, distance_m: str) -> None:
@@ -449,4 +450,44 @@ def test_a_wall_in_progress_stays_a_wall_whatever_tool_finishes_it(
     view.get_by_role("radio", name="Erase").check()  # then another tool, then Finish
     view.get_by_role("button", name="Finish shape").click()
     expect(scale).to_contain_text("0 zones · 1 wall")
+    assert page_errors == []
+
+
+def map_options(page: Any, map_id: str) -> Any:
+    """The options naming map ``map_id`` in every map select of the app (each view's)."""
+    return page.locator(f'select option[value="{map_id}"]')
+
+
+def test_a_map_is_deleted_after_the_operator_confirms(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    with own_plan(page, server, tmp_path, "e2e-delete") as (view, map_id):
+        name = server.api("GET", f"/api/maps/{map_id}")["name"]
+        expect(map_options(page, map_id)).to_have_count(4)  # Monitor, Replay, Tuning, Maps
+        asked: list[str] = []
+
+        def answer(accept: bool) -> None:
+            def handle(dialog: Any) -> None:
+                asked.append(dialog.message)
+                dialog.accept() if accept else dialog.dismiss()
+            page.once("dialog", handle)
+
+        delete = view.get_by_role("button", name="Delete map")
+        answer(False)
+        delete.click()
+        expect(map_options(page, map_id)).to_have_count(4)
+        assert any(m["id"] == map_id for m in server.api("GET", "/api/maps"))
+        answer(True)
+        delete.click()
+        expect(page.get_by_role("status").filter(has_text=f"Deleted the map {name}")) \
+            .to_be_visible()
+        assert len(asked) == 2 and name in asked[1], asked
+        assert "Recordings are not affected" in asked[1], asked
+        assert "new data folder" in asked[1], asked
+        assert all(m["id"] != map_id for m in server.api("GET", "/api/maps"))
+        expect(map_options(page, map_id)).to_have_count(0)
+        # the editor shows another map
+        picked = view.get_by_label("Map to edit", exact=True)
+        expect(picked).not_to_have_value(map_id)
+        expect(picked).not_to_have_value("")
+        expect(view.get_by_label("Map scale", exact=True)).not_to_contain_text("800×400 px")
     assert page_errors == []

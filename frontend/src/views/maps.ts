@@ -62,6 +62,7 @@ export class MapsView {
   /** The drawing before each edit since the map was opened: what "Undo last" goes back to. */
   private drawn: MapDoc[] = [];
   private saveButton = button("Save drawing", () => void this.saveContents(), { disabled: true });
+  private deleteButton = button("Delete map", () => void this.deleteMap(), { disabled: true });
   /** The message beside each number field the editor checks. */
   private fieldErrors = new Map<HTMLInputElement, HTMLElement>();
   private active = false;
@@ -122,7 +123,7 @@ export class MapsView {
     const side = h(
       "aside",
       { className: "side" },
-      h("section", { className: "panel" }, h("h2", {}, "Maps"), labelled("Map to edit", this.select), this.info),
+      h("section", { className: "panel" }, h("h2", {}, "Maps"), labelled("Map to edit", this.select), this.info, this.deleteButton),
       h(
         "section",
         { className: "panel", "aria-label": "Upload a floor plan" },
@@ -183,9 +184,11 @@ export class MapsView {
     this.dirty = false;
     this.saveButton.disabled = true;
     this.select.value = id ?? "";
+    this.deleteButton.disabled = !id;
     if (!id) {
       this.entry = this.doc = null;
       this.plan.doc = null;
+      this.plan.image = null;
       this.updatePicks();
       return;
     }
@@ -411,7 +414,7 @@ export class MapsView {
     this.scaleBar.north_deg = doc?.north_deg ?? 0;
     this.info.textContent = doc
       ? `${doc.image_size_px[0]}×${doc.image_size_px[1]} px · ${fmt(doc.metres_per_pixel, 4)} m/px${this.entry?.georeferenced ? "" : " (provisional: not georeferenced)"} · north ${fmt(doc.north_deg, 1)}° · ${counted(doc.checkpoints?.length ?? 0, "checkpoint")} · ${counted(doc.disturbance_zones?.length ?? 0, "zone")} · ${counted(doc.walls?.length ?? 0, "wall")}`
-      : "";
+      : "No map open: choose one, or upload a floor plan.";
     this.element.dataset.mpp = doc ? String(doc.metres_per_pixel) : "";
     this.view.invalidate();
   }
@@ -476,6 +479,26 @@ export class MapsView {
     }
   }
 
+  /** Delete the open map once the operator confirms; the editor then opens another (or
+   * none), and every view's map list loses it. */
+  private async deleteMap(): Promise<void> {
+    const entry = this.entry;
+    if (!entry || !window.confirm(deleteQuestion(entry, this.drawn.length))) return;
+    try {
+      await this.ctx.client.deleteMap(entry.id);
+    } catch (e) {
+      return notify(`The map ${entry.name} was not deleted: ${describe(e)}`, "error");
+    }
+    this.dirty = false;
+    notify(`Deleted the map ${mapLabel(entry)}`);
+    try {
+      await this.ctx.refreshMaps();
+    } catch (e) {
+      notify(`The map ${entry.name} is deleted, but the list of maps cannot be fetched: ${describe(e)}`, "error");
+    }
+    await this.open(this.ctx.maps.find((m) => m.id !== entry.id)?.id ?? null);
+  }
+
   /** Someone else saved the map since it was opened: show their version with this drawing
    * re-applied on it, unsaved (each change a step for Undo last), and say what happened. */
   private async reapplyOnLatest(more = ""): Promise<void> {
@@ -497,6 +520,12 @@ export class MapsView {
       notify(`Someone else saved this map meanwhile, and their version cannot be fetched: ${describe(e)}`, "error");
     }
   }
+}
+
+/** What the operator is asked before ``entry`` is deleted (with ``unsaved`` drawing edits). */
+function deleteQuestion(entry: MapEntry, unsaved: number): string {
+  const drawing = unsaved ? `, with the ${counted(unsaved, "unsaved drawing")},` : "";
+  return `Delete the map ${mapLabel(entry)}${drawing} for every operator? Recordings are not affected (they are analysed without it from now on). A bundled map does not come back, except with a new data folder.`;
 }
 
 /** The server's refusal of a save made on an older revision of the map. */
