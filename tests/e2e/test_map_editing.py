@@ -491,3 +491,37 @@ def test_a_map_is_deleted_after_the_operator_confirms(
         expect(picked).not_to_have_value("")
         expect(view.get_by_label("Map scale", exact=True)).not_to_contain_text("800×400 px")
     assert page_errors == []
+
+
+def test_a_map_is_renamed_in_every_map_list_and_a_conflict_is_said(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    with own_plan(page, server, tmp_path, "e2e-rename") as (view, map_id):
+        title = view.get_by_label("Title", exact=True)
+        save = view.get_by_role("button", name="Save title")
+        add_checkpoint(page, view, "pending", 300, 200)  # a drawing not yet saved
+        title.fill("Building A, floor 2")
+        save.click()
+        expect(page.get_by_role("status").filter(has_text="Saved the title")).to_be_visible()
+        assert server.api("GET", f"/api/maps/{map_id}")["title"] == "Building A, floor 2"
+        options = map_options(page, map_id)
+        expect(options).to_have_count(4)
+        for i in range(4):
+            expect(options.nth(i)).to_contain_text("Building A, floor 2")
+        # the drawing is still there to save, on the title's revision
+        view.get_by_role("button", name="Save drawing").click()
+        expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        # someone else saves the map meanwhile: the title typed stays for Save title again
+        server.api("PATCH", f"/api/maps/{map_id}", json={"floor": "2"})
+        title.fill("Building A, level 2")
+        save.click()
+        expect(page.get_by_role("alert")).to_contain_text("Someone else saved this map meanwhile")
+        expect(page.get_by_role("alert")).to_contain_text("Save title again")
+        expect(title).to_have_value("Building A, level 2")
+        assert server.api("GET", f"/api/maps/{map_id}")["title"] == "Building A, floor 2"
+        save.click()
+        expect(page.get_by_role("status").filter(has_text="Saved the title")).to_be_visible()
+        entry = server.api("GET", f"/api/maps/{map_id}")
+        assert entry["title"] == "Building A, level 2" and entry["floor"] == "2", entry
+        assert [c["name"] for c in entry["map"]["checkpoints"]] == ["pending"]
+        expect(options.first).to_contain_text("Building A, level 2")
+    assert page_errors == []

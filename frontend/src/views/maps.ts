@@ -63,6 +63,8 @@ export class MapsView {
   private drawn: MapDoc[] = [];
   private saveButton = button("Save drawing", () => void this.saveContents(), { disabled: true });
   private deleteButton = button("Delete map", () => void this.deleteMap(), { disabled: true });
+  private title = h("input", { type: "text", maxlength: 200, disabled: true });
+  private titleButton = button("Save title", () => void this.saveTitle(), { disabled: true });
   /** The message beside each number field the editor checks. */
   private fieldErrors = new Map<HTMLInputElement, HTMLElement>();
   private active = false;
@@ -123,7 +125,7 @@ export class MapsView {
     const side = h(
       "aside",
       { className: "side" },
-      h("section", { className: "panel" }, h("h2", {}, "Maps"), labelled("Map to edit", this.select), this.info, this.deleteButton),
+      h("section", { className: "panel" }, h("h2", {}, "Maps"), labelled("Map to edit", this.select), this.info, labelled("Title", this.title, "shown in every map list; empty: the map's name"), h("div", { className: "row" }, this.titleButton, this.deleteButton)),
       h(
         "section",
         { className: "panel", "aria-label": "Upload a floor plan" },
@@ -184,7 +186,8 @@ export class MapsView {
     this.dirty = false;
     this.saveButton.disabled = true;
     this.select.value = id ?? "";
-    this.deleteButton.disabled = !id;
+    this.deleteButton.disabled = this.title.disabled = this.titleButton.disabled = !id;
+    this.title.value = "";
     if (!id) {
       this.entry = this.doc = null;
       this.plan.doc = null;
@@ -200,6 +203,7 @@ export class MapsView {
       this.plan.doc = entry.doc;
       this.plan.image = image ?? (await loadImage(this.ctx.client.mapImageUrl(id, entry.revision)));
       this.north.value = String(entry.doc?.north_deg ?? 0);
+      this.title.value = entry.doc?.title ?? "";
       this.numberIn(this.north, MAP_LIMITS.north);
       this.fit();
       this.updatePicks();
@@ -476,6 +480,24 @@ export class MapsView {
     } catch (e) {
       if (isRevisionConflict(e)) return this.reapplyOnLatest();
       notify(`The drawing was not saved: ${describe(e)}`, "error");
+    }
+  }
+
+  /** Save the title typed (the drawing not yet saved stays as it is, unsaved). */
+  private async saveTitle(): Promise<void> {
+    const entry = this.entry;
+    if (!entry) return;
+    const title = this.title.value.trim();
+    try {
+      const stored = await this.ctx.client.editMap(entry.id, { title }, entry.revision);
+      // only the title changed: the drawing since the map was opened still applies to it
+      this.entry = stored;
+      this.title.value = stored.doc?.title ?? title;
+      notify(`Saved the title of ${entry.name}: ${mapLabel(stored)}`);
+      await this.ctx.refreshMaps();
+    } catch (e) {
+      if (isRevisionConflict(e)) return this.reapplyOnLatest(" The title is not saved yet: Save title again.");
+      notify(`The title was not saved: ${describe(e)}`, "error");
     }
   }
 
