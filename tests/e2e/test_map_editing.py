@@ -525,3 +525,42 @@ def test_a_map_is_renamed_in_every_map_list_and_a_conflict_is_said(
         assert [c["name"] for c in entry["map"]["checkpoints"]] == ["pending"]
         expect(options.first).to_contain_text("Building A, level 2")
     assert page_errors == []
+
+
+def test_a_checkpoint_is_moved_and_renamed_as_part_of_the_drawing(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    with own_plan(page, server, tmp_path, "e2e-move") as (view, map_id):
+        scale = view.get_by_label("Map scale", exact=True)
+        add_checkpoint(page, view, "door", 200, 200)
+        add_checkpoint(page, view, "lift", 400, 200)
+        view.get_by_role("button", name="Save drawing").click()
+        expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        chosen = view.get_by_label("Chosen checkpoint", exact=True)
+        view.get_by_role("radio", name="Move / rename").check()
+        click_image_pixel(page, 300, 300)  # nothing there
+        expect(page.get_by_role("status").filter(has_text="No checkpoint there")).to_be_visible()
+        click_image_pixel(page, 201, 200)
+        expect(chosen).to_have_value("door")
+        click_image_pixel(page, 300, 250)
+        expect(page.get_by_role("status").filter(has_text="Moved checkpoint door")).to_be_visible()
+        click_image_pixel(page, 400, 200)
+        expect(chosen).to_have_value("lift")
+        chosen.fill("door")  # taken: given a name of its own
+        view.get_by_role("button", name="Rename checkpoint").click()
+        expect(chosen).to_have_value("door-2")
+        view.get_by_role("button", name="Undo last").click()  # the name comes back
+        expect(chosen).to_have_value("")
+        click_image_pixel(page, 400, 200)
+        expect(chosen).to_have_value("lift")
+        chosen.fill("stairs")
+        view.get_by_role("button", name="Rename checkpoint").click()
+        expect(chosen).to_have_value("stairs")
+        expect(scale).to_contain_text("2 checkpoints")
+        view.get_by_role("button", name="Save drawing").click()
+        expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        doc = server.api("GET", f"/api/maps/{map_id}")["map"]
+        where = {c["name"]: pixel_of(doc, c) for c in doc["checkpoints"]}
+        assert sorted(where) == ["door", "stairs"], where
+        for name, (px, py) in [("door", (300, 250)), ("stairs", (400, 200))]:
+            assert abs(where[name][0] - px) < 1.5 and abs(where[name][1] - py) < 1.5, where
+    assert page_errors == []

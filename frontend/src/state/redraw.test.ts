@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type { MapDoc } from "../api/types";
-import { blankDoc, toPixel } from "./geo";
+import { blankDoc, fromPixel, toPixel } from "./geo";
 import { drawingChanges, reapplied, reappliedText } from "./redraw";
 
 const opened: MapDoc = {
@@ -53,5 +53,42 @@ describe("reapply", () => {
     expect(py).toBeCloseTo(ey, 9);
     const zone = last.disturbance_zones![0]!;
     expect(zone.shape === "circle" && zone.radius_m).toBeCloseTo(4, 9);
+  });
+});
+
+const xy = ([x, y]: [number, number]): { x: number; y: number } => ({ x, y });
+
+describe("a checkpoint moved or renamed", () => {
+  const base: MapDoc = { ...opened, checkpoints: [{ name: "old", x: 1, y: 1 }, { name: "lift", x: 4, y: 4 }] };
+  it("is one change, not an erase and an addition", () => {
+    const mine: MapDoc = { ...base, checkpoints: [{ name: "old", x: 2, y: 2 }, { name: "stairs", x: 4, y: 4 }] };
+    expect(drawingChanges(base, mine)).toEqual([
+      { op: "change", kind: "checkpoints", item: { name: "old", x: 2, y: 2 }, before: { name: "old", x: 1, y: 1 } },
+      { op: "change", kind: "checkpoints", item: { name: "stairs", x: 4, y: 4 }, before: { name: "lift", x: 4, y: 4 } },
+    ]);
+  });
+  it("is changed in its place on their version, and skipped when they erased it", () => {
+    const theirs: MapDoc = { ...base, checkpoints: [{ name: "lift", x: 4, y: 4 }, { name: "door", x: 9, y: 9 }] };
+    const mine: MapDoc = { ...base, checkpoints: [{ name: "old", x: 2, y: 2 }, { name: "door", x: 4, y: 4 }] };
+    const result = reapplied(theirs, opened, drawingChanges(base, mine));
+    // old is gone from theirs: not brought back; lift renamed door, which theirs has
+    expect(result.docs.at(-1)!.checkpoints).toEqual([{ name: "door-2", x: 4, y: 4 }, { name: "door", x: 9, y: 9 }]);
+    expect(result.notes).toEqual([
+      "Your change to checkpoint old is skipped: their version moved, renamed or erased it.",
+      "Your checkpoint door is now door-2: their version has a checkpoint door.",
+    ]);
+  });
+  it("moves to the same pixels when theirs has another scale and origin", () => {
+    const frame = { metres_per_pixel: 0.1, origin_px: [100, 100] as [number, number] };
+    const theirs: MapDoc = { ...base, ...frame, checkpoints: base.checkpoints!.map((c) => ({ ...c, ...xy(fromPixel(frame, ...toPixel(opened, c.x, c.y))) })) };
+    const mine: MapDoc = { ...base, checkpoints: [{ name: "old", x: 10, y: 10 }, base.checkpoints![1]!] };
+    const result = reapplied(theirs, opened, drawingChanges(base, mine));
+    expect(result.notes).toEqual([]);
+    const moved = result.docs.at(-1)!.checkpoints![0]!;
+    expect(moved.name).toBe("old");
+    const [px, py] = toPixel(theirs, moved.x, moved.y);
+    const [ex, ey] = toPixel(opened, 10, 10);
+    expect(px).toBeCloseTo(ex, 9);
+    expect(py).toBeCloseTo(ey, 9);
   });
 });

@@ -1,7 +1,8 @@
-// A drawing re-applied on a map someone else saved meanwhile: what was drawn and erased
-// since the map was opened, laid over their version. Additions go on at the same pixels
-// of the plan (their version may have another scale or origin); an erase of what is no
-// longer there is skipped, and a name theirs already has is given another one.
+// A drawing re-applied on a map someone else saved meanwhile: what was drawn, erased and
+// moved or renamed since the map was opened, laid over their version. Additions and moves
+// go on at the same pixels of the plan (their version may have another scale or origin);
+// an erase or a move of what is no longer there as it was is skipped, and a name theirs
+// already has is given another one.
 import type { MapDoc, Point, Zone } from "../api/types";
 import { counted } from "../ui/text";
 import { fromPixel, toPixel, uniqueName } from "./geo";
@@ -14,16 +15,38 @@ type Wall = NonNullable<MapDoc["walls"]>[number];
 export type DrawingChange =
   | { readonly op: "add" | "erase"; readonly kind: "checkpoints"; readonly item: Checkpoint }
   | { readonly op: "add" | "erase"; readonly kind: "disturbance_zones"; readonly item: Zone }
-  | { readonly op: "add" | "erase"; readonly kind: "walls"; readonly item: Wall };
+  | { readonly op: "add" | "erase"; readonly kind: "walls"; readonly item: Wall }
+  /** A checkpoint moved or renamed: ``before`` is what it was. */
+  | { readonly op: "change"; readonly kind: "checkpoints"; readonly item: Checkpoint; readonly before: Checkpoint };
 
-/** What was erased from ``base`` and drawn on it to make ``mine``. */
+/** What was erased from ``base`` and drawn on it to make ``mine``: a checkpoint erased and
+ * one drawn with its name (moved) or at its place (renamed) are one checkpoint changed. */
 export function drawingChanges(base: Drawing, mine: Drawing): DrawingChange[] {
   const out: DrawingChange[] = [];
   for (const kind of ["checkpoints", "disturbance_zones", "walls"] as const) {
     const before: readonly unknown[] = base[kind] ?? [];
     const after: readonly unknown[] = mine[kind] ?? [];
-    for (const item of notIn(before, after)) out.push({ op: "erase", kind, item } as DrawingChange);
-    for (const item of notIn(after, before)) out.push({ op: "add", kind, item } as DrawingChange);
+    const erased = notIn(before, after);
+    const added = notIn(after, before);
+    const changed = kind === "checkpoints" ? pairedCheckpoints(erased as Checkpoint[], added as Checkpoint[]) : [];
+    for (const item of erased) out.push({ op: "erase", kind, item } as DrawingChange);
+    out.push(...changed);
+    for (const item of added) out.push({ op: "add", kind, item } as DrawingChange);
+  }
+  return out;
+}
+
+/** The checkpoints of ``erased`` that ``added`` holds again by name or by place, as changes
+ * (taken out of both lists). */
+function pairedCheckpoints(erased: Checkpoint[], added: Checkpoint[]): DrawingChange[] {
+  const out: DrawingChange[] = [];
+  for (const before of [...erased]) {
+    const sameName = added.findIndex((c) => c.name === before.name);
+    const at = sameName >= 0 ? sameName : added.findIndex((c) => c.x === before.x && c.y === before.y);
+    if (at < 0) continue;
+    out.push({ op: "change", kind: "checkpoints", item: added[at]!, before });
+    added.splice(at, 1);
+    erased.splice(erased.indexOf(before), 1);
   }
   return out;
 }
@@ -51,11 +74,33 @@ export function reapplied(latest: MapDoc, from: Frame, changes: readonly Drawing
   const notes: string[] = [];
   let doc = latest;
   for (const change of changes) {
-    const moved = { ...change, item: reframed(change, from, latest) } as DrawingChange;
-    const next = change.op === "erase" ? erased(doc, moved, notes) : added(doc, moved, notes);
+    const next = applied(doc, reframed(change, from, latest), notes);
     if (next) docs.push((doc = next));
   }
   return { docs, notes };
+}
+
+function applied(doc: MapDoc, change: DrawingChange, notes: string[]): MapDoc | null {
+  if (change.op === "change") return changed(doc, change, notes);
+  return change.op === "erase" ? erased(doc, change, notes) : added(doc, change, notes);
+}
+
+/** ``doc`` with the checkpoint ``change.before`` made ``change.item`` in its place in the
+ * list, or null (noted) when their version no longer has it as it was. */
+function changed(doc: MapDoc, change: DrawingChange & { op: "change" }, notes: string[]): MapDoc | null {
+  const list = doc.checkpoints ?? [];
+  const at = list.findIndex((c) => near(c, change.before));
+  if (at < 0) {
+    notes.push(`Your change to checkpoint ${change.before.name} is skipped: their version moved, renamed or erased it.`);
+    return null;
+  }
+  const taken = list.filter((_, i) => i !== at).map((c) => c.name);
+  let item = change.item;
+  if (taken.includes(item.name)) {
+    item = { ...item, name: uniqueName(item.name, taken) };
+    notes.push(`Your checkpoint ${change.item.name} is now ${item.name}: their version has a checkpoint ${change.item.name}.`);
+  }
+  return { ...doc, checkpoints: list.map((c, i) => (i === at ? item : c)) };
 }
 
 function erased(doc: MapDoc, change: DrawingChange, notes: string[]): MapDoc | null {
@@ -85,24 +130,30 @@ function added(doc: MapDoc, change: DrawingChange, notes: string[]): MapDoc {
 }
 
 function labelOf(change: DrawingChange): string {
+  if (change.op === "change") return `checkpoint ${change.before.name}`;
   if (change.kind === "checkpoints") return `checkpoint ${change.item.name}`;
   if (change.kind === "disturbance_zones") return `zone ${change.item.id}`;
   return `the ${change.item.kind ?? "inner"} wall`;
 }
 
-/** The change's item in the frame ``to``, on the same pixels as in ``from``. */
-function reframed(change: DrawingChange, from: Frame, to: Frame): unknown {
-  if (from.metres_per_pixel === to.metres_per_pixel && from.origin_px[0] === to.origin_px[0] && from.origin_px[1] === to.origin_px[1]) return change.item;
+/** The change in the frame ``to``, on the same pixels as in ``from``. */
+function reframed(change: DrawingChange, from: Frame, to: Frame): DrawingChange {
+  if (from.metres_per_pixel === to.metres_per_pixel && from.origin_px[0] === to.origin_px[0] && from.origin_px[1] === to.origin_px[1]) return change;
   const move = (p: Point): Point => {
     const [px, py] = toPixel(from, p[0], p[1]);
     return fromPixel(to, px, py);
   };
-  if (change.kind === "checkpoints") {
-    const [x, y] = move([change.item.x, change.item.y]);
-    return { ...change.item, x, y };
-  }
-  if (change.kind === "walls") return { ...change.item, points: change.item.points.map(move) };
-  const zone = change.item;
+  const checkpoint = (c: Checkpoint): Checkpoint => {
+    const [x, y] = move([c.x, c.y]);
+    return { ...c, x, y };
+  };
+  if (change.op === "change") return { ...change, item: checkpoint(change.item), before: checkpoint(change.before) };
+  if (change.kind === "checkpoints") return { ...change, item: checkpoint(change.item) };
+  if (change.kind === "walls") return { ...change, item: { ...change.item, points: change.item.points.map(move) } };
+  return { ...change, item: reframedZone(change.item, from, to, move) };
+}
+
+function reframedZone(zone: Zone, from: Frame, to: Frame, move: (p: Point) => Point): Zone {
   if (zone.shape === "polygon") return { ...zone, points: zone.points.map(move) };
   return { ...zone, center: move(zone.center), radius_m: (zone.radius_m * to.metres_per_pixel) / from.metres_per_pixel };
 }

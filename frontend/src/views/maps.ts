@@ -9,13 +9,14 @@ import type { Context } from "../context";
 import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
 import { drawingChanges, reapplied, reappliedText } from "../state/redraw";
-import { bearingDeg, fromPixel, MAP_LIMITS, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
+import { bearingDeg, fromPixel, MAP_LIMITS, toPixel, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
 import { button, describe, fmt, h, labelled, loadImage, newId, notify, options } from "../ui/dom";
 import { checkNumber, type NumberRange, rangeText } from "../ui/number";
 import { counted } from "../ui/text";
 import { mapLabel } from "./common";
 
-type Tool = "pan" | "scale" | "origin" | "north" | "checkpoint" | "circle" | "polygon" | "wall" | "erase";
+type Checkpoint = NonNullable<MapDoc["checkpoints"]>[number];
+type Tool = "pan" | "scale" | "origin" | "north" | "checkpoint" | "move" | "circle" | "polygon" | "wall" | "erase";
 
 const TOOLS: [Tool, string][] = [
   ["pan", "Pan and zoom"],
@@ -23,14 +24,15 @@ const TOOLS: [Tool, string][] = [
   ["origin", "Origin"],
   ["north", "North: two points"],
   ["checkpoint", "Checkpoint"],
+  ["move", "Move / rename"],
   ["circle", "Circle zone"],
   ["polygon", "Polygon zone"],
   ["wall", "Wall"],
   ["erase", "Erase"],
 ];
 /** The tools that place things (the Draw panel's); the others georeference. */
-const DRAWING: readonly Tool[] = ["checkpoint", "circle", "polygon", "wall", "erase"];
-/** How near (screen pixels) a click must be to what it erases. */
+const DRAWING: readonly Tool[] = ["checkpoint", "move", "circle", "polygon", "wall", "erase"];
+/** How near (screen pixels) a click must be to what it erases or chooses. */
 const ERASE_REACH_PX = 12;
 
 export class MapsView {
@@ -50,6 +52,10 @@ export class MapsView {
   /** What the corners in ``polygon`` are of. */
   private shapeKind: "wall" | "polygon" = "polygon";
   private circleCentre: Point | null = null;
+  /** The checkpoint (its place in the list) chosen to move or rename, or null. */
+  private chosen: number | null = null;
+  private chosenName = h("input", { type: "text", maxlength: 80, disabled: true });
+  private renameButton = button("Rename checkpoint", () => this.renameChosen(), { disabled: true });
   private select = h("select", {});
   private distance = h("input", { type: "text", inputmode: "decimal", size: 8 });
   private north = h("input", { type: "text", inputmode: "decimal", size: 8, value: "0" });
@@ -152,9 +158,10 @@ export class MapsView {
         h("h2", {}, "Draw"),
         drawTools,
         labelled("Checkpoint name", this.checkpointName),
+        h("div", { className: "row" }, labelled("Chosen checkpoint", this.chosenName), this.renameButton),
         this.numberField("Zone strength (µT)", this.strength, MAP_LIMITS.strength),
         labelled("Wall kind", this.wallKind),
-        h("small", { className: "muted" }, "Polygon zone and wall: click their corners, then Finish shape. Erase: click what to remove."),
+        h("small", { className: "muted" }, "Polygon zone and wall: click their corners, then Finish shape. Move / rename: click a checkpoint, then its new place, or rename it. Erase: click what to remove."),
         h("div", { className: "row" }, button("Finish shape", () => this.finishShape()), button("Undo last", () => this.undo()), this.saveButton),
       ),
     );
@@ -185,6 +192,7 @@ export class MapsView {
     this.drawn = [];
     this.dirty = false;
     this.saveButton.disabled = true;
+    this.choose(null);
     this.select.value = id ?? "";
     this.deleteButton.disabled = this.title.disabled = this.titleButton.disabled = !id;
     this.title.value = "";
@@ -225,6 +233,7 @@ export class MapsView {
       this.a = this.b = null;
     }
     if (tool === "north") this.northA = null;
+    if (tool !== "move") this.choose(null);
     this.updatePicks();
   }
 
@@ -258,6 +267,10 @@ export class MapsView {
         if (name !== this.checkpointName.value.trim()) notify(`Named it ${name}: a checkpoint's name is letters, digits, '-' and '_', and one of its own on the map.`);
         break;
       }
+      case "move":
+        if (this.chosen === null) this.chooseAt(doc, px);
+        else this.moveChosen(doc, px);
+        break;
       case "circle":
         if (!this.circleCentre) {
           if (this.zoneStrength() === null) return this.refuseZone();
@@ -281,6 +294,52 @@ export class MapsView {
         return;
     }
     this.updatePicks();
+  }
+
+  /** Choose the checkpoint (its place in the list) to move or rename, or (null) none. */
+  private choose(index: number | null): void {
+    this.chosen = index;
+    const name = index === null ? null : (this.doc?.checkpoints?.[index]?.name ?? null);
+    this.chosenName.value = name ?? "";
+    this.chosenName.disabled = this.renameButton.disabled = name === null;
+  }
+
+  /** Choose the checkpoint near image pixel ``px``, if there is one. */
+  private chooseAt(doc: MapDoc, px: Point): void {
+    const reach = (ERASE_REACH_PX / this.view.vp.ppm) * doc.metres_per_pixel;
+    const item = nearestDrawn({ checkpoints: doc.checkpoints ?? [] }, fromPixel(doc, px[0], px[1]), reach);
+    if (!item) return notify("No checkpoint there: click on the checkpoint to move or rename.");
+    this.choose(item.index);
+    notify(`Chose ${item.label}: click its new place, or rename it`);
+  }
+
+  /** The chosen checkpoint moved to image pixel ``px`` (then none is chosen). */
+  private moveChosen(doc: MapDoc, px: Point): void {
+    const [x, y] = fromPixel(doc, px[0], px[1]);
+    const name = this.changeChosen((c) => ({ ...c, x, y }));
+    this.choose(null);
+    notify(`Moved checkpoint ${name} (Undo last puts it back; Save drawing keeps the change)`);
+  }
+
+  /** The chosen checkpoint given the name typed (made one the map format takes, and of its own). */
+  private renameChosen(): void {
+    const doc = this.doc;
+    if (!doc || this.chosen === null) return;
+    const taken = (doc.checkpoints ?? []).filter((_, i) => i !== this.chosen).map((c) => c.name);
+    const name = uniqueName(safeName(this.chosenName.value, "checkpoint"), taken);
+    const typed = this.chosenName.value.trim();
+    this.changeChosen((c) => ({ ...c, name }));
+    this.choose(this.chosen);
+    this.updatePicks();
+    notify(name === typed ? `Renamed it ${name} (Save drawing keeps the change)` : `Named it ${name}: a checkpoint's name is letters, digits, '-' and '_', and one of its own on the map.`);
+  }
+
+  /** Apply ``change`` to the chosen checkpoint as an edit of the drawing; its name before. */
+  private changeChosen(change: (c: Checkpoint) => Checkpoint): string {
+    const list = this.doc!.checkpoints ?? [];
+    const at = this.chosen!;
+    this.edit({ checkpoints: list.map((c, i) => (i === at ? change(c) : c)) });
+    return list[at]!.name;
   }
 
   /** The strength typed for a new zone, or null (the field says why). */
@@ -376,6 +435,7 @@ export class MapsView {
     else {
       const before = this.drawn.pop();
       if (!before) return notify("Nothing drawn since the map was opened.");
+      this.choose(null);
       this.doc = this.plan.doc = before;
       this.dirty = this.drawn.length > 0;
       this.saveButton.disabled = !this.dirty;
@@ -402,6 +462,8 @@ export class MapsView {
     if (this.origin) pts.push({ p: d(this.origin), label: "origin", colour: "#1f6fb2" });
     if (this.northA) pts.push({ p: d(this.northA), label: "north from", colour: "#7c3aed" });
     if (this.circleCentre) pts.push({ p: d(this.circleCentre), label: "centre", colour: "#e69a00" });
+    const chosen = this.chosen === null || !this.doc ? null : this.doc.checkpoints?.[this.chosen];
+    if (chosen) pts.push({ p: d(toPixel(this.doc!, chosen.x, chosen.y)), label: `moving ${chosen.name}`, colour: "#d1293d" });
     // a shape in progress: its corners and its edges so far
     const colour = this.shapeKind === "wall" ? "#374151" : "#e69a00";
     this.polygon.forEach((p, i) => {
@@ -531,6 +593,7 @@ export class MapsView {
       const latest = await this.ctx.client.map(entry.id);
       const result = reapplied(latest.doc!, opened, drawingChanges(opened, this.doc!));
       this.entry = latest;
+      this.choose(null);
       this.drawn = result.docs.length ? [latest.doc!, ...result.docs.slice(0, -1)] : [];
       this.doc = this.plan.doc = result.docs.at(-1) ?? latest.doc;
       this.dirty = result.docs.length > 0;
