@@ -125,5 +125,15 @@ def test_k_is_fitted_on_a_walk_of_known_length_and_kept_in_a_profile(
     assert len(saved) == 1
     stored = server.api("GET", f"/api/profiles/{saved[0]['id']}")
     assert stored["settings"]["step_length"]["k"] == pytest.approx(expected, abs=1e-9)
+    # ... over the profile the walk was analysed with: its calibration and mounting kept
+    walker = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
+    for group in ("compass", "mounting"):
+        assert stored["settings"][group] == walker["settings"][group], group
     server.api("DELETE", f"/api/profiles/{saved[0]['id']}")
+    # another walk: the fit shown was not of it, and there is nothing to save
+    panel.get_by_label("Walk", exact=True).select_option(
+        server.recording_id("k-woman-waist.txt"))
+    expect(fitted).to_have_text("")
+    panel.get_by_role("button", name="Save k to profile").click()
+    expect(page.get_by_role("alert")).to_have_text("Fit k on a walk first.")
     assert page_errors == []

@@ -524,6 +524,12 @@ def test_a_map_is_renamed_in_every_map_list_and_a_conflict_is_said(
         assert entry["title"] == "Building A, level 2" and entry["floor"] == "2", entry
         assert [c["name"] for c in entry["map"]["checkpoints"]] == ["pending"]
         expect(options.first).to_contain_text("Building A, level 2")
+        # a title typed, then the drawing saved: the map opens again with the title kept
+        title.fill("typed, not saved")
+        add_checkpoint(page, view, "later", 320, 220)
+        view.get_by_role("button", name="Save drawing").click()
+        expect(view.get_by_role("button", name="Save drawing")).to_be_disabled()
+        expect(title).to_have_value("typed, not saved")
     assert page_errors == []
 
 

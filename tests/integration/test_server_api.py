@@ -196,6 +196,7 @@ def test_a_fix_outside_the_recording_is_refused_not_dropped_or_moved_to_the_star
         assert answer.status_code == 422, answer.text
         assert answer.json()["detail"].startswith(f"fix 2 is at t = {t:g} s, outside the "
                                                   "recording, which runs from ")
+        assert answer.json()["field"] == "fixes"
     inside = client.post(url, json={"fixes": [[10.0, 1.0, 1.0]]})
     assert inside.status_code == 200 and len(inside.json()["fixes"]) == 1
 

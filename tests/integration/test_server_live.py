@@ -89,6 +89,9 @@ def test_an_emulated_handset_streams_live_steps(live_server: Any, auth: dict[str
                 for name in ("t", "x", "y", "length_m", "heading_deg"):
                     assert live[name] == pytest.approx(batch[name], abs=1e-6), name
             assert len(again) >= len(before) - 1
+            late = await http.post("/api/devices/walker/rerun",
+                                   json={"fixes": [[1e6, 1.0, 2.0]]})
+            assert late.status_code == 422 and late.json()["field"] == "fixes"
 
             # a new viewer gets the handset in its snapshot
             async with connect(f"{live_server.ws}/ws/live") as late:
@@ -157,7 +160,8 @@ def test_alarms_for_a_still_and_then_silent_handset(configure: Any, auth: dict[s
             again = await until(ws, lambda m: m["type"] == "handset"
                                 and m["state"]["status"] == "online")
             assert again["state"]["problem"] is None and not again["state"]["given_up"]
-            await http.delete("/api/devices/still", headers=auth)
+            gone = (await http.delete("/api/devices/still", headers=auth)).json()
+            assert gone["handset"]["status"] == "closed" and not gone["handset"]["given_up"]
 
     # behind a link, as udev's /dev/serial/by-id: unplugged and back, the path stays
     with Emulator(standing(), loop=True, link=tmp_path / "inemo-still") as emulator:

@@ -52,6 +52,11 @@ def test_the_facts_say_why_the_board_is_silent_until_it_is_back() -> None:
     line.plugged = False
     pump_for(handset, line, 4.0)
     assert handset.facts.closed and "did not come back within 3 s" in str(handset.facts.error)
+    assert handset.facts.gave_up
+    # an operator's disconnect closes a handset; it is not given up on
+    other = live_handset(Line())
+    other.close()
+    assert other.facts.closed and not other.facts.gave_up
 
 
 def test_settings_the_tracker_refuses_keep_the_current_run() -> None:

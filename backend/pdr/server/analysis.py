@@ -37,6 +37,7 @@ from .. import __version__, maps
 from ..analysis_inputs import Inputs, analysis_json, check_fixes
 from ..analysis_inputs import resolve as resolve_inputs
 from ..calibration import StepLengthFit, fit_step_length
+from ..errors import PipelineError
 from ..samples import Recording
 from ..settings import PRESETS, Settings, preset, with_changes
 from ..simulate.truth import GroundTruth, TruthError, load_truth, truth_path
@@ -165,7 +166,7 @@ def load_inputs(catalog: Catalog, rec_id: str, body: AnalysisBody
     if body.fixes is None:  # the recording's own: the fixes of the live session it was
         body = body.model_copy(update={"fixes": [tuple(f) for f in row.info.get("fixes", [])]})
     else:
-        check_fixes(recording, body.fixes)
+        checked_fixes(recording, body.fixes)
     return row, recording, resolve(catalog.store, body, recording, truth)
 
 
@@ -203,6 +204,14 @@ def _analyse(catalog: Catalog, rec_id: str, body: AnalysisBody) -> tuple[str, bo
         except (sqlite3.Error, OSError) as error:  # a full disk: the answer still goes out
             log.warning("analysis of %s not cached: %s", rec_id, error)
     return text, False
+
+
+def checked_fixes(recording: Recording, fixes: list[tuple[float, float, float]]) -> None:
+    """A request's fixes within the recording's time span, else a 422 on ``fixes``."""
+    try:
+        check_fixes(recording, fixes)
+    except PipelineError as error:
+        raise ApiError(422, str(error), field="fixes") from None
 
 
 def fit_step_length_of(catalog: Catalog, rec_id: str, body: AnalysisBody,

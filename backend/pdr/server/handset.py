@@ -72,6 +72,9 @@ class HandsetFacts:
     lost_frames: int = 0
     port_lost: bool = False
     closed: bool = False
+    #: The board is given up on (its port did not come back, a device error, a fault): not
+    #: an operator's disconnect, which only closes it.
+    gave_up: bool = False
     error: str | None = None
     log_path: str | None = None
     settings: dict[str, Any] = field(default_factory=dict)
@@ -152,7 +155,7 @@ class Handset:
             events = self.session.poll(0.0)
         except DeviceError as exc:
             self.facts.error = str(exc)
-            self.facts.closed = True
+            self.facts.closed = self.facts.gave_up = True
             return [self._problem("device_error", str(exc))]
         out = [self._on_problem(e) for e in events if isinstance(e, Problem)]
         batches = [e for e in events if isinstance(e, SampleBatch)]

@@ -407,7 +407,7 @@ class LiveManager:
         now = time.time()
         for name, watch in self._watched.items():
             if self._link_of.get(name) is link:
-                watch.facts.closed = True
+                watch.facts.closed = watch.facts.gave_up = True
                 watch.facts.error = "the live worker stopped"
                 self.check(watch, now)
 
@@ -505,7 +505,8 @@ def _state(watch: _Watch) -> HandsetState:
         connected_at=f.connected_at, samples=f.samples, lost_frames=f.lost_frames,
         alarms=sorted(watch.alarms),
         acknowledged=sorted(k for k in watch.alarms if watch.acknowledges(k)),
-        recording=log_name(f), problem=f.error, given_up=f.closed)
+        recording=log_name(f), problem=f.error,
+        given_up=f.gave_up and watch.status != "closed")
 
 
 #: The state's fields that change with every sample or step.

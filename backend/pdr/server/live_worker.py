@@ -233,7 +233,7 @@ class Worker:
             except Exception as exc:  # a bug must not stop the other handsets
                 log.exception("handset %s failed", name)
                 handset.facts.error = f"internal error: {exc!r}"
-                handset.facts.closed = True
+                handset.facts.closed = handset.facts.gave_up = True
             if handset.facts.closed:
                 self._gone(name, handset)
             if out and time.monotonic() - flushed >= FLUSH_S:

@@ -63,9 +63,22 @@ describe("a checkpoint moved or renamed", () => {
   it("is one change, not an erase and an addition", () => {
     const mine: MapDoc = { ...base, checkpoints: [{ name: "old", x: 2, y: 2 }, { name: "stairs", x: 4, y: 4 }] };
     expect(drawingChanges(base, mine)).toEqual([
-      { op: "change", kind: "checkpoints", item: { name: "old", x: 2, y: 2 }, before: { name: "old", x: 1, y: 1 } },
       { op: "change", kind: "checkpoints", item: { name: "stairs", x: 4, y: 4 }, before: { name: "lift", x: 4, y: 4 } },
+      { op: "change", kind: "checkpoints", item: { name: "old", x: 2, y: 2 }, before: { name: "old", x: 1, y: 1 } },
     ]);
+  });
+  it("pairs by place before name: erasing one and renaming another to its name", () => {
+    // lift erased, old renamed lift; they moved lift meanwhile
+    const mine: MapDoc = { ...base, checkpoints: [{ name: "lift", x: 1, y: 1 }] };
+    expect(drawingChanges(base, mine)).toEqual([
+      { op: "erase", kind: "checkpoints", item: { name: "lift", x: 4, y: 4 } },
+      { op: "change", kind: "checkpoints", item: { name: "lift", x: 1, y: 1 }, before: { name: "old", x: 1, y: 1 } },
+    ]);
+    const theirs: MapDoc = { ...base, checkpoints: [{ name: "old", x: 1, y: 1 }, { name: "lift", x: 5, y: 5 }] };
+    const result = reapplied(theirs, opened, drawingChanges(base, mine));
+    // their moved lift stays, and old is renamed, not erased
+    expect(result.docs.at(-1)!.checkpoints).toEqual([{ name: "lift-2", x: 1, y: 1 }, { name: "lift", x: 5, y: 5 }]);
+    expect(result.notes[0]).toBe("Erasing checkpoint lift is skipped: it is no longer on the map.");
   });
   it("is changed in its place on their version, and skipped when they erased it", () => {
     const theirs: MapDoc = { ...base, checkpoints: [{ name: "lift", x: 4, y: 4 }, { name: "door", x: 9, y: 9 }] };
@@ -74,8 +87,8 @@ describe("a checkpoint moved or renamed", () => {
     // old is gone from theirs: not brought back; lift renamed door, which theirs has
     expect(result.docs.at(-1)!.checkpoints).toEqual([{ name: "door-2", x: 4, y: 4 }, { name: "door", x: 9, y: 9 }]);
     expect(result.notes).toEqual([
-      "Your change to checkpoint old is skipped: their version moved, renamed or erased it.",
       "Your checkpoint door is now door-2: their version has a checkpoint door.",
+      "Your change to checkpoint old is skipped: their version moved, renamed or erased it.",
     ]);
   });
   it("moves to the same pixels when theirs has another scale and origin", () => {

@@ -36,17 +36,22 @@ export function drawingChanges(base: Drawing, mine: Drawing): DrawingChange[] {
   return out;
 }
 
-/** The checkpoints of ``erased`` that ``added`` holds again by name or by place, as changes
- * (taken out of both lists). */
+/** The checkpoints of ``erased`` that ``added`` holds again, as changes (taken out of both
+ * lists): by place first (a rename keeps the place), then by name (a move keeps the name).
+ * By name first, erasing B and renaming A to B paired B with A's place: A's own rename was
+ * lost and, when their version had moved B, A was erased. */
 function pairedCheckpoints(erased: Checkpoint[], added: Checkpoint[]): DrawingChange[] {
   const out: DrawingChange[] = [];
-  for (const before of [...erased]) {
-    const sameName = added.findIndex((c) => c.name === before.name);
-    const at = sameName >= 0 ? sameName : added.findIndex((c) => c.x === before.x && c.y === before.y);
-    if (at < 0) continue;
-    out.push({ op: "change", kind: "checkpoints", item: added[at]!, before });
-    added.splice(at, 1);
-    erased.splice(erased.indexOf(before), 1);
+  const samePlace = (a: Checkpoint, b: Checkpoint): boolean => a.x === b.x && a.y === b.y;
+  const sameName = (a: Checkpoint, b: Checkpoint): boolean => a.name === b.name;
+  for (const matches of [samePlace, sameName]) {
+    for (const before of [...erased]) {
+      const at = added.findIndex((c) => matches(c, before));
+      if (at < 0) continue;
+      out.push({ op: "change", kind: "checkpoints", item: added[at]!, before });
+      added.splice(at, 1);
+      erased.splice(erased.indexOf(before), 1);
+    }
   }
   return out;
 }

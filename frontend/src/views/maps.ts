@@ -187,6 +187,8 @@ export class MapsView {
   }
 
   private async open(id: string | null): Promise<void> {
+    // the same map opened again (after a save): a title typed and not yet saved stays
+    const typed = id !== null && this.entry?.id === id && this.title.value !== (this.doc?.title ?? "") ? this.title.value : null;
     this.a = this.b = this.origin = this.northA = this.circleCentre = null;
     this.polygon = [];
     this.drawn = [];
@@ -211,7 +213,7 @@ export class MapsView {
       this.plan.doc = entry.doc;
       this.plan.image = image ?? (await loadImage(this.ctx.client.mapImageUrl(id, entry.revision)));
       this.north.value = String(entry.doc?.north_deg ?? 0);
-      this.title.value = entry.doc?.title ?? "";
+      this.title.value = typed ?? entry.doc?.title ?? "";
       this.numberIn(this.north, MAP_LIMITS.north);
       this.fit();
       this.updatePicks();

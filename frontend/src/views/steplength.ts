@@ -24,7 +24,10 @@ export class StepLengthPanel {
   private base = h("select", {});
   private result = h("output", { "aria-label": "Fitted k" });
   private profileName = h("input", { type: "text", maxlength: 80 });
-  private fitted: StepLengthFit | null = null;
+  /** The last fit, with the profile its walk was analysed with ("": the default preset). */
+  private fitted: { fit: StepLengthFit; base: string } | null = null;
+  /** Counts fits asked for: an answer to an older one is dropped. */
+  private asked = 0;
 
   constructor(private readonly ctx: Context) {
     this.distance.setAttribute("aria-describedby", this.distanceNote.id);
@@ -35,7 +38,11 @@ export class StepLengthPanel {
     fillWalks();
     fillBases();
     this.walk.addEventListener("change", () => this.followWalk());
-    this.base.addEventListener("change", () => this.nameAfterBase());
+    this.base.addEventListener("change", () => {
+      this.nameAfterBase();
+      this.forget();
+    });
+    this.distance.addEventListener("input", () => this.forget());
     this.element = h(
       "section",
       { className: "panel", "aria-label": "Step length calibration" },
@@ -62,6 +69,13 @@ export class StepLengthPanel {
   private followWalk(): void {
     this.base.value = this.ctx.walkerProfile(this.walk.value) ?? "";
     this.nameAfterBase();
+    this.forget();
+  }
+
+  /** Another walk, distance or base: the fit shown is not of them (and a late answer is
+   * dropped). */
+  private forget(): void {
+    this.asked += 1;
     this.fitted = null;
     this.result.textContent = "";
   }
@@ -76,26 +90,32 @@ export class StepLengthPanel {
     else this.distance.setAttribute("aria-invalid", "true");
     this.distanceNote.textContent = distance.ok ? "" : distance.error;
     if (!distance.ok) return;
-    this.fitted = null;
+    this.forget();
+    const ask = this.asked;
+    const base = this.base.value;
     this.result.textContent = "Fitting…";
     try {
-      this.fitted = await this.ctx.client.stepLengthFit(this.walk.value, { distance_m: distance.metres, ...(this.base.value ? { profile: this.base.value } : {}) });
-      this.result.textContent = this.fitted.report;
+      const fit = await this.ctx.client.stepLengthFit(this.walk.value, { distance_m: distance.metres, ...(base ? { profile: base } : {}) });
+      if (ask !== this.asked) return;
+      this.fitted = { fit, base };
+      this.result.textContent = fit.report;
     } catch (e) {
-      this.result.textContent = `Not fitted: ${describe(e)}`;
+      if (ask === this.asked) this.result.textContent = `Not fitted: ${describe(e)}`;
     }
   }
 
   private async save(): Promise<void> {
-    const fitted = this.fitted;
-    if (!fitted) return notify("Fit k on a walk first.", "error");
+    if (!this.fitted) return notify("Fit k on a walk first.", "error");
+    const { fit: fitted, base } = this.fitted;
     const name = this.profileName.value.trim();
     if (!name) return notify("Give the profile a name first.", "error");
-    // a profile of that name keeps its other settings and takes the new k
+    // a profile of that name keeps its other settings and takes the new k; a new one is the
+    // profile the walk was analysed with (its mounting and step detection gave the k) and k
     const existing = this.ctx.profiles.find((p) => p.name === name);
-    const stepLength = { ...(existing?.settings.step_length as object | undefined), k: fitted.k };
+    const from = existing ?? this.ctx.profiles.find((p) => p.id === base);
+    const stepLength = { ...(from?.settings.step_length as object | undefined), k: fitted.k };
     try {
-      const settings = existing ? { ...existing.settings, step_length: stepLength } : { preset: "default", step_length: stepLength };
+      const settings = from ? { ...from.settings, step_length: stepLength } : { preset: "default", step_length: stepLength };
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
       await this.ctx.refreshProfiles();
       notify(existing ? `Updated k of profile ${row.name} to ${fitted.k.toFixed(4)}` : `Saved profile ${row.name} with k = ${fitted.k.toFixed(4)}`);

@@ -37,6 +37,7 @@ from ..analysis import (
     Finite,
     StoreId,
     analysis_slot,
+    checked_fixes,
     live_inputs,
     map_of,
     resolve,
@@ -330,6 +331,8 @@ def _rerun(services: AppServices, body: AnalysisBody, facts: HandsetFacts,
                      "deleted: re-run without it (no map matching), so the track may differ "
                      "from the live one.")
         facts = dataclasses.replace(facts, map_id=None)
+    if body.fixes is not None:
+        checked_fixes(recording, body.fixes)
     inputs = resolve(services.store, _as_handset(body, facts, fixes), recording)
     if inputs.settings.mounting.preset == "auto":  # a GUI log declares no mounting
         inputs = dataclasses.replace(inputs, settings=with_changes(
