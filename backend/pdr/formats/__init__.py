@@ -136,7 +136,7 @@ def _detect(probe: Probe) -> str:
     if accepted:
         return accepted[0]
     kind = "folder" if probe.is_dir else "file"
-    known = "; ".join(f"{spec.name}: {spec.summary}" for spec in _REGISTRY.values())
+    known = "; ".join(f"{name}: {summary}" for name, summary in format_summaries().items())
     raise FormatError(f"cannot tell the format of this {kind} from its content"
                       f"{_what_it_holds(probe)}; pass format= one of "
                       f"{', '.join(FORMAT_NAMES)}, and that format's reader says what it "

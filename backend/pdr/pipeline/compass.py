@@ -27,6 +27,11 @@ class IronCalibration:
     method: str
     field_uT: float
 
+    def apply(self, mag: FloatArray) -> FloatArray:
+        """The calibrated field of the samples ``mag`` (rows)."""
+        calibrated: FloatArray = (mag - np.array(self.hard_iron_uT)) @ np.array(self.soft_iron).T
+        return calibrated
+
     def as_settings(self) -> dict[str, object]:
         """The ``compass`` part of a settings tree holding this calibration."""
         return {"hard_iron_uT": list(self.hard_iron_uT),
@@ -119,7 +124,7 @@ def _checked(mag: FloatArray, fit: IronCalibration) -> IronCalibration:
         raise PipelineError(f"the fitted {part} is {fit.field_uT:.1f} µT, not the Earth's "
                             f"({low:g}-{high:g} µT): the device did not turn through a full "
                             "circle, or sat next to iron")
-    calibrated = (mag - np.array(fit.hard_iron_uT)) @ np.array(fit.soft_iron).T
+    calibrated = fit.apply(mag)
     bins = np.floor((np.degrees(np.arctan2(calibrated[:, 1], calibrated[:, 0])) + 180.0)
                     / 10.0).astype(int) % 36
     swept = 10.0 * len(np.unique(bins))
@@ -146,7 +151,7 @@ def fit_warnings(mag: FloatArray, fit: IronCalibration) -> list[str]:
     of the hand changes by far more than the iron does."""
     if fit.method != "ellipsoid":
         return []
-    calibrated = (mag - np.array(fit.hard_iron_uT)) @ np.array(fit.soft_iron).T
+    calibrated = fit.apply(mag)
     norms = np.linalg.norm(calibrated, axis=1)
     out = []
     spread = float(np.std(norms) / np.median(norms))

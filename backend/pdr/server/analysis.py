@@ -69,8 +69,8 @@ class AnalysisBody(BaseModel):
         Field(default=None, description="Initial heading, degrees clockwise from +y.")
     map: StoreId | None = Field(default=None, description="Map whose north, declination and "
                                 "walls apply.")
-    truth: StrictBool = Field(default=True, description="Use the recording's ground truth (site, "
-                        "mounting, start; a score) when it has one.")
+    truth: StrictBool = Field(default=True, description="Use the recording's ground truth "
+                              "(site, mounting, start; a score) when it has one.")
     fixes: list[tuple[Time, Finite, Finite]] | None = Field(
         default=None, max_length=10000,
         description="Known positions [t, x, y] (s on the recording's clock, metres): the "

@@ -3,14 +3,14 @@
 Through ASGI every message is a ``send`` through Starlette's and uvicorn's layers and a
 write to the socket of its own: with 200 handsets and 20 viewers, some 13,000 a second and
 most of the server's event loop. :func:`frame_writer` finds, behind the server's ``send``
-(as :mod:`.abort` does), uvicorn's sans-I/O WebSocket protocol, and returns a function that
-frames a list of texts with it (the same frames, per-message deflate included) and hands
-them to the transport in one write. It is used only when a plain ``send`` would do nothing
-else than frame and write: not before the handshake, after a close, or while the transport
-asks the writer to wait (the sender then takes one message and waits in ``send``, and the
-client's queue fills, drops and stalls as before). Where that protocol is not found (another
-server, another WebSocket implementation) there is no writer and every message goes
-through ASGI.
+(as :mod:`.abort` does), uvicorn's sans-I/O WebSocket protocol, and returns a
+:class:`FrameWriter` that frames a list of texts with it (the same frames, per-message
+deflate included) and hands them to the transport in one write. It is used only when a
+plain ``send`` would do nothing else than frame and write: not before the handshake, after
+a close, or while the transport asks the writer to wait (the sender then takes one message
+and waits in ``send``, and the client's queue fills, drops and stalls as before). Where
+that protocol is not found (another server, another WebSocket implementation) there is no
+writer and every message goes through ASGI.
 """
 
 from __future__ import annotations

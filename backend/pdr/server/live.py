@@ -505,8 +505,7 @@ def _state(watch: _Watch) -> HandsetState:
         connected_at=f.connected_at, samples=f.samples, lost_frames=f.lost_frames,
         alarms=sorted(watch.alarms),
         acknowledged=sorted(k for k in watch.alarms if watch.acknowledges(k)),
-        recording=log_name(f), problem=f.error,
-        given_up=f.gave_up and watch.status != "closed")
+        recording=log_name(f), problem=f.error, given_up=f.gave_up)
 
 
 #: The state's fields that change with every sample or step.

@@ -3,6 +3,7 @@
 // arrive wrapped with the wall time they were received, so trails are cut by age without
 // reading a clock inside the reducer.
 import type { AlarmMessage, HandsetState, ServerMessage } from "../api/messages";
+import { parseDecimal } from "../ui/number";
 
 export interface TrailPoint {
   /** Wall clock (ms) when the position was received. */
@@ -68,9 +69,9 @@ export const TRAIL_MINUTES = { min: 0.5, max: 240 } as const;
 
 /** The trail length an operator typed, or what is wrong with it. */
 export function checkTrailMinutes(typed: string): { ok: true; minutes: number } | { ok: false; error: string } {
-  const minutes = Number(typed);
+  const minutes = parseDecimal(typed);
   const { min, max } = TRAIL_MINUTES;
-  if (typed.trim() === "" || !(minutes >= min && minutes <= max)) return { ok: false, error: `A trail is ${min} to ${max} minutes.` };
+  if (minutes === null || minutes < min || minutes > max) return { ok: false, error: `A trail is ${min} to ${max} minutes.` };
   return { ok: true, minutes };
 }
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body
@@ -93,6 +94,4 @@ async def fit_step_length(services: Services, rec_id: StoreIdPath,
         fitted = await asyncio.to_thread(fit_step_length_of, services.catalog,
                                          check_id(rec_id, "recording"), request,
                                          body.distance_m)
-    return StepLengthOut(k=fitted.k, previous_k=fitted.previous_k, steps=fitted.steps,
-                        estimated_m=fitted.estimated_m, distance_m=fitted.distance_m,
-                        report=fitted.report())
+    return StepLengthOut(**dataclasses.asdict(fitted), report=fitted.report())

@@ -135,7 +135,7 @@ def _checked_port(pattern: str, port: str) -> str:
     if "://" in port or not port.startswith("/"):
         raise ApiError(422, "the port must be an absolute device path", field="port")
     resolved = os.path.realpath(port)
-    if not re.fullmatch(pattern.removeprefix("^").removesuffix("$"), resolved):
+    if not _may_open(pattern, resolved):
         raise ApiError(422, f"{port!r} is not a serial port this server may open "
                        "(PDR_DEVICE_PORTS)", field="port")
     if not Path(resolved).exists():
@@ -149,18 +149,23 @@ def list_ports(services: Services) -> list[SerialPortOut]:
     gives a board (``/dev/serial/by-id/…``, which a replugged board keeps) first."""
     from serial.tools import list_ports as lp
 
-    allowed = re.compile(services.config.device_ports.removeprefix("^").removesuffix("$"))
-    found = [SerialPortOut(device=p.device, description=_described(p.device, p.description),
-                           hwid=p.hwid or "")
-             for p in lp.comports(include_links=True)
-             if allowed.fullmatch(os.path.realpath(p.device))]
+    found = []
+    for p in lp.comports(include_links=True):
+        target = os.path.realpath(p.device)
+        if _may_open(services.config.device_ports, target):
+            found.append(SerialPortOut(device=p.device, hwid=p.hwid or "",
+                                       description=_described(p.device, target, p.description)))
     return sorted(found, key=lambda p: not p.device.startswith("/dev/serial/by-id/"))
 
 
-def _described(device: str, description: str | None) -> str:
-    """A port's description; a link's names the device it points to."""
+def _may_open(pattern: str, resolved: str) -> bool:
+    """Whether ``PDR_DEVICE_PORTS`` (``pattern``, anchored or not) takes a resolved path."""
+    return re.fullmatch(pattern.removeprefix("^").removesuffix("$"), resolved) is not None
+
+
+def _described(device: str, target: str, description: str | None) -> str:
+    """A port's description; a link's names the device it points to (``target``)."""
     text = description if description and description != "n/a" else ""
-    target = os.path.realpath(device)
     if target != device:
         text = f"{text} (link to {target})" if text else f"link to {target}"
     return text
