@@ -337,6 +337,32 @@ class Gyro(_Frozen):
         "carries, levelled by the tilt estimate (no coning on a swinging thigh; meant for "
         "tilt.mode 'gyro').",
     )
+    rest_window_s: float = Field(
+        default=2.0,
+        ge=0.0,
+        le=10.0,
+        description="The gyro's bias is measured whenever a window this long is at rest, "
+        "and taken off every rate (s); 0: off (thesis: the GUI's power-on calibration only).",
+    )
+    rest_acc_range: float = Field(
+        default=0.5,
+        gt=0.0,
+        le=5.0,
+        description="A window is at rest when the acceleration's magnitude spans less than "
+        "this (m/s²) ...",
+    )
+    rest_max_rate_dps: float = Field(
+        default=3.0,
+        gt=0.0,
+        le=30.0,
+        description="... and no rate on any axis exceeds this (deg/s).",
+    )
+    rest_memory_s: float = Field(
+        default=30.0,
+        gt=0.0,
+        le=3600.0,
+        description="The bias is the mean over up to this much rest, the latest (s).",
+    )
 
 
 class Tracking(_Frozen):
@@ -425,7 +451,7 @@ _THESIS_OVERRIDES: dict[str, Any] = {
     "tilt": {"mode": "initial", "method": "caruso"},
     "continuity": {"method": "thesis"},
     "disturbance": {"gate": "rate", "rate_threshold_dps": 30.0, "posture_rate_dps": 0.0},
-    "gyro": {"yaw": "body_z"},
+    "gyro": {"yaw": "body_z", "rest_window_s": 0.0},
     "map_matching": {"enabled": False},
 }
 

@@ -275,3 +275,35 @@ def test_decimator_picks_the_same_one_sample_at_a_time():
     expected = whole.pick(t).tolist()
     got = [i for i in range(len(t)) if len(single.pick(t[i:i + 1]))]
     assert got == expected and len(expected) == 16
+
+
+def _with_rest_and_bias(w, rest_s=3.0, bias_dps=0.6):
+    """``w``'s recording after ``rest_s`` of standing still, its yaw gyro off by
+    ``bias_dps`` throughout."""
+    rec = w.recording
+    dt = rec.t[1] - rec.t[0]
+    n = round(rest_s / dt)
+    rest_acc = np.tile([0.0, 0.0, 9.80665], (n, 1))
+    acc = np.vstack([rest_acc, rec.acc])
+    gyro = np.vstack([np.zeros((n, 3)), rec.gyro]) + np.array([0.0, 0.0, math.radians(bias_dps)])
+    mag = np.vstack([np.tile(rec.mag[0], (n, 1)), rec.mag])
+    t = np.concatenate([np.arange(n) * dt, rec.t + n * dt])
+    return dataclasses.replace(rec, t=t, acc=acc, gyro=gyro, mag=mag)
+
+
+def test_the_bias_read_at_rest_keeps_the_gyro_heading_straight():
+    rec = _with_rest_and_bias(walk(duration_s=60.0, noise=0.1, seed=7))
+    default = analyze(rec, settings.preset("default")).steps
+    unaided = analyze(rec, settings.with_changes(settings.preset("default"),
+                                                 {"gyro": {"rest_window_s": 0.0}})).steps
+    # 0.6 °/s over the minute's walk turns the gyro alone by 36°; read at rest, by under 1°
+    assert abs(unaided[-1].gyro_deg - unaided[0].gyro_deg) > 30.0
+    assert abs(default[-1].gyro_deg - default[0].gyro_deg) < 1.0
+
+
+@pytest.mark.parametrize("sizes", [[1], [3, 50, 1, 128, 17]])
+def test_the_bias_read_at_rest_streams_as_it_analyses(sizes):
+    rec = _with_rest_and_bias(walk(duration_s=20.0, turn_rate_dps=9.0, noise=0.3, seed=8))
+    batch = analyze(rec, settings.preset("default")).steps
+    assert len(batch) > 30
+    assert_same_steps(batch, stream(rec, "default", sizes))

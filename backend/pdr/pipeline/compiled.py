@@ -1,9 +1,10 @@
 """The pipeline's per-sample loops compiled by numba, and their warm-up.
 
-Two recurrences cannot be vectorised: the gyro-aided gravity (:mod:`.gravity`) and the
-forward axis's heading (:mod:`.forward_heading`). Each is written once, as plain Python
-over floats and arrays, and compiled here; the same source runs uncompiled in the tests
-and wherever numba is not installed (about 4.5 µs a sample instead of 55 ns).
+Three recurrences cannot be vectorised: the gyro-aided gravity (:mod:`.gravity`), the
+forward axis's heading (:mod:`.forward_heading`) and the gyro's bias at rest
+(:mod:`.rest_bias`). Each is written once, as plain Python over floats and arrays, and
+compiled here; the same source runs uncompiled in the tests and wherever numba is not
+installed (about 4.5 µs a sample instead of 55 ns).
 """
 
 from __future__ import annotations
@@ -47,9 +48,12 @@ def as_floats(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 def warm_up() -> None:
     """Compile (or load from the cache) every loop now, so that the first live chunk does
     not wait for them."""
+    from ..settings import Gyro
     from .forward_heading import ForwardHeading
     from .gravity import GyroAidedGravity
+    from .rest_bias import RestBias
 
     dt, vectors = np.full(3, 0.01), np.tile([0.0, 0.0, 1.0], (3, 1))
     GyroAidedGravity(1.0, 1.0, 100.0)(dt, vectors * 9.8, np.zeros((3, 3)))
     ForwardHeading(0.25)(dt, np.zeros((3, 3)), vectors)
+    RestBias(Gyro(), 100.0, 0.25)(dt, vectors * 9.8, np.zeros((3, 3)))

@@ -25,6 +25,7 @@ from .gravity import GravityEstimate, GyroAidedGravity, gap_limit_s, unit_up
 from .kalman import HeadingFilter
 from .map_matching import MapMatcher
 from .mounting import rate_sign, rates_to_body, to_body
+from .rest_bias import RestBias
 from .smoothing import VerticalSignal
 from .step_detection import SIGNAL, TIME, TIME_TOLERANCE_S, Candidate, Segment, StepDetector
 from .tilt import level_caruso, level_projection
@@ -193,6 +194,8 @@ class _SampleStage:
         self._forward = ForwardHeading(self._max_dt) if settings.gyro.yaw == "forward" \
             else None
         self._posture = settings.disturbance.posture_rate_dps > 0
+        self._rest = RestBias(settings.gyro, rate_hz, self._max_dt) \
+            if settings.gyro.rest_window_s > 0 else None
         self._last_t: float | None = None
 
     def __call__(self, t: FloatArray, acc: FloatArray, gyro: FloatArray | None,
@@ -201,6 +204,8 @@ class _SampleStage:
         gyro_b = None if gyro is None else rates_to_body(gyro, self._mounting,
                                                          self._rate_sign)
         dt = None if gyro_b is None else self._intervals(t)
+        if self._rest is not None and gyro_b is not None and dt is not None:
+            gyro_b = self._rest(dt, acc_b, gyro_b)
         gravity = self._gravity(t, acc_b)
         up = unit_up(gravity)
         out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
