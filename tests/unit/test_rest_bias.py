@@ -13,6 +13,7 @@ from pdr.settings import Gyro
 RATE = 50.0
 BIAS = np.radians([0.3, -0.5, 0.45])
 GRAVITY = np.array([0.0, 0.0, 9.81])
+ONE_SECOND = Gyro(rest_window_s=1.0)  # a window of 50 samples
 
 
 def still(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -36,7 +37,7 @@ def run(stage: RestBias, acc: np.ndarray, rates: np.ndarray) -> np.ndarray:
 
 def test_a_still_board_reads_its_bias_and_it_is_taken_off():
     rng = np.random.default_rng(1)
-    stage = RestBias(Gyro(), RATE, 0.25)
+    stage = RestBias(ONE_SECOND, RATE, 0.25)
     acc, rates = still(150, rng)
     out = run(stage, acc, rates)
     assert np.allclose(stage.bias, BIAS, atol=np.radians(0.05))
@@ -49,7 +50,7 @@ def test_a_still_board_reads_its_bias_and_it_is_taken_off():
 
 def test_walking_and_a_slow_turn_on_the_spot_leave_the_estimate_alone():
     rng = np.random.default_rng(2)
-    stage = RestBias(Gyro(), RATE, 0.25)
+    stage = RestBias(ONE_SECOND, RATE, 0.25)
     run(stage, *walking(500, rng))
     assert np.array_equal(stage.bias, np.zeros(3))
     acc, rates = still(200, rng)
@@ -60,7 +61,7 @@ def test_walking_and_a_slow_turn_on_the_spot_leave_the_estimate_alone():
 
 def test_a_later_rest_follows_the_drift_within_the_memory():
     rng = np.random.default_rng(3)
-    stage = RestBias(Gyro(rest_memory_s=10.0), RATE, 0.25)
+    stage = RestBias(Gyro(rest_window_s=1.0, rest_memory_s=10.0), RATE, 0.25)
     run(stage, *still(1000, rng))
     run(stage, *walking(300, rng))
     acc, rates = still(1000, rng)
@@ -72,7 +73,7 @@ def test_a_later_rest_follows_the_drift_within_the_memory():
 
 def test_a_gap_starts_the_window_again():
     rng = np.random.default_rng(4)
-    stage = RestBias(Gyro(), RATE, 0.25)
+    stage = RestBias(ONE_SECOND, RATE, 0.25)
     acc, rates = still(80, rng)
     dt = np.full(80, 1.0 / RATE)
     dt[40] = 5.0  # 40 samples, a gap, 40 samples: no full window on either side
@@ -86,8 +87,8 @@ def test_any_chunking_gives_the_same_rates():
     acc = np.vstack([p[0] for p in parts])
     rates = np.vstack([p[1] for p in parts])
     dt = np.full(len(acc), 1.0 / RATE)
-    whole = RestBias(Gyro(), RATE, 0.25)(dt, acc, rates)
-    streamed = RestBias(Gyro(), RATE, 0.25)
+    whole = RestBias(ONE_SECOND, RATE, 0.25)(dt, acc, rates)
+    streamed = RestBias(ONE_SECOND, RATE, 0.25)
     cuts = [0, 1, 2, 49, 50, 51, 130, 300, 301, 455, len(acc)]
     chunks = [streamed(dt[a:b], acc[a:b], rates[a:b]) for a, b in pairwise(cuts)]
     assert np.array_equal(np.vstack(chunks), whole)
@@ -100,7 +101,7 @@ def test_the_compiled_loop_is_the_python_source():
     rates = np.vstack([p[1] for p in parts])
     dt = np.full(len(acc), 1.0 / RATE)
     dt[250] = 2.0
-    compiled = RestBias(Gyro(), RATE, 0.25)(dt, acc, rates)
+    compiled = RestBias(ONE_SECOND, RATE, 0.25)(dt, acc, rates)
     state, ring, plain = np.zeros(7), np.zeros((50, 4)), np.empty_like(rates)
     rest_bias_loop(state, ring, dt, acc, rates, 0.5, np.radians(3.0), 1500.0, 0.25, plain)
     assert np.allclose(plain, compiled, atol=1e-15)
@@ -108,4 +109,4 @@ def test_the_compiled_loop_is_the_python_source():
 
 def test_mismatched_lengths_are_refused():
     with pytest.raises(PipelineError, match="differ in length"):
-        RestBias(Gyro(), RATE, 0.25)(np.zeros(3), np.zeros((2, 3)), np.zeros((3, 3)))
+        RestBias(ONE_SECOND, RATE, 0.25)(np.zeros(3), np.zeros((2, 3)), np.zeros((3, 3)))
