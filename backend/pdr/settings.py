@@ -314,6 +314,13 @@ class Kalman(_Frozen):
         le=1e4,
         description="Process noise of the gyro heading per second of integration (deg²/s).",
     )
+    q_bias_read_deg2_per_s: float = Field(
+        default=0.05,
+        gt=0.0,
+        le=1e4,
+        description="The same, at a step after a rest has read the gyro's bias "
+        "(gyro.rest_window_s) (deg²/s).",
+    )
     r_deg2: float = Field(
         default=400.0, gt=0.0, le=1e5, description="Compass measurement noise per step (deg²)."
     )

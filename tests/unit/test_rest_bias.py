@@ -32,15 +32,16 @@ def walking(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run(stage: RestBias, acc: np.ndarray, rates: np.ndarray) -> np.ndarray:
-    return stage(np.full(len(acc), 1.0 / RATE), acc, rates)
+    return stage(np.full(len(acc), 1.0 / RATE), acc, rates)[0]
 
 
 def test_a_still_board_reads_its_bias_and_it_is_taken_off():
     rng = np.random.default_rng(1)
     stage = RestBias(ONE_SECOND, RATE, 0.25)
     acc, rates = still(150, rng)
-    out = run(stage, acc, rates)
+    out, read = stage(np.full(len(acc), 1.0 / RATE), acc, rates)
     assert np.allclose(stage.bias, BIAS, atol=np.radians(0.05))
+    assert not read[:49].any() and read[49:].all()  # read from the first full window on
     # before the first full window the rates pass as they are; from it, less the bias
     assert np.array_equal(out[:49], rates[:49])
     assert np.abs(out[60:].mean(axis=0)).max() < np.radians(0.05)
@@ -87,11 +88,12 @@ def test_any_chunking_gives_the_same_rates():
     acc = np.vstack([p[0] for p in parts])
     rates = np.vstack([p[1] for p in parts])
     dt = np.full(len(acc), 1.0 / RATE)
-    whole = RestBias(ONE_SECOND, RATE, 0.25)(dt, acc, rates)
+    whole, read = RestBias(ONE_SECOND, RATE, 0.25)(dt, acc, rates)
     streamed = RestBias(ONE_SECOND, RATE, 0.25)
     cuts = [0, 1, 2, 49, 50, 51, 130, 300, 301, 455, len(acc)]
     chunks = [streamed(dt[a:b], acc[a:b], rates[a:b]) for a, b in pairwise(cuts)]
-    assert np.array_equal(np.vstack(chunks), whole)
+    assert np.array_equal(np.vstack([c[0] for c in chunks]), whole)
+    assert np.array_equal(np.concatenate([c[1] for c in chunks]), read)
 
 
 def test_the_compiled_loop_is_the_python_source():
@@ -101,10 +103,13 @@ def test_the_compiled_loop_is_the_python_source():
     rates = np.vstack([p[1] for p in parts])
     dt = np.full(len(acc), 1.0 / RATE)
     dt[250] = 2.0
-    compiled = RestBias(ONE_SECOND, RATE, 0.25)(dt, acc, rates)
-    state, ring, plain = np.zeros(7), np.zeros((50, 4)), np.empty_like(rates)
-    rest_bias_loop(state, ring, dt, acc, rates, 0.5, np.radians(3.0), 1500.0, 0.25, plain)
+    compiled, read = RestBias(ONE_SECOND, RATE, 0.25)(dt, acc, rates)
+    state, ring, plain, plain_read = np.zeros(7), np.zeros((50, 4)), np.empty_like(rates), \
+        np.empty(len(rates))
+    rest_bias_loop(state, ring, dt, acc, rates, 0.5, np.radians(3.0), 1500.0, 0.25, plain,
+                   plain_read)
     assert np.allclose(plain, compiled, atol=1e-15)
+    assert np.array_equal(plain_read, read)
 
 
 def test_mismatched_lengths_are_refused():

@@ -307,3 +307,18 @@ def test_the_bias_read_at_rest_streams_as_it_analyses(sizes):
     batch = analyze(rec, settings.preset("default")).steps
     assert len(batch) > 30
     assert_same_steps(batch, stream(rec, "default", sizes))
+
+
+def test_the_filter_trusts_the_gyro_more_once_its_bias_was_read():
+    def gains(recording, q_bias_read):
+        chosen = settings.with_changes(settings.preset("default"),
+                                       {"kalman": {"q_bias_read_deg2_per_s": q_bias_read}})
+        return [s.kalman_gain for s in analyze(recording, chosen).steps]
+
+    rested = _with_rest_and_bias(walk(duration_s=150.0, noise=0.1, seed=9))
+    # after the rest every step predicts with q_bias_read: a smaller q, smaller gains
+    # (settled, about √(q Δt / r): 0.019 with 0.3 deg²/s, 0.008 with 0.05)
+    assert np.mean(gains(rested, 0.05)[-20:]) < 0.6 * np.mean(gains(rested, 0.3)[-20:])
+    # a walk never at rest keeps q_deg2_per_s whatever q_bias_read says
+    unrested = walk(duration_s=30.0, noise=0.1, seed=9).recording
+    assert gains(unrested, 0.05) == gains(unrested, 0.3)

@@ -46,17 +46,19 @@ class RestBias:
         self._memory = max(1.0, round(settings.rest_memory_s * rate_hz))
         self._max_dt = max_dt
 
-    def __call__(self, dt: FloatArray, acc: FloatArray, rates: FloatArray) -> FloatArray:
-        """The chunk's rates with the bias taken off; ``dt`` is each sample's interval since
-        the one before, ``acc`` the accelerations (m/s²)."""
+    def __call__(self, dt: FloatArray, acc: FloatArray, rates: FloatArray
+                 ) -> tuple[FloatArray, FloatArray]:
+        """The chunk's rates with the bias taken off, and per sample 1 once a bias has been
+        read (0 before the first rest); ``dt`` is each sample's interval since the one
+        before, ``acc`` the accelerations (m/s²)."""
         if acc.shape != (len(dt), 3) or rates.shape != (len(dt), 3):
             raise PipelineError("rest bias: intervals, accelerations and rates differ in "
                                 "length")  # the compiled loop does not check bounds
-        out = np.empty((len(dt), 3))
+        out, read = np.empty((len(dt), 3)), np.empty(len(dt))
         if len(dt):
             run_loop(_compiled_loop, self._state, self._ring, *as_floats(dt, acc, rates),
-                     self._acc_range, self._max_rate, self._memory, self._max_dt, out)
-        return out
+                     self._acc_range, self._max_rate, self._memory, self._max_dt, out, read)
+        return out, read
 
     @property
     def bias(self) -> FloatArray:
@@ -66,11 +68,12 @@ class RestBias:
 
 def rest_bias_loop(state: FloatArray, ring: FloatArray, dt: FloatArray, acc: FloatArray,
                    rates: FloatArray, acc_range: float, max_rate: float, memory: float,
-                   max_dt: float, out: FloatArray) -> None:
+                   max_dt: float, out: FloatArray, read: FloatArray) -> None:
     """Per sample: push the rate and ``‖a‖`` into the ring; when the full ring is at rest,
     average its samples into the bias (all of them when the window before was not at rest,
     else the newest), with the count capped at ``memory``; write the rate less the bias into
-    ``out``. Everything persists in ``state`` and ``ring``."""
+    ``out``, and into ``read`` whether any rest has been averaged. Everything persists in
+    ``state`` and ``ring``."""
     size = ring.shape[0]
     bx, by, bz = state[0], state[1], state[2]
     head, filled, count = int(state[_HEAD]), int(state[_FILLED]), state[_COUNT]
@@ -105,6 +108,7 @@ def rest_bias_loop(state: FloatArray, ring: FloatArray, dt: FloatArray, acc: Flo
                 bz += (sz - added * bz) / count
         at_rest = still
         out[k, 0], out[k, 1], out[k, 2] = rates[k, 0] - bx, rates[k, 1] - by, rates[k, 2] - bz
+        read[k] = 1.0 if count > 0.0 else 0.0
     state[0], state[1], state[2] = bx, by, bz
     state[_HEAD], state[_FILLED], state[_COUNT] = head, filled, count
     state[_AT_REST] = 1.0 if at_rest else 0.0

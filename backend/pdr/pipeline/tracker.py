@@ -204,11 +204,14 @@ class _SampleStage:
         gyro_b = None if gyro is None else rates_to_body(gyro, self._mounting,
                                                          self._rate_sign)
         dt = None if gyro_b is None else self._intervals(t)
+        bias_read = None
         if self._rest is not None and gyro_b is not None and dt is not None:
-            gyro_b = self._rest(dt, acc_b, gyro_b)
+            gyro_b, bias_read = self._rest(dt, acc_b, gyro_b)
         gravity = self._gravity(t, acc_b)
         up = unit_up(gravity)
         out = {TIME: t, SIGNAL: self._vertical(acc_b, up)}
+        if bias_read is not None:  # which q the heading filter takes (kalman settings)
+            out["bias_read"] = bias_read
         tilt = self._tilt(gravity, acc_b, gyro_b, dt) \
             if mag is not None or self._forward is not None else gravity
         tilt_up = unit_up(tilt) if tilt is not gravity else up
@@ -302,7 +305,10 @@ class _StepStage:
         # disturbance: the step shows it as a Kalman gain of 0 without ``disturbed``
         _, posture_flag = self._posture(t_mid, (means["up_x"], means["up_y"], means["up_z"])) \
             if "up_x" in means else (None, False)
-        compass_map = self._filter_step(heading_filter, measured, gyro, t_mid,
+        # every sample of the step after a rest that read the gyro's bias: the smaller q
+        q = s.kalman.q_bias_read_deg2_per_s if means.get("bias_read", 0.0) >= 1.0 \
+            else s.kalman.q_deg2_per_s
+        compass_map = self._filter_step(heading_filter, measured, gyro, t_mid, q,
                                         verdict.disturbed or posture_flag)
         events: list[Event] = []
         fixed = self._take_fix(seg.t_end)
@@ -408,10 +414,10 @@ class _StepStage:
         return self._filter
 
     def _filter_step(self, kf: HeadingFilter, measured: float | None, gyro: float,
-                     t_mid: float, disturbed: bool) -> float | None:
+                     t_mid: float, q_deg2_per_s: float, disturbed: bool) -> float | None:
         k = self._s.kalman
         if self._t_prev is not None:
-            q = _deg2_to_rad2(k.q_deg2_per_s * max(t_mid - self._t_prev, 0.0))
+            q = _deg2_to_rad2(q_deg2_per_s * max(t_mid - self._t_prev, 0.0))
             kf.predict(gyro - self._gyro_prev, q)  # eq. 3.2
         self._gyro_prev, self._t_prev = gyro, t_mid
         if measured is None:
@@ -508,7 +514,7 @@ class Tracker:
         spans = [(seg.start, seg.stop) for seg in segments]
         names = self._buffer.names
         channels = [n for n in ("gyro", "field", "compass_sin", "compass_cos", "up_x", "up_y",
-                                "up_z") if n in names]
+                                "up_z", "bias_read") if n in names]
         columns = {name: self._buffer.means(name, spans) for name in channels}
         events: list[Event] = []
         for i, seg in enumerate(segments):
