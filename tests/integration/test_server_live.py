@@ -276,6 +276,11 @@ def test_a_position_fix_moves_the_handset_and_the_steps_after_it(
             for live in steps_of(seen, 1)[:-1]:
                 assert (live["x"], live["y"]) == pytest.approx(
                     (batch[live["index"]]["x"], batch[live["index"]]["y"]), abs=1e-6)
+            # the map the handset was connected with cannot go while it is connected
+            refused = await http.delete(f"/api/maps/{campus}", headers=auth)
+            assert refused.status_code == 409, refused.text
+            assert "in use by the connected handset 'guard'" in refused.json()["detail"]
+            assert (await http.get(f"/api/maps/{campus}")).status_code == 200
             gone = (await http.delete("/api/devices/guard", headers=auth)).json()
             assert gone["fixes"] == [[fix["t"], 32.0, 8.0]]
             # the kept recording carries the fix: its analysis is the live track again
@@ -290,6 +295,8 @@ def test_a_position_fix_moves_the_handset_and_the_steps_after_it(
                 "map": campus, "start": [10.0, 8.0], "heading_deg": 90.0,
                 "fixes": []})).json()
             assert without["fixes"] == []
+            # disconnected, the handset no longer holds its map
+            assert (await http.delete(f"/api/maps/{campus}", headers=auth)).status_code == 204
 
     asyncio.run(scenario())
 

@@ -224,7 +224,16 @@ def edit_map(services: Services, _: Operator, map_id: StoreIdPath, body: MapEdit
 
 
 @router.delete("/{map_id}", status_code=status.HTTP_204_NO_CONTENT, summary="Delete a map",
-               responses=responses(401, 404))
+               responses=responses(401, 404, 409))
 def delete_map(services: Services, _: Operator, map_id: StoreIdPath) -> None:
-    if not services.store.delete_map(check_id(map_id, "map")):
+    """409 while a connected handset was connected with the map: its walls, checkpoints and
+    re-runs use it (disconnect it first)."""
+    check_id(map_id, "map")
+    users = [name for name in services.live.names
+             if services.live.facts(name).map_id == map_id]
+    if users and services.store.map(map_id) is not None:
+        listed = ", ".join(repr(name) for name in users)
+        raise ApiError(409, f"the map is in use by the connected handset{'s' * (len(users) > 1)}"
+                       f" {listed}: disconnect {'them' if len(users) > 1 else 'it'} first")
+    if not services.store.delete_map(map_id):
         raise ApiError.not_found("map", map_id)
