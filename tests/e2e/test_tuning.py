@@ -6,8 +6,20 @@ from __future__ import annotations
 import re
 from typing import Any
 
+import pytest
 from e2e_support import Server, canvas_stats, open_dashboard
 from playwright.sync_api import expect
+
+
+@pytest.fixture(autouse=True)
+def _saved_profiles_removed(server: Server) -> Any:
+    """The profiles a test saves are deleted after it (the server is shared: a rerun, or a
+    later test, would meet them, and the overwrite question)."""
+    before = {p["id"] for p in server.api("GET", "/api/profiles")}
+    yield
+    for p in server.api("GET", "/api/profiles"):
+        if p["id"] not in before:
+            server.api("DELETE", f"/api/profiles/{p['id']}")
 
 
 def tuning_view(page: Any) -> Any:
@@ -270,6 +282,17 @@ def test_an_edit_the_site_overrides_is_marked_not_claimed(
         "set by the ground truth: 2.6", timeout=15_000)
     expect(run_status(view)).to_contain_text("Not used: tracking.north_deg (set by the ground "
                                              "truth: 20), compass.declination_deg")
+    # saved, the profile holds them as typed, and the note says where they apply
+    view.get_by_label("Profile name", exact=True).fill("e2e north not used here")
+    view.get_by_role("button", name="Save profile").click()
+    expect(page.get_by_role("status").filter(has_text="Saved profile e2e north not used here")
+           ).to_have_text(
+        "Saved profile e2e north not used here. It holds tracking.north_deg = 45 (the ground "
+        "truth sets 20 here), compass.declination_deg = -3 (the ground truth sets 2.6 here) as "
+        "typed: where no map or ground truth sets them, they apply.", timeout=15_000)
+    held = next(p["settings"] for p in server.api("GET", "/api/profiles")
+                if p["name"] == "e2e north not used here")
+    assert (held["tracking"]["north_deg"], held["compass"]["declination_deg"]) == (45, -3)
     assert page_errors == []
 
 

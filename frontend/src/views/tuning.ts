@@ -24,6 +24,8 @@ export class TuningView {
   private fields: SettingField[] = settingsFields(bundledSchema);
   private baseline: Analysis | null = null;
   private tuned: Analysis | null = null;
+  /** The edits the last re-run said the site overrode (a saved profile still holds them). */
+  private ignored: readonly Imposed[] = [];
   /** The operator's edits: a partial tree over whatever baseline is loaded. */
   private edits: SettingsTree = {};
   private inputs = new Map<string, HTMLInputElement | HTMLSelectElement>();
@@ -277,6 +279,7 @@ export class TuningView {
 
   private discardEdits(): void {
     this.edits = {};
+    this.ignored = [];
     for (const path of [...this.invalid.keys()]) this.unmark(path);
   }
 
@@ -355,10 +358,12 @@ export class TuningView {
       this.showDeltas();
       // say only what took effect: the site's values hold over some edits
       const ignored = overridden(changes, a.settings).map((o) => ({ ...o, by: imposedBy(o.path, request, a) }));
+      this.ignored = ignored;
       this.showOverridden(ignored);
       this.setStatus(Object.keys(changes).length ? runText(changes, ignored) : "Back at the baseline.");
     } catch (e) {
       if (token !== this.runToken) return;
+      this.ignored = [];
       this.showOverridden([]);
       this.setStatus(`Refused: ${describe(e)}`);
       this.markRefusal(e);
@@ -449,13 +454,14 @@ export class TuningView {
     if (existing && !window.confirm(`Replace the saved profile ${name} with these settings? What it holds now (a walker's calibration, a site's settings) is lost; give another name to keep it.`)) {
       return notify(`Not saved: the profile ${name} is kept as it was.`, "info");
     }
+    const unused = this.ignored.filter((o) => valueAt(this.edits, o.path) !== undefined);
     try {
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
       this.startChosen = true;
       await this.ctx.refreshProfiles();
       this.profile.value = `profile:${row.id}`;
       this.discardEdits(); // the profile holds them now
-      notify(`Saved profile ${row.name}`);
+      notify(`Saved profile ${row.name}${savedUnusedText(unused)}`);
       void this.loadBaseline(true);
     } catch (e) {
       this.markRefusal(e);
@@ -512,6 +518,14 @@ function runText(changes: SettingsTree, ignored: readonly Imposed[]): string {
   const used = ignored.reduce((tree, o) => withoutValue(tree, o.path), changes);
   const head = Object.keys(used).length ? `Re-run with ${describeChanges(used)}.` : "Re-run, but none of the changes took effect.";
   return ignored.length ? `${head} Not used: ${ignored.map((o) => `${o.path} (${imposedText(o)})`).join(", ")}.` : head;
+}
+
+/** What a saved profile holds that this recording's site overrode: the profile applies it
+ * wherever nothing sets it (another map may not). */
+function savedUnusedText(unused: readonly Imposed[]): string {
+  if (!unused.length) return "";
+  const parts = unused.map((o) => `${o.path} = ${JSON.stringify(o.requested)} (${o.by} sets ${JSON.stringify(o.effective)} here)`);
+  return `. It holds ${parts.join(", ")} as typed: where no map or ground truth sets ${unused.length > 1 ? "them" : "it"}, ${unused.length > 1 ? "they apply" : "it applies"}.`;
 }
 
 /** The values refused here, and what the map and the deltas show instead. */
