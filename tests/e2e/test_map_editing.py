@@ -473,9 +473,12 @@ def test_a_map_is_deleted_after_the_operator_confirms(
 
         delete = view.get_by_role("button", name="Delete map")
         answer(False)
-        delete.click()
-        expect(map_options(page, map_id)).to_have_count(4)
+        delete.click()  # returns once the dialog was answered
+        assert len(asked) == 1 and name in asked[0], asked
+        # declined: the map stays on the server and in the lists, and no deletion is said
         assert any(m["id"] == map_id for m in server.api("GET", "/api/maps"))
+        expect(map_options(page, map_id)).to_have_count(4)
+        expect(page.get_by_role("status").filter(has_text="Deleted the map")).to_have_count(0)
         answer(True)
         delete.click()
         expect(page.get_by_role("status").filter(has_text=f"Deleted the map {name}")) \
@@ -558,15 +561,25 @@ def test_a_checkpoint_is_moved_and_renamed_as_part_of_the_drawing(
         expect(chosen).to_have_value("")
         click_image_pixel(page, 400, 200)
         expect(chosen).to_have_value("lift")
+        save = view.get_by_role("button", name="Save drawing")
+        view.get_by_role("button", name="Rename checkpoint").click()  # its own name: no change
+        expect(page.get_by_role("status").filter(has_text="already named lift")).to_be_visible()
         chosen.fill("stairs")
         view.get_by_role("button", name="Rename checkpoint").click()
         expect(chosen).to_have_value("stairs")
         expect(scale).to_contain_text("2 checkpoints")
-        view.get_by_role("button", name="Save drawing").click()
+        save.click()
         expect(page.get_by_role("status").filter(has_text="Saved the drawing")).to_be_visible()
+        expect(save).to_be_disabled()
         doc = server.api("GET", f"/api/maps/{map_id}")["map"]
         where = {c["name"]: pixel_of(doc, c) for c in doc["checkpoints"]}
         assert sorted(where) == ["door", "stairs"], where
         for name, (px, py) in [("door", (300, 250)), ("stairs", (400, 200))]:
             assert abs(where[name][0] - px) < 1.5 and abs(where[name][1] - py) < 1.5, where
+        # renamed to its own name once saved: nothing to save
+        click_image_pixel(page, 400, 200)
+        expect(chosen).to_have_value("stairs")
+        view.get_by_role("button", name="Rename checkpoint").click()
+        expect(page.get_by_role("status").filter(has_text="already named stairs")).to_be_visible()
+        expect(save).to_be_disabled()
     assert page_errors == []

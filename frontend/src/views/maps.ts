@@ -330,6 +330,12 @@ export class MapsView {
     const taken = (doc.checkpoints ?? []).filter((_, i) => i !== this.chosen).map((c) => c.name);
     const name = uniqueName(safeName(this.chosenName.value, "checkpoint"), taken);
     const typed = this.chosenName.value.trim();
+    const before = (doc.checkpoints ?? [])[this.chosen]!.name;
+    if (name === before) {
+      // no change to the drawing: nothing to undo or save
+      this.chosenName.value = name;
+      return notify(name === typed ? `The checkpoint is already named ${name}` : `Kept the name ${name}: a checkpoint's name is letters, digits, '-' and '_', and one of its own on the map.`);
+    }
     this.changeChosen((c) => ({ ...c, name }));
     this.choose(this.chosen);
     this.updatePicks();
