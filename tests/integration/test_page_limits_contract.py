@@ -1,6 +1,7 @@
-"""The map editor's number limits (frontend/src/state/geo.ts, MAP_LIMITS) are the map
-format's and the georeference route's: a drift would refuse in the page what the server
-takes, or send what it refuses."""
+"""The page's number limits are the server's: the map editor's (frontend/src/state/geo.ts,
+MAP_LIMITS) the map format's and the georeference route's, the step-length panel's distance
+(frontend/src/views/steplength.ts) the fit route's. A drift would refuse in the page what
+the server takes, or send what it refuses."""
 
 from __future__ import annotations
 
@@ -12,15 +13,21 @@ import pytest
 from pydantic import BaseModel
 
 from pdr.maps import CircleZone, Map
+from pdr.server.routes.analysis import StepLengthBody
 from pdr.server.routes.maps import Georeference
 
-GEO_TS = Path(__file__).resolve().parents[2] / "frontend" / "src" / "state" / "geo.ts"
+FRONTEND = Path(__file__).resolve().parents[2] / "frontend" / "src"
+GEO_TS = FRONTEND / "state" / "geo.ts"
+STEP_LENGTH_TS = FRONTEND / "views" / "steplength.ts"
 
 
-def page_limits() -> dict[str, dict[str, Any]]:
-    text = GEO_TS.read_text(encoding="utf-8")
+def page_limits(source: Path = GEO_TS) -> dict[str, dict[str, Any]]:
+    """Each ``name: { min: …, minExclusive: …, max: …, maxExclusive: … }`` of a source file
+    (an object's member or a ``const``)."""
+    text = source.read_text(encoding="utf-8")
     limits = {}
-    for name, body in re.findall(r"^\s+(\w+): \{ (min: [^}]*)\},?$", text, flags=re.M):
+    pattern = r"^\s*(?:const\s+)?(\w+)(?::\s*\w+)?\s*[:=]\s*\{ (min: [^}]*)\},?;?$"
+    for name, body in re.findall(pattern, text, flags=re.M):
         fields = dict(re.findall(r"(\w+): ([^,]+)", body))
         limits[name] = {k: v.strip().strip('"') for k, v in fields.items()}
     return limits
@@ -45,3 +52,10 @@ def test_the_editors_limits_are_the_servers(name: str, model: type[BaseModel],
     shown = (float(page["min"]), page["minExclusive"] == "true", float(page["max"]),
              page["maxExclusive"] == "true")
     assert shown == server_limits(model, field)
+
+
+def test_the_step_length_distance_limits_are_the_fit_routes() -> None:
+    page = page_limits(STEP_LENGTH_TS)["DISTANCE"]
+    shown = (float(page["min"]), page["minExclusive"] == "true", float(page["max"]),
+             page["maxExclusive"] == "true")
+    assert shown == server_limits(StepLengthBody, "distance_m")
