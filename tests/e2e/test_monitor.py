@@ -245,6 +245,7 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         assert rerun["settings"]["step_length"]["k"] == profile["settings"]["step_length"]["k"]
         assert rerun["settings"]["compass"]["hard_iron_uT"] == \
             profile["settings"]["compass"]["hard_iron_uT"]
+        assert server.api("GET", "/api/devices/nurse")["profile"] == profile["id"]
         # another profile from now on, chosen in the handset settings panel
         other = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "woman-waist")
         assert other["settings"]["step_length"]["k"] != profile["settings"]["step_length"]["k"]
@@ -258,6 +259,14 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
             has_text="nurse runs with profile woman-waist from now on")).to_be_visible()
         rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
         assert rerun["settings"]["step_length"]["k"] == other["settings"]["step_length"]["k"]
+        assert server.api("GET", "/api/devices/nurse")["profile"] == other["id"]
+        # the handset's state names it: a reload (or another operator) offers it too
+        page.reload()
+        panel = page.get_by_role("region", name="Monitor").get_by_role(
+            "region", name="Handset settings")
+        panel.get_by_label("Handset", exact=True).select_option("nurse")
+        chosen = panel.get_by_label("Profile", exact=True)
+        expect(chosen).to_have_value(other["id"], timeout=10_000)
         # and back to the defaults
         chosen.select_option(label="(default preset)")
         panel.get_by_role("button", name="Apply profile").click()
@@ -266,6 +275,7 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
         default = server.api("GET", "/api/settings/presets")["default"]
         assert rerun["settings"]["step_length"]["k"] == default["step_length"]["k"]
+        assert server.api("GET", "/api/devices/nurse")["profile"] is None
     finally:
         with contextlib.suppress(Exception):
             server.api("DELETE", "/api/devices/nurse")

@@ -40,6 +40,14 @@ def wait_until_played_past(page: Any, t: float) -> None:
                            "'[aria-label=\"Replay and analysis\"]').dataset.t) > t", arg=t)
 
 
+def wait_for_time_near(page: Any, t: float, within: float) -> None:
+    """Until the replay's time is within ``within`` s of ``t`` (a seek a key asked for may
+    not have begun when the view still says it is not seeking)."""
+    page.wait_for_function("([t, within]) => Math.abs(Number(document.querySelector("
+                           "'[aria-label=\"Replay and analysis\"]').dataset.t) - t) < within",
+                           arg=[t, within], timeout=15_000)
+
+
 def test_the_dashboard_lists_the_demo_map_and_recordings(page: Any, server: Server, shot: Any,
                                                          page_errors: list[str]) -> None:
     open_dashboard(page, server)
@@ -185,14 +193,14 @@ def test_play_pause_seek_and_speed_move_the_cursor_and_the_plots(
     page.keyboard.press("-")
     expect(speed).to_have_value("5")
     page.keyboard.press("ArrowLeft")
+    wait_for_time_near(page, t_seek - 1, 0.6)
     expect(view).to_have_attribute("data-seeking", "false", timeout=15000)
-    assert abs(replay_time(page) - (t_seek - 1)) < 0.6
     # on the focused timeline too, a second (its own step, 0.01 s, moved nothing visible)
     slider.focus()
     before = replay_time(page)
     page.keyboard.press("ArrowRight")
+    wait_for_time_near(page, before + 1, 0.6)
     expect(view).to_have_attribute("data-seeking", "false", timeout=15000)
-    assert abs(replay_time(page) - (before + 1)) < 0.6
     assert "of" in (slider.get_attribute("aria-valuetext") or "")
     page.locator("body").click(position={"x": 5, "y": 5})
     page.keyboard.press(" ")

@@ -208,6 +208,8 @@ class _Watch:
     # the settings the worker last said the handset has: its periodic facts leave them out
     # while they stay the same (``facts.settings`` may meanwhile be those just asked for)
     reported_settings: dict[str, Any] = dataclasses.field(default_factory=dict)
+    # the saved profile the handset's settings came from (at connect, or the last change)
+    profile: str | None = None
 
     def take(self, wire: dict[str, Any]) -> None:
         """Facts from the worker; without settings, the handset's are the ones reported."""
@@ -309,8 +311,10 @@ class LiveManager:
     # --- commands ---------------------------------------------------------------------------
 
     async def connect(self, port: str, rate_hz: int, setup: HandsetSetup, *,
-                      record: bool = True, emulator: Emulator | None = None) -> HandsetState:
-        """Have the worker open the board on ``port`` and run it as a handset."""
+                      record: bool = True, emulator: Emulator | None = None,
+                      profile: str | None = None) -> HandsetState:
+        """Have the worker open the board on ``port`` and run it as a handset (with the
+        settings of the saved ``profile``, when it is named)."""
         name = setup.name
         if name in self._watched or name in self._connecting:
             if emulator is not None:
@@ -334,7 +338,7 @@ class LiveManager:
         finally:
             self._connecting.discard(name)
         watch = _Watch(HandsetFacts(**facts), emulator=emulator,
-                       reported_settings=facts["settings"])
+                       reported_settings=facts["settings"], profile=profile)
         self._watched[name] = watch
         self._publish_state(watch, time.time())
         return _state(watch)
@@ -354,14 +358,21 @@ class LiveManager:
             self._leaving.discard(name)
         return _state(watch), watch.facts
 
-    async def apply_settings(self, name: str, settings: dict[str, Any]) -> int:
-        """New settings for a handset from now on; returns the new run's number."""
+    async def apply_settings(self, name: str, settings: dict[str, Any],
+                             profile: str | None = None) -> int:
+        """New settings for a handset from now on (those of the saved ``profile``, when it
+        is named); returns the new run's number."""
         self.facts(name)
         try:
             run: int = await _answered(self._link(name).request("settings", name, settings))
         except WorkerError as error:
             raise ApiError(404, str(error)) from None
-        self._watched[name].facts.settings = settings
+        watch = self._watched.get(name)
+        if watch is None:  # disconnected meanwhile
+            raise ApiError(404, f"no handset named {name!r}")
+        watch.facts.settings = settings
+        watch.profile = profile
+        self._publish_state(watch, time.time())
         return run
 
     async def fix(self, name: str, x: float, y: float, checkpoint: str | None) -> HandsetState:
@@ -505,7 +516,7 @@ def _state(watch: _Watch) -> HandsetState:
         connected_at=f.connected_at, samples=f.samples, lost_frames=f.lost_frames,
         alarms=sorted(watch.alarms),
         acknowledged=sorted(k for k in watch.alarms if watch.acknowledges(k)),
-        recording=log_name(f), problem=f.error, given_up=f.gave_up)
+        recording=log_name(f), problem=f.error, given_up=f.gave_up, profile=watch.profile)
 
 
 #: The state's fields that change with every sample or step.

@@ -225,6 +225,10 @@ class HandsetState(BaseModel):
         default=False, description="The server has stopped trying to reach the board (its "
         "port did not come back in time, or its live worker stopped): disconnect the "
         "handset and connect it again.")
+    profile: str | None = Field(
+        default=None, description="Id of the saved profile the handset runs with: the one "
+        "it was connected with, or last given (PUT /api/devices/{name}/settings with "
+        "'profile'); null for a preset or settings given otherwise.")
 
 
 class HandsetMessage(_Message):

@@ -350,8 +350,10 @@ export class Client {
   }
 
   /** New settings for a handset from now on: a partial tree over its own, or a profile's whole tree. */
-  handsetSettings(name: string, settings: Record<string, unknown>): Promise<HandsetState> {
-    return this.request("PUT", `/api/devices/${encodeURIComponent(name)}/settings`, { settings }, "change the settings");
+  /** New settings for a live handset: a saved profile's (``profile``), a partial tree, or a
+   * tree over the profile. */
+  handsetSettings(name: string, body: { profile?: string; settings?: Record<string, unknown> }): Promise<HandsetState> {
+    return this.request("PUT", `/api/devices/${encodeURIComponent(name)}/settings`, body, "change the settings");
   }
 
   /** The serial ports the server sees (device path, description). */

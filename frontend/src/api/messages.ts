@@ -80,6 +80,8 @@ export interface HandsetState {
   readonly port: string;
   /** Why the board is not sending, when the server knows: the port vanished, another board answered there, it did not come back. Cleared when the board is back. */
   readonly problem: string | null;
+  /** Id of the saved profile the handset runs with: the one it was connected with, or last given (PUT /api/devices/{name}/settings with 'profile'); null for a preset or settings given otherwise. */
+  readonly profile: string | null;
   /** Name of the log being recorded. */
   readonly recording: string | null;
   readonly run: number;

@@ -3,7 +3,7 @@ import type { HandsetState, ServerMessage } from "../api/messages";
 import { checkTrailMinutes, connectionNote, initialMonitor, otherProblem, reduceMonitor, unacknowledged, type MonitorAction } from "./monitor";
 
 function hs(name: string, x: number, status: HandsetState["status"] = "online", alarms: HandsetState["alarms"] = []): HandsetState {
-  return { name, port: "/dev/pts/3", status, run: 1, x, y: 0, heading_deg: 0, steps: 0, distance_m: 0, t: 0, last_sample_at: 0, last_step_at: null, connected_at: 0, samples: 0, lost_frames: 0, alarms, recording: null, problem: null, given_up: false };
+  return { name, port: "/dev/pts/3", status, run: 1, x, y: 0, heading_deg: 0, steps: 0, distance_m: 0, t: 0, last_sample_at: 0, last_step_at: null, connected_at: 0, samples: 0, lost_frames: 0, alarms, recording: null, problem: null, given_up: false, profile: null };
 }
 const msg = (at: number, message: ServerMessage): MonitorAction => ({ kind: "message", at, message });
 const pos = (name: string, x: number): ServerMessage => ({ type: "position", version: 1, handset: name, run: 1, t: x, x, y: 0, heading_deg: 45 });

@@ -38,11 +38,10 @@ export class MonitorView {
   private settingsHandset = h("select", {});
   private settingsProfile = h("select", {});
   private fixNames: string | null = null;  // the names the picker was built for
-  /** The profile each handset was connected or set with from this page ("": the default
-   * preset); what it runs is not in its state. */
-  private runsProfile = new Map<string, string>();
-  /** The handset whose profile the settings panel shows. */
+  /** The handset whose profile the settings panel shows, and the profile its state named
+   * then ("": none). */
   private profileShownFor: string | null = null;
+  private profileShownRuns = "";
   /** The handset the view offered (not the operator's pick): it gives way to the followed. */
   private offered = "";
   /** The handset the next click on the map places, if any. */
@@ -95,7 +94,6 @@ export class MonitorView {
         const shown = this.ctx.anyMap();
         if (at && shown) Object.assign(body, { start: [at.x, at.y], map: shown });
         await ctx.client.connect(body);
-        this.runsProfile.set(body.name, body.profile ?? "");
         this.showHandsetProfile(true);
         profile.value = "";  // the next handset is another board: its own profile is chosen anew
         notify(`Connected ${body.name}`);
@@ -199,7 +197,6 @@ export class MonitorView {
       const listed = names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }];
       options(this.fixHandset, listed);
       options(this.settingsHandset, listed, this.settingsHandset.value);
-      for (const gone of [...this.runsProfile.keys()].filter((n) => !names.includes(n))) this.runsProfile.delete(gone);
       this.showHandsetProfile();
     }
     const operatorsPick = picked !== "" && names.includes(picked) && picked !== this.offered;
@@ -244,13 +241,15 @@ export class MonitorView {
     await this.fixAt(name, { checkpoint, map });
   }
 
-  /** The settings panel's profile: what the chosen handset runs as far as this page knows,
-   * else the default preset; kept while the same handset stays chosen. */
+  /** The settings panel's profile: the one the chosen handset's state says it runs with,
+   * else the default preset; the operator's pick stays while the same handset stays chosen
+   * and its state names the same profile. */
   private showHandsetProfile(force = false): void {
     const name = this.settingsHandset.value;
-    if (name === this.profileShownFor && !force) return;
+    const runs = this.store.state.handsets[name]?.state.profile ?? "";
+    if (name === this.profileShownFor && runs === this.profileShownRuns && !force) return;
     this.profileShownFor = name;
-    const runs = this.runsProfile.get(name) ?? "";
+    this.profileShownRuns = runs;
     const offered = [...this.settingsProfile.options].some((o) => o.value === runs);
     this.settingsProfile.value = offered ? runs : "";
   }
@@ -263,15 +262,15 @@ export class MonitorView {
     if (!name) return notify("No handset to set: connect one first.", "error");
     try {
       if (id) {
-        // the profile as saved now (another operator may have changed it since it was listed)
-        const profile = await this.ctx.client.profile(id);
-        await this.ctx.client.handsetSettings(name, profile.settings);
-        notify(`${name} runs with profile ${profile.name} from now on`);
+        // the server takes the profile as saved now (another operator may have changed it
+        // since it was listed), and the handset's state names it from then on
+        await this.ctx.client.handsetSettings(name, { profile: id });
+        const label = this.ctx.profiles.find((p) => p.id === id)?.name ?? id;
+        notify(`${name} runs with profile ${label} from now on`);
       } else {
-        await this.ctx.client.handsetSettings(name, { preset: "default" });
+        await this.ctx.client.handsetSettings(name, { settings: { preset: "default" } });
         notify(`${name} runs with the default preset from now on`);
       }
-      this.runsProfile.set(name, id);
     } catch (e) {
       notify(`Cannot change ${name}'s settings: ${describe(e)}`, "error");
     }
@@ -366,6 +365,7 @@ export class MonitorView {
     );
     if (!names.length) this.list.append(h("li", { className: "muted" }, "No handset connected."));
     this.fillFixHandsets(names, s.followed);
+    this.showHandsetProfile(); // the chosen handset's state may name another profile now
     const open = s.alarms.filter((a) => a.active);
     this.alarms.replaceChildren(
       ...open.map((a) =>

@@ -92,9 +92,23 @@ class ConnectBody(AnalysisBody):
 
 
 class SettingsBody(BaseModel):
+    """New settings for a handset: a saved profile's, a partial tree, or a tree over a
+    profile."""
+
     model_config = ConfigDict(extra="forbid")
 
-    settings: dict[str, Any] = Field(description="Partial tree over the handset's settings.")
+    settings: dict[str, Any] | None = Field(
+        default=None, description="Partial tree over the handset's settings (over "
+        "``profile``'s, when one is given).")
+    profile: StoreId | None = Field(
+        default=None, description="Run with this saved profile's settings, as saved now; "
+        "the handset's state names it from then on.")
+
+    @model_validator(mode="after")
+    def _something(self) -> SettingsBody:
+        if self.settings is None and self.profile is None:
+            raise ValueError("give 'settings', 'profile' or both")
+        return self
 
 
 class DisconnectOut(BaseModel):
@@ -196,7 +210,8 @@ async def connect(services: Services, _: Operator, body: ConnectBody) -> Handset
         assert body.port is not None
         port = _checked_port(services.config.device_ports, body.port)
     return await services.live.connect(port, body.rate_hz, _setup(body, inputs),
-                                       record=body.record, emulator=emulator)
+                                       record=body.record, emulator=emulator,
+                                       profile=body.profile)
 
 
 def _setup(body: ConnectBody, inputs: Inputs) -> HandsetSetup:
@@ -241,12 +256,18 @@ async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOu
 async def change_settings(services: Services, _: Operator, name: str,
                           body: SettingsBody) -> HandsetState:
     facts = services.live.facts(name)
-    settings = parse_settings(body.settings, validate_tree(facts.settings))
+    base = validate_tree(facts.settings)
+    if body.profile is not None:
+        row = await asyncio.to_thread(services.store.profile, body.profile)
+        if row is None:
+            raise ApiError(422, f"no profile with id {body.profile!r}", field="profile")
+        base = parse_settings(row.settings, base)
+    settings = parse_settings(body.settings, base)
     site = await asyncio.to_thread(_site_of, services, facts)
     if site:  # the map's north and declination hold, as at connect (a preset dropped them)
         settings = with_changes(settings, site)
     mounting_matrix(settings.mounting, facts.mounting)  # refused here (422), not at a step
-    await services.live.apply_settings(name, settings.model_dump(mode="json"))
+    await services.live.apply_settings(name, settings.model_dump(mode="json"), body.profile)
     return services.live.state(name)
 
 
