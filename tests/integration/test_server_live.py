@@ -470,3 +470,28 @@ def test_a_handsets_state_names_the_profile_it_runs_with(
                 assert refused.json()["field"] == field
         assert client.get("/api/devices/guard").json()["profile"] is None
         assert client.delete("/api/devices/guard", headers=auth).status_code == 200
+
+
+def test_a_fix_sent_again_under_its_id_is_taken_once(
+        configure: Any, auth: dict[str, str]) -> None:
+    from fastapi.testclient import TestClient
+
+    from pdr.server.app import create_app
+
+    walk = Path(__file__).parents[2] / "recordings" / "exp1-building-b.txt"
+    with TestClient(create_app(configure()), base_url="http://127.0.0.1") as client:
+        uploaded = client.post("/api/recordings", headers=auth, files={
+            "file": (walk.name, walk.read_bytes(), "text/plain")}).json()
+        assert client.post("/api/devices", headers=auth, json={
+            "name": "guard", "emulate": uploaded["id"], "record": False}).status_code == 201
+        live = client.app.state.services.live  # type: ignore[attr-defined]
+        for body in ({"x": 3.0, "y": 4.0, "id": "page-fix-1"},
+                     {"x": 3.0, "y": 4.0, "id": "page-fix-1"},
+                     {"x": 5.0, "y": 4.0, "id": "page-fix-2"}):
+            answer = client.post("/api/devices/guard/fix", headers=auth, json=body)
+            assert answer.status_code == 200, answer.text
+        assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0)]
+        refused = client.post("/api/devices/guard/fix", headers=auth,
+                              json={"x": 1.0, "y": 1.0, "id": "not an id!"})
+        assert refused.status_code == 422
+        assert client.delete("/api/devices/guard", headers=auth).status_code == 200

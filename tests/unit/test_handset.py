@@ -287,3 +287,22 @@ def test_the_server_knows_the_settings_though_the_facts_carry_them_only_when_cha
     assert "settings" in sent and watch.facts.settings["step_length"]["k"] == 0.5
     assert watch.facts.settings["mounting"]["preset"] == "auto"
     assert "settings" not in cycle()[0]
+
+
+def test_a_fix_sent_again_with_its_id_is_taken_once() -> None:
+    """After a 504 the page sends the same fix with the same id: the worker, which may have
+    taken it meanwhile, gives it back without moving the track again."""
+    line = Line()
+    worker, handset, _, mine = worker_with_handset(line)
+    pump_for(handset, line, 1.0)
+    worker._command(("fix", 1, "h1", 5.0, 2.0, None, "fix-a"))
+    worker._command(("fix", 2, "h1", 5.0, 2.0, None, "fix-a"))
+    # another id, or none, is another fix
+    worker._command(("fix", 3, "h1", 6.0, 2.0, None, "fix-b"))
+    worker._command(("fix", 4, "h1", 6.0, 2.0, None, None))
+    answers = {r[1]: r[3] for r in replies(mine)}
+    first = answers[1]["fix"]
+    assert first == (handset.facts.t, 5.0, 2.0)
+    assert [answers[i]["repeated"] for i in (1, 2, 3, 4)] == [False, True, False, False]
+    assert answers[2]["fix"] == first
+    assert handset._pending_fixes == [first, answers[3]["fix"], answers[4]["fix"]]

@@ -35,6 +35,9 @@ from .events import track_messages
 from .hub import Envelope
 from .messages import FixMessage, PositionMessage, ProblemMessage
 
+#: The fix ids a handset remembers, to take a fix sent again once.
+KEPT_FIX_IDS = 256
+
 log = logging.getLogger("pdr.server.live")
 
 
@@ -95,6 +98,7 @@ class Handset:
         self._tracker = self._new_tracker(setup.settings, setup.start, setup.heading_deg)
         self._pending: Settings | None = None
         self._pending_fixes: list[tuple[float, float, float]] = []
+        self._fix_ids: dict[str, tuple[float, float, float]] = {}  # by id, oldest first
         self._lock = threading.Lock()
         self._last_position = -math.inf
         self._closed = False  # facts.closed also says the port gave up, or the worker did
@@ -114,10 +118,13 @@ class Handset:
             self._pending = settings
             self.facts.settings = settings.model_dump(mode="json")
 
-    def fix(self, x: float, y: float, checkpoint: str | None = None
-            ) -> tuple[tuple[float, float, float], list[Envelope]]:
+    def fix(self, x: float, y: float, checkpoint: str | None = None,
+            fix_id: str | None = None) -> tuple[tuple[float, float, float], list[Envelope]]:
         """The handset is at ``(x, y)`` now (as of its last sample): the fix ``(t, x, y)``
-        and the messages saying so."""
+        and the messages saying so. A ``fix_id`` taken already (the request sent again)
+        gives that fix back, with no messages, and is not taken again."""
+        if fix_id is not None and fix_id in self._fix_ids:
+            return self._fix_ids[fix_id], []
         facts = self.facts
         with self._lock:
             t = facts.t if facts.t is not None else 0.0  # before any sample: the first step
@@ -126,6 +133,10 @@ class Handset:
             facts.x, facts.y = x, y
         if facts.log_path is not None:
             fix_log.append(facts.log_path, (t, x, y))
+        if fix_id is not None:
+            self._fix_ids[fix_id] = (t, x, y)
+            while len(self._fix_ids) > KEPT_FIX_IDS:  # the oldest go first
+                del self._fix_ids[next(iter(self._fix_ids))]
         fixed = FixMessage(handset=self.name, run=facts.run, t=t, x=x, y=y, moved_m=moved,
                            checkpoint=checkpoint)
         position = PositionMessage(handset=self.name, run=facts.run, t=t, x=x, y=y,

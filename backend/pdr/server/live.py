@@ -375,18 +375,22 @@ class LiveManager:
         self._publish_state(watch, time.time())
         return run
 
-    async def fix(self, name: str, x: float, y: float, checkpoint: str | None) -> HandsetState:
-        """The handset is at ``(x, y)`` now; its track goes on from there."""
+    async def fix(self, name: str, x: float, y: float, checkpoint: str | None,
+                  fix_id: str | None = None) -> HandsetState:
+        """The handset is at ``(x, y)`` now; its track goes on from there. A fix whose
+        ``fix_id`` the handset has taken already is not taken again."""
         self.facts(name)
         try:
-            reply = await _answered(self._link(name).request("fix", name, x, y, checkpoint))
+            reply = await _answered(self._link(name).request("fix", name, x, y, checkpoint,
+                                                             fix_id))
         except WorkerError as error:
             raise ApiError(404, str(error)) from None
         watch = self._watched.get(name)
         if watch is None:
             raise ApiError(404, f"no handset named {name!r}")
         watch.take(reply["facts"])
-        watch.fixes.append(tuple(reply["fix"]))
+        if not reply["repeated"]:
+            watch.fixes.append(tuple(reply["fix"]))
         return _state(watch)
 
     def fixes(self, name: str) -> list[tuple[float, float, float]]:

@@ -10,7 +10,7 @@ tests and small setups), and talks to the server over one pipe:
 * server to worker: ``("connect", req, name, port, rate_hz, setup, record_dir)``,
   ``("abandon", req, name)`` (the server stopped waiting for that connect),
   ``("disconnect", req, name)``, ``("settings", req, name, settings)``,
-  ``("fix", req, name, x, y, checkpoint)``, ``("stop",)``;
+  ``("fix", req, name, x, y, checkpoint, fix_id)``, ``("stop",)``;
 * worker to server: ``("publish", [(text, key, droppable), ...])`` every :data:`FLUSH_S`,
   ``("facts", [facts, ...])`` every :data:`FACTS_S`, ``("reply", req, error, payload)``,
   ``("gone", name, facts)`` when a handset's port is lost for good. The periodic facts
@@ -209,14 +209,16 @@ class Worker:
         handset.apply_settings(validate_tree(settings))
         self._reply(req, None, handset.facts.run + 1)
 
-    def _fix(self, req: int, name: str, x: float, y: float, checkpoint: str | None) -> None:
+    def _fix(self, req: int, name: str, x: float, y: float, checkpoint: str | None,
+             fix_id: str | None) -> None:
         handset = self.handsets.get(name)
         if handset is None:
             self._reply(req, f"no handset named {name!r}")
             return
-        fixed, envelopes = handset.fix(x, y, checkpoint)
+        fixed, envelopes = handset.fix(x, y, checkpoint, fix_id)
         self._publish(envelopes)
-        self._reply(req, None, {"facts": _wire(handset.facts), "fix": fixed})
+        self._reply(req, None, {"facts": _wire(handset.facts), "fix": fixed,
+                                "repeated": not envelopes})
 
     # --- the cycle --------------------------------------------------------------------------
 

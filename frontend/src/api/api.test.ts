@@ -69,6 +69,30 @@ describe("the operator token", () => {
   });
 });
 
+describe("a position fix", () => {
+  const client = new Client("", { get: () => "t", set: () => undefined });
+  afterEach(() => vi.unstubAllGlobals());
+  const state = { name: "guard", x: 1, y: 2 };
+  it("is sent again under the same id after a 504, and only then", async () => {
+    const bodies: { id: string; checkpoint: string }[] = [];
+    const answers = [504, 200];
+    vi.stubGlobal("fetch", vi.fn(async (_url: string, init: RequestInit) => {
+      bodies.push(JSON.parse(init.body as string));
+      const status = answers.shift()!;
+      return new Response(JSON.stringify(status === 200 ? state : { detail: "the live worker did not answer; try again" }), { status });
+    }));
+    expect(await client.fix("guard", { checkpoint: "A-lobby" })).toEqual(state);
+    expect(bodies).toHaveLength(2);
+    expect(bodies[0]!.id).toMatch(/^[0-9a-f]{16}$/);
+    expect(bodies[1]).toEqual(bodies[0]);
+    // another fix: another id; a refusal other than 504 is not sent again
+    answers.push(422);
+    await expect(client.fix("guard", { checkpoint: "nowhere" })).rejects.toThrow();
+    expect(bodies).toHaveLength(3);
+    expect(bodies[2]!.id).not.toBe(bodies[0]!.id);
+  });
+});
+
 describe("in-browser replay", () => {
   const a = {
     steps: [1, 2, 3].map((t) => ({ index: t - 1, t, t_start: t - 1, x: t, y: 0 })),

@@ -344,9 +344,18 @@ export class Client {
     return this.request("POST", "/api/devices", body, "connect");
   }
 
-  /** The handset is here now (a point in map metres, or a checkpoint of its map). */
-  fix(name: string, body: { x: number; y: number } | { checkpoint: string; map?: string }): Promise<HandsetState> {
-    return this.request("POST", `/api/devices/${encodeURIComponent(name)}/fix`, body, "fix the position");
+  /** The handset is here now (a point in map metres, or a checkpoint of its map). A 504
+   * (the server's live worker did not answer in time, and may take the fix later) is tried
+   * once more under the same fix id, which the server takes once. */
+  async fix(name: string, body: { x: number; y: number } | { checkpoint: string; map?: string }): Promise<HandsetState> {
+    const once = { ...body, id: fixId() };
+    const send = (): Promise<HandsetState> => this.request("POST", `/api/devices/${encodeURIComponent(name)}/fix`, once, "fix the position");
+    try {
+      return await send();
+    } catch (e) {
+      if (e instanceof ApiError && e.status === 504) return send();
+      throw e;
+    }
   }
 
   /** New settings for a handset from now on: a partial tree over its own, or a profile's whole tree. */
@@ -374,4 +383,11 @@ export class Client {
 /** ws:// or wss:// URL of a WebSocket path on the page's own host. */
 export function wsUrl(path: string, location: { protocol: string; host: string } = window.location): string {
   return `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${path}`;
+}
+
+/** A fresh fix id: 16 random hex digits (``crypto.getRandomValues`` works on plain http too,
+ * where ``randomUUID`` does not). */
+export function fixId(): string {
+  const bytes = crypto.getRandomValues(new Uint8Array(8));
+  return Array.from(bytes, (b) => b.toString(16).padStart(2, "0")).join("");
 }

@@ -133,6 +133,10 @@ class FixBody(BaseModel):
                                    "``map``), like a beacon of an existing system.")
     map: StoreId | None = Field(default=None, description="The map of the checkpoint "
                                 "(default: the one the handset was connected with).")
+    id: str | None = Field(default=None, min_length=1, max_length=64,
+                           pattern=r"^[A-Za-z0-9_-]+$",
+                           description="The client's name for this fix: the same fix sent "
+                           "again with it (after a 504, or an answer lost) is taken once.")
 
     @model_validator(mode="after")
     def _one_place(self) -> FixBody:
@@ -281,7 +285,7 @@ async def fix(services: Services, _: Operator, name: str, body: FixBody) -> Hand
     x, y = (body.x, body.y) if body.checkpoint is None else \
         _checkpoint(services, facts, body.checkpoint, body.map)
     assert x is not None and y is not None
-    return await services.live.fix(name, x, y, body.checkpoint)
+    return await services.live.fix(name, x, y, body.checkpoint, body.id)
 
 
 @router.post("/{name}/alarms/{kind}/acknowledge", summary="An operator has seen an alarm",
