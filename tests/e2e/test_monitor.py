@@ -246,6 +246,7 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         assert rerun["settings"]["compass"]["hard_iron_uT"] == \
             profile["settings"]["compass"]["hard_iron_uT"]
         assert server.api("GET", "/api/devices/nurse")["profile"] == profile["id"]
+        expect(nurse.get_by_label("nurse profile", exact=True)).to_have_text("profile man-waist")
         # another profile from now on, chosen in the handset settings panel
         other = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "woman-waist")
         assert other["settings"]["step_length"]["k"] != profile["settings"]["step_length"]["k"]
@@ -267,6 +268,8 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         panel.get_by_label("Handset", exact=True).select_option("nurse")
         chosen = panel.get_by_label("Profile", exact=True)
         expect(chosen).to_have_value(other["id"], timeout=10_000)
+        expect(view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+               .get_by_label("nurse profile", exact=True)).to_have_text("profile woman-waist")
         # and back to the defaults
         chosen.select_option(label="(default preset)")
         panel.get_by_role("button", name="Apply profile").click()
@@ -276,6 +279,8 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
         default = server.api("GET", "/api/settings/presets")["default"]
         assert rerun["settings"]["step_length"]["k"] == default["step_length"]["k"]
         assert server.api("GET", "/api/devices/nurse")["profile"] is None
+        expect(view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+               .get_by_label("nurse profile", exact=True)).to_have_count(0)
     finally:
         with contextlib.suppress(Exception):
             server.api("DELETE", "/api/devices/nurse")

@@ -358,6 +358,7 @@ export class MonitorView {
           h("span", { className: "pick-meta" }, `${counted(st.steps, "step")} · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${counted(st.lost_frames, "frame")} lost` : ""}`),
           note ? h("span", { className: "pick-meta problem", "aria-label": `${name} connection` }, note) : null,
           other ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(other.at).toLocaleTimeString()}: ${other.message}`) : null,
+          st.profile ? h("span", { className: "pick-meta", "aria-label": `${name} profile` }, `profile ${this.ctx.profiles.find((p) => p.id === st.profile)?.name ?? st.profile}`) : null,
           hs.fix ? h("span", { className: "pick-meta", "aria-label": `${name} last fix` }, `${new Date(hs.fix.at).toLocaleTimeString()}: fixed${hs.fix.checkpoint ? ` at ${hs.fix.checkpoint}` : ""}, ${fmt(hs.fix.moved_m, 1)} m from the track`) : null,
           button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),
         );
