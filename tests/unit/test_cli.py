@@ -370,3 +370,14 @@ def test_a_fix_outside_the_recording_is_an_error_not_a_moved_start(capsys):
     assert main(["analyze", walk, "--fix=-5,2,3"]) == 2
     err = capsys.readouterr().err
     assert "fix 1 is at t = -5 s, outside the recording, which runs from" in err
+
+
+def test_steps_counted_while_standing_at_the_start_are_scored_not_a_crash(tmp_path, capsys):
+    """With no amplitude check the walker's standing sway before the truth's start counts
+    steps; the Table 4.2 row is still made (it had raised from the scoring)."""
+    settings_file = tmp_path / "loose.json"
+    settings_file.write_text('{"steps": {"min_amplitude": 0}}', encoding="utf-8")
+    code = main(["analyze", str(ROOT / "recordings" / "exp1-building-b.txt"),
+                 "--settings", str(settings_file)])
+    out = capsys.readouterr().out
+    assert code == 0 and "table 4.2" in out

@@ -161,6 +161,15 @@ def test_waypoint_errors_first_is_zero_between_steps() -> None:
     assert errors[1] == pytest.approx(math.hypot(2.0, 4.0), abs=1e-12)
 
 
+def test_waypoint_errors_leave_out_steps_before_the_first_waypoint() -> None:
+    """Steps counted while standing at the start (a low threshold) are no error: the
+    positions after the start go from the first waypoint to the first step after it."""
+    waypoints = np.array([[10.0, 5.0, 5.0], [11.0, 6.0, 5.0], [12.0, 6.0, 6.0]])
+    errors = waypoint_errors(waypoints, step_t=[2.0, 9.0, 11.0, 12.0],
+                             step_x=[5.1, 5.2, 6.0, 7.0], step_y=[5.0, 5.0, 5.0, 6.0])
+    assert np.array_equal(errors, [0.0, 0.0, 1.0])
+
+
 def test_waypoint_errors_empty() -> None:
     assert waypoint_errors(np.empty((0, 3)), [], [], []).shape == (0,)
 

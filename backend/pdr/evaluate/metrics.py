@@ -117,14 +117,19 @@ def waypoint_errors(waypoints: ArrayLike, step_t: ArrayLike, step_x: ArrayLike,
 
     The track is taken to start at the first waypoint (the pipeline was run with start =
     its x, y), so ``errors[0]`` is 0; positions come from :func:`positions_at` with
-    ``start_t`` = the first waypoint's time. No waypoints give an empty array.
+    ``start_t`` = the first waypoint's time, from the steps that end at it or later (a step
+    counted before it, standing at the start, moves the positions after it). No waypoints
+    give an empty array.
     """
     points = np.asarray(waypoints, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"waypoints must be (K, 3) rows [t, x, y], got shape {points.shape}")
     if points.shape[0] == 0:
         return np.empty(0)
-    estimate = positions_at(points[:, 0], step_t, step_x, step_y, points[0, 1:3],
+    t = np.asarray(step_t, dtype=np.float64)
+    after = t >= points[0, 0]
+    estimate = positions_at(points[:, 0], t[after], np.asarray(step_x, dtype=np.float64)[after],
+                            np.asarray(step_y, dtype=np.float64)[after], points[0, 1:3],
                             float(points[0, 0]))
     errors: FloatArray = np.hypot(*(estimate - points[:, 1:3]).T)
     return errors
