@@ -23,6 +23,7 @@ from .errors import PipelineError
 from .pipeline.analyze import analyze, to_json
 from .samples import FloatArray, Recording
 from .settings import Settings, merge, with_changes
+from .settings import preset as settings_preset
 from .simulate.truth import GroundTruth
 
 
@@ -39,6 +40,8 @@ class Inputs:
     #: What the truth and the map set over the caller's settings (north, declination,
     #: mounting): a later change of the settings keeps them, as its analysis would.
     site: dict[str, Any] = field(default_factory=dict)
+    #: Notes on the caller's values the site replaced ("north 20° from the map, ...").
+    overrides: tuple[str, ...] = ()
 
 
 def declared_waypoints(recording: Recording) -> FloatArray | None:
@@ -59,22 +62,50 @@ def resolve(settings: Settings, recording: Recording, *, start: tuple[float, flo
     if start is None and waypoints is not None:
         start = (float(waypoints[0, 1]), float(waypoints[0, 2]))
     site: dict[str, Any] = {}
+    sources: list[tuple[str, dict[str, Any]]] = []
     if truth is not None:
         from .simulate.score import site_settings, start_of
 
         site = site_settings(truth)
+        sources.append(("the walk's ground truth", site))
         true_start, true_heading = start_of(truth)
         start = start or true_start
         heading_deg = true_heading if heading_deg is None else heading_deg
     walls = None
     if floor is not None:
-        site = merge(site, maps.site_settings(floor))
+        sources.append(("the map", maps.site_settings(floor)))
+        site = merge(site, sources[-1][1])
         walls = maps.wall_segments(floor) if floor.walls else None
+    overrides = _overrides(settings, sources)
     if site:
         settings = with_changes(settings, site)
     # as given: the tracker orders them by time (of two at one time, the later given wins)
     return Inputs(settings, start or (0.0, 0.0), heading_deg, walls, truth, tuple(fixes),
-                  site)
+                  site, overrides)
+
+
+#: The site's values a note names when they replace the caller's.
+_SITE_VALUES = (("tracking", "north_deg", "North"), ("compass", "declination_deg",
+                                                      "Declination"))
+
+
+def _overrides(settings: Settings, sources: Sequence[tuple[str, dict[str, Any]]]
+               ) -> tuple[str, ...]:
+    """A note for each of north and declination that the caller set (away from its
+    preset's value) and the site (the last source that sets it: the map over the truth)
+    holds at another value."""
+    notes = []
+    preset = settings_preset(settings.preset)
+    for group, name, label in _SITE_VALUES:
+        setting = getattr(getattr(settings, group), name)
+        if setting == getattr(getattr(preset, group), name):
+            continue
+        chosen = [(who, values[group][name]) for who, values in sources
+                  if name in values.get(group, {})]
+        if chosen and chosen[-1][1] != setting:
+            who, value = chosen[-1]
+            notes.append(f"{label} {value:g}° from {who}, not the settings' {setting:g}°.")
+    return tuple(notes)
 
 
 def check_fixes(recording: Recording, fixes: Sequence[tuple[float, float, float]]) -> None:
@@ -99,6 +130,7 @@ def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
                      heading_deg=inputs.heading_deg, walls=inputs.walls, fixes=inputs.fixes,
                      mounting_from=chosen_by)
     data = to_json(result)
+    data["summary"]["notes"].extend(inputs.overrides)
     waypoints = declared_waypoints(recording)
     if waypoints is not None and len(waypoints) >= 2:
         from .evaluate.metrics import path_length

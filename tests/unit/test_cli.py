@@ -381,3 +381,15 @@ def test_steps_counted_while_standing_at_the_start_are_scored_not_a_crash(tmp_pa
                  "--settings", str(settings_file)])
     out = capsys.readouterr().out
     assert code == 0 and "table 4.2" in out
+
+
+def test_a_north_the_truth_replaces_is_said(tmp_path, capsys):
+    settings_file = tmp_path / "north.json"
+    settings_file.write_text('{"tracking": {"north_deg": 45}}', encoding="utf-8")
+    walk = str(ROOT / "recordings" / "exp1-building-b.txt")
+    assert main(["analyze", walk, "--settings", str(settings_file)]) == 0
+    assert "North 20° from the walk's ground truth, not the settings' 45°." in \
+        capsys.readouterr().out
+    # the preset's own value, not set by the caller: nothing to say
+    assert main(["analyze", walk]) == 0
+    assert "not the settings'" not in capsys.readouterr().out
