@@ -20,18 +20,11 @@ from .settings import Settings
 
 
 def _load_settings(args: argparse.Namespace) -> Settings:
+    """The ``--settings`` file over its own preset or ``--preset`` (not both, differing),
+    else the preset."""
     if getattr(args, "settings", None):
-        loaded = settings_mod.load(args.settings)
-        if args.preset:
-            return settings_mod.from_dict(
-                _without_preset(json.loads(Path(args.settings).read_text(encoding="utf-8"))),
-                preset=args.preset)
-        return loaded
+        return settings_mod.load(args.settings, preset=args.preset)
     return settings_mod.preset(args.preset or "default")
-
-
-def _without_preset(data: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in data.items() if k != "preset"}
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:

@@ -526,9 +526,18 @@ def with_changes(settings: Settings, changes: dict[str, Any]) -> Settings:
         raise SettingsError(f"invalid settings: {_describe(error)}") from None
 
 
-def load(path: str | Path) -> Settings:
-    """Settings from a JSON file (a partial tree is laid over its preset)."""
-    return from_dict(load_tree(path))
+def load(path: str | Path, *, preset: str | None = None) -> Settings:
+    """Settings from a JSON file (a partial tree is laid over its preset, or over
+    ``preset``, which the file may not contradict); errors name the file."""
+    tree = load_tree(path)
+    named = tree.get("preset")
+    if preset is not None and named is not None and named != preset:
+        raise SettingsError(f"{path} lies over preset {named!r}, not {preset!r}: leave the "
+                            "preset out of one of them")
+    try:
+        return from_dict(tree, preset=preset)
+    except SettingsError as error:
+        raise SettingsError(f"{path}: {error}") from None
 
 
 def load_tree(path: str | Path) -> dict[str, Any]:

@@ -393,3 +393,21 @@ def test_a_north_the_truth_replaces_is_said(tmp_path, capsys):
     # the preset's own value, not set by the caller: nothing to say
     assert main(["analyze", walk]) == 0
     assert "not the settings'" not in capsys.readouterr().out
+
+
+def test_a_settings_file_and_preset_that_disagree_are_refused_and_errors_name_the_file(
+        tmp_path, capsys):
+    walk = str(ROOT / "recordings" / "demo-synthetic-walk.csv")
+    full = tmp_path / "full.json"
+    full.write_text(json.dumps(settings.preset("default").model_dump(mode="json")),
+                    encoding="utf-8")
+    assert main(["analyze", walk, "--settings", str(full), "--preset", "thesis"]) == 2
+    assert f"{full} lies over preset 'default', not 'thesis'" in capsys.readouterr().err
+    partial = tmp_path / "partial.json"
+    partial.write_text('{"steps": {"min_amplitude": 1.5}}', encoding="utf-8")
+    assert main(["analyze", walk, "--settings", str(partial), "--preset", "thesis"]) == 0
+    assert "preset     thesis" in capsys.readouterr().out
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"step_length": {"k": -1}}', encoding="utf-8")
+    assert main(["analyze", walk, "--settings", str(bad)]) == 2
+    assert f"{bad}: invalid settings: step_length.k" in capsys.readouterr().err
