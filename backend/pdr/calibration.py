@@ -15,6 +15,10 @@ from .pipeline.step_length import fit_k_to_sums
 from .samples import Recording
 from .settings import MAX_K, Settings
 
+#: The shortest mean step a walk of known length may give (m): shuffling steps on the spot
+#: are 0.17 m and more on the lower-back bouts; less is a mistyped distance.
+MIN_STEP_M = 0.1
+
 
 @dataclass(frozen=True)
 class StepLengthFit:
@@ -45,6 +49,10 @@ def fit_step_length(recording: Recording, distance_m: float, base: Settings, *,
         raise PipelineError(f"{name}: {len(result.steps)} steps cannot have walked "
                             f"{distance_m:g} m (k would be {k:.3g}, above {MAX_K:g}): check "
                             "the distance, or that the recording is the whole walk")
+    if result.steps and distance_m / len(result.steps) < MIN_STEP_M:
+        raise PipelineError(f"{name}: {len(result.steps)} steps over {distance_m:g} m would "
+                            f"be {distance_m / len(result.steps):.2g} m a step, under "
+                            f"{MIN_STEP_M:g} m: check the distance (metres, start to end)")
     return StepLengthFit(k, base.step_length.k, len(result.steps), result.distance_m,
                          distance_m)
 

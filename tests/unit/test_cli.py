@@ -411,3 +411,12 @@ def test_a_settings_file_and_preset_that_disagree_are_refused_and_errors_name_th
     bad.write_text('{"step_length": {"k": -1}}', encoding="utf-8")
     assert main(["analyze", walk, "--settings", str(bad)]) == 2
     assert f"{bad}: invalid settings: step_length.k" in capsys.readouterr().err
+
+
+def test_a_distance_too_short_for_the_steps_is_refused(tmp_path):
+    """A 40 m walk called 1 m gave k = 0.014 and wrote it."""
+    result = run("calibrate", str(ROOT / "recordings" / "calibration" / "k-man-waist.txt"),
+                 "--distance", "1", "--profile", str(tmp_path / "p.json"))
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    assert "52 steps over 1 m would be 0.019 m a step, under 0.1 m" in result.stderr
+    assert not (tmp_path / "p.json").exists()
