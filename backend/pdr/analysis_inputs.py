@@ -20,7 +20,7 @@ import numpy as np
 
 from . import maps
 from .errors import PipelineError
-from .pipeline.analyze import analyze, to_json
+from .pipeline.analyze import Analysis, analyze, to_json
 from .samples import FloatArray, Recording
 from .settings import Settings, merge, with_changes
 from .settings import preset as settings_preset
@@ -123,6 +123,23 @@ def check_fixes(recording: Recording, fixes: Sequence[tuple[float, float, float]
                 "position instead of a fix before it)")
 
 
+def _untaken_fixes(fixes: Sequence[tuple[float, float, float]], result: Analysis
+                   ) -> list[str]:
+    """A note for each fix given that no step started from: one after the last step, or
+    one a later fix replaced before the next step."""
+    taken = {(f.t, f.x, f.y) for f in result.fixes}
+    last = result.steps[-1].t if result.steps else None
+    notes = []
+    for t, x, y in fixes:
+        if (t, x, y) in taken:
+            continue
+        why = "no step ends after it" if last is None else \
+            f"it comes after the last step (which ends at {last:.2f} s)" if t >= last else \
+            "a later fix before the next step replaced it"
+        notes.append(f"The fix at t = {t:g} s ({x:g}, {y:g}) m moved nothing: {why}.")
+    return notes
+
+
 def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
     """What ``pdr analyze --json`` prints for these inputs."""
     chosen_by = "the walk's ground truth" if "mounting" in inputs.site else "the settings"
@@ -131,6 +148,7 @@ def analysis_json(recording: Recording, inputs: Inputs) -> dict[str, Any]:
                      mounting_from=chosen_by)
     data = to_json(result)
     data["summary"]["notes"].extend(inputs.overrides)
+    data["summary"]["notes"].extend(_untaken_fixes(inputs.fixes, result))
     waypoints = declared_waypoints(recording)
     if waypoints is not None and len(waypoints) >= 2:
         from .evaluate.metrics import path_length

@@ -420,3 +420,16 @@ def test_a_distance_too_short_for_the_steps_is_refused(tmp_path):
     assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
     assert "52 steps over 1 m would be 0.019 m a step, under 0.1 m" in result.stderr
     assert not (tmp_path / "p.json").exists()
+
+
+def test_a_fix_no_step_started_from_is_said(capsys):
+    walk = str(ROOT / "recordings" / "exp1-building-b.txt")
+    assert main(["analyze", walk, "--fix", "70,60,30", "--fix", "20,1,1", "--fix",
+                 "20.1,2,2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [f["t"] for f in data["fixes"]] == [20.1]
+    notes = data["summary"]["notes"]
+    assert "The fix at t = 70 s (60, 30) m moved nothing: it comes after the last step " \
+        "(which ends at 68.26 s)." in notes
+    assert "The fix at t = 20 s (1, 1) m moved nothing: a later fix before the next step " \
+        "replaced it." in notes
