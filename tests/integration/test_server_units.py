@@ -191,7 +191,12 @@ def test_serve_prints_a_generated_token(monkeypatch: pytest.MonkeyPatch, tmp_pat
 
     ran: dict[str, Any] = {}
     monkeypatch.delenv("PDR_OPERATOR_TOKEN", raising=False)
-    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: ran.update(app=app, **kw))
+
+    def run(server: Any, sockets: list[Any]) -> None:
+        ran.update(app=server.config.app, port=sockets[0].getsockname()[1])
+        sockets[0].close()
+
+    monkeypatch.setattr(uvicorn.Server, "run", run)
     parser = argparse.ArgumentParser(prog="pdr")
     add_parser(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["serve", "--data", str(tmp_path), "--port", "0"])
@@ -199,6 +204,27 @@ def test_serve_prints_a_generated_token(monkeypatch: pytest.MonkeyPatch, tmp_pat
     out = capsys.readouterr().out
     token = out.split("operator token (set PDR_OPERATOR_TOKEN to choose one): ")[1].split()[0]
     assert ran["app"].state.operator_token == token and len(token) >= 24
+    # port 0: the port said is the one chosen
+    assert f"serving on http://127.0.0.1:{ran['port']} " in out and ran["port"] > 0
+
+
+def test_serve_on_a_port_in_use_is_one_line_and_makes_nothing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import socket
+
+    taken = socket.create_server(("127.0.0.1", 0))
+    try:
+        port = taken.getsockname()[1]
+        parser = argparse.ArgumentParser(prog="pdr")
+        add_parser(parser.add_subparsers(dest="command", required=True))
+        args = parser.parse_args(["serve", "--data", str(tmp_path / "data"), "--port",
+                                  str(port)])
+        assert args.func(args) == 2
+    finally:
+        taken.close()
+    captured = capsys.readouterr()
+    assert captured.err.startswith(f"pdr: error: cannot listen on 127.0.0.1:{port}: ")
+    assert "operator token" not in captured.out and not (tmp_path / "data").exists()
 
 
 def test_a_data_folder_that_cannot_be_used_is_a_clear_error(tmp_path: Path) -> None:

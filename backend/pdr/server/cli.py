@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import socket
 import sys
 from pathlib import Path
 from typing import Any
@@ -53,19 +54,41 @@ def cmd_serve(args: argparse.Namespace) -> int:
         where = ".".join(str(p) for p in problem["loc"])
         print(f"pdr: error: PDR_{where.upper()}: {problem['msg']}", file=sys.stderr)
         return 2
+    try:  # before anything is made: a port in use leaves no data folder behind
+        listening = listen(config.host, config.port)
+    except OSError as error:
+        print(f"pdr: error: cannot listen on {config.host}:{config.port}: "
+              f"{error.strerror or error}", file=sys.stderr)
+        return 2
     if generated:
         print(f"operator token (set PDR_OPERATOR_TOKEN to choose one): {config.token()}",
               flush=True)
     logging.basicConfig(level=args.log_level.upper(), format="%(levelname)s %(name)s: "
                         "%(message)s")
     app = create_app(config)
-    print(f"serving on http://{config.host}:{config.port} (data in {config.data_dir})",
-          flush=True)
-    uvicorn.run(app, host=config.host, port=config.port, log_level=args.log_level,
-                ws_max_size=config.max_ws_message_bytes,
-                ws_per_message_deflate=config.ws_compression, ws_ping_interval=20.0,
-                ws_ping_timeout=20.0, timeout_graceful_shutdown=5)
+    port = listening.getsockname()[1]  # the one chosen, for port 0
+    print(f"serving on http://{config.host}:{port} (data in {config.data_dir})", flush=True)
+    server = uvicorn.Server(uvicorn.Config(
+        app, host=config.host, port=port, log_level=args.log_level,
+        ws_max_size=config.max_ws_message_bytes, ws_per_message_deflate=config.ws_compression,
+        ws_ping_interval=20.0, ws_ping_timeout=20.0, timeout_graceful_shutdown=5))
+    server.run(sockets=[listening])
     return 0
+
+
+def listen(host: str, port: int) -> socket.socket:
+    """A TCP socket bound to ``host:port`` (IPv4 or IPv6, as the host resolves); OSError
+    when the port is taken or the host is no address of this machine."""
+    family, _, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+    except OSError:
+        sock.close()
+        raise
+    sock.set_inheritable(True)
+    return sock
 
 
 def main(argv: list[str] | None = None) -> int:
