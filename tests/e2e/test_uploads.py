@@ -86,7 +86,7 @@ def test_a_file_of_unknown_format_is_read_as_the_format_chosen(
     expect(alert).to_contain_text("(its first line: 'foo,bar,baz'); choose the format in "
                                   "the Format selector")
     expect(alert.get_by_text("the whole message")).to_be_visible()
-    assert "pass format=" not in alert.evaluate("(e) => e.firstChild.textContent")
+    assert "name its format" not in alert.evaluate("(e) => e.firstChild.textContent")
     shot("automatic-refused")
     fmt.select_option("pdr-csv")
     view.get_by_label("Recording file", exact=True).set_input_files(str(unknown))

@@ -141,7 +141,8 @@ def test_unrecognised_content(tmp_path: Path) -> None:
     path.write_text("shopping list\nmilk\n", encoding="utf-8")
     with pytest.raises(FormatError, match="cannot tell the format of this file") as info:
         detect_format(path)
-    assert "pass format=" in str(info.value) and "\n" not in str(info.value)
+    assert "name its format (--format on the command line, format in the API" in \
+        str(info.value) and "\n" not in str(info.value)
     assert "(its first line: 'shopping list')" in str(info.value)
 
 

@@ -100,8 +100,11 @@ def test_a_damaged_archive_is_a_format_error(tmp_path: Path) -> None:
         read_recording(damaged)
     truncated = tmp_path / "truncated.zip"
     truncated.write_bytes(whole[: len(whole) // 2])
-    with pytest.raises(FormatError):
+    # said for what it is, not as a file of no known format whose first line is 'PK…'
+    with pytest.raises(FormatError, match="a damaged or cut-off zip archive"):
         read_recording(truncated)
+    with pytest.raises(FormatError, match="a damaged or cut-off zip archive"):
+        detect_format(truncated)
 
 
 def test_an_archive_in_an_archive_is_refused(tmp_path: Path) -> None:

@@ -105,8 +105,16 @@ def _spec_for(name: str) -> FormatSpec | None:
         raise FormatError(f"unknown format {name!r}; valid names: {valid}") from None
 
 
+#: How a caller names the format, on the command line and in the API.
+_NAMING = "--format on the command line, format in the API and the upload form"
+
+#: The first bytes of a zip archive's first entry.
+_ZIP_MAGIC = b"PK\x03\x04"
+
+
 def _probe(path: Path) -> Probe:
-    """A first look at ``path``: FormatError if it is missing, empty or unreadable."""
+    """A first look at ``path``: FormatError if it is missing, empty or unreadable, or a
+    zip archive cut short."""
     source = str(path)
     try:
         if not path.exists():
@@ -117,6 +125,12 @@ def _probe(path: Path) -> Probe:
                               "stream to a file first", path=source)
         if path.is_file() and path.stat().st_size == 0:
             raise FormatError("the file is empty", path=source)
+        if path.is_file():
+            with path.open("rb") as head:
+                if head.read(len(_ZIP_MAGIC)) == _ZIP_MAGIC:  # not archive.is_archive
+                    raise FormatError("a damaged or cut-off zip archive: its list of "
+                                      "contents, at its end, is missing; copy or download "
+                                      "it again", path=source)
         probe = Probe.of(path)
     except OSError as exc:
         raise FormatError(f"cannot read ({exc.strerror or exc})", path=source) from None
@@ -131,14 +145,14 @@ def _detect(probe: Probe) -> str:
     accepted = [spec.name for spec in _REGISTRY.values() if spec.sniff(probe)]
     if probe.is_dir and len(accepted) > 1:
         raise FormatError(f"this folder holds the files of more than one format "
-                          f"({', '.join(accepted)}); keep one export per folder, or pass "
-                          "format= the one to read", path=str(probe.path))
+                          f"({', '.join(accepted)}); keep one export per folder, or name the one "
+                          f"to read ({_NAMING})", path=str(probe.path))
     if accepted:
         return accepted[0]
     kind = "folder" if probe.is_dir else "file"
     known = "; ".join(f"{name}: {summary}" for name, summary in format_summaries().items())
     raise FormatError(f"cannot tell the format of this {kind} from its content"
-                      f"{_what_it_holds(probe)}; pass format= one of "
+                      f"{_what_it_holds(probe)}; name its format ({_NAMING}): one of "
                       f"{', '.join(FORMAT_NAMES)}, and that format's reader says what it "
                       f"misses. The formats: {known}", path=str(probe.path))
 

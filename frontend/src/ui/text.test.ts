@@ -12,13 +12,13 @@ describe("counted", () => {
 
 describe("uploadRefusal", () => {
   it("tells to choose the format in the selector when the server cannot tell it", () => {
-    const message = `x.csv: cannot tell the format of this file from its content (its first line: 'foo,bar'); pass format= one of pdr-csv, inemo-log, and that format's reader says what it misses. The formats: ${"pdr-csv: the project's CSV; ".repeat(40)}`;
+    const message = `x.csv: cannot tell the format of this file from its content (its first line: 'foo,bar'); name its format (--format on the command line, format in the API and the upload form): one of pdr-csv, inemo-log, and that format's reader says what it misses. The formats: ${"pdr-csv: the project's CSV; ".repeat(40)}`;
     const { headline, whole } = uploadRefusal(message);
     expect(headline).toBe("Upload refused: x.csv: cannot tell the format of this file from its content (its first line: 'foo,bar'); choose the format in the Format selector and upload it again.");
     expect(whole).toBe(message);
   });
   it("says a folder of two formats is read as the one chosen", () => {
-    const { headline } = uploadRefusal("w.zip: this folder holds the files of more than one format (phyphox, sensor-logger); keep one export per folder, or pass format= the one to read");
+    const { headline } = uploadRefusal("w.zip: this folder holds the files of more than one format (phyphox, sensor-logger); keep one export per folder, or name the one to read (--format on the command line, format in the API and the upload form)");
     expect(headline).toBe("Upload refused: w.zip: this folder holds the files of more than one format (phyphox, sensor-logger); keep one export per folder, or choose the format in the Format selector and upload it again.");
   });
   it("shows a short refusal whole and folds a long one", () => {

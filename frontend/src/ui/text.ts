@@ -6,10 +6,11 @@ export function counted(n: number, noun: string, plural = `${noun}s`): string {
 }
 
 /** An upload's refusal as the panel shows it: a first line to act on, and the whole
- * message when that line leaves some out. The server's advice to "pass format=" (which a
- * command line can, the dashboard through its Format selector) reads as the selector. */
+ * message when that line leaves some out. The server's advice to name the format ("name its
+ * format (--format …)", which the dashboard does through its Format selector) reads as the
+ * selector. */
 export function uploadRefusal(message: string): { headline: string; whole: string | null } {
-  const advice = message.indexOf("pass format=");
+  const advice = message.search(/name (its format|the one to read) \(/);
   if (advice >= 0) return { headline: `Upload refused: ${message.slice(0, advice)}choose the format in the Format selector and upload it again.`, whole: message };
   if (message.length > 240) return { headline: `Upload refused: ${message.slice(0, 200)}…`, whole: message };
   return { headline: `Upload refused: ${message}`, whole: null };
