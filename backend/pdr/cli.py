@@ -16,6 +16,7 @@ from typing import Any
 from . import __version__, argtypes
 from . import settings as settings_mod
 from .errors import PdrError
+from .formats import FORMAT_NAMES
 from .settings import Settings
 
 
@@ -194,12 +195,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("analyze", help="run the pipeline over a recording")
     p.add_argument("path", help="recording file, or folder for multi-file formats")
-    p.add_argument("--format", default="auto", help="recording format (default: auto)")
+    p.add_argument("--format", default="auto", help=FORMAT_HELP)
     p.add_argument("--settings", help="settings JSON (a partial tree over its preset)")
-    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None,
+                   help=PRESET_HELP + "; the tree of --settings is laid over it")
     p.add_argument("--start", type=argtypes.point, help="start position X,Y in metres")
     p.add_argument("--heading", type=argtypes.number(-360.0, 360.0),
-                   help="initial heading, degrees clockwise from +y")
+                   help="initial heading, degrees clockwise from +y (-360 to 360)")
     p.add_argument("--map", help="map JSON (pdr-map): its north and declination, and its walls "
                    "for map matching")
     truth = p.add_mutually_exclusive_group()  # both at once silently dropped the named truth
@@ -216,28 +218,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser("calibrate", help="fit Weinberg's k or the compass, into a profile")
-    p.add_argument("recording")
+    p.add_argument("recording", help="with --distance, a walk of known length, start to end; "
+                   "with --compass, the device turned through 360°")
     group = p.add_mutually_exclusive_group(required=True)
     group.add_argument("--distance", type=argtypes.number(0.5, 100_000.0),
                        help="known length of the walk (m)")
     group.add_argument("--compass", action="store_true", help="fit hard/soft iron from a "
                        "recording of the device turned through 360°")
-    p.add_argument("--method", choices=("caruso", "ellipsoid"), default="ellipsoid")
+    p.add_argument("--method", choices=("caruso", "ellipsoid"), default="ellipsoid",
+                   help="with --compass: 'ellipsoid' needs the device turned through many "
+                   "orientations; 'caruso' (eqs. 2.11-2.14) assumes one level turn about its "
+                   "z axis")
     p.add_argument("--profile", help="settings JSON to update (created if missing)")
-    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None)
-    p.add_argument("--format", default="auto")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None,
+                   help=PRESET_HELP + " for the analysis (a --profile keeps its own)")
+    p.add_argument("--format", default="auto", help=FORMAT_HELP)
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("evaluate", help="score the pipeline on the shared datasets")
     p.add_argument("datasets", help="folder holding the dataset folders")
-    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default",
+                   help=PRESET_HELP)
     p.add_argument("--report", help="folder to write a self-contained HTML report into")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("settings", help="print a preset's full settings, or the settings table")
-    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default")
-    p.add_argument("--markdown", action="store_true", help="the table of every setting")
+    p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default="default",
+                   help="the preset to print")
+    p.add_argument("--markdown", action="store_true", help="the table of every setting, with "
+                   "both presets' values (--preset does not apply)")
     p.set_defaults(func=cmd_settings)
 
     from .inemo.cli import add_parser as add_emulate
@@ -249,13 +259,38 @@ def build_parser() -> argparse.ArgumentParser:
     add_serve(sub)
 
     p = sub.add_parser("bench", help="batch and streaming throughput on generated data")
-    p.add_argument("--hours", type=argtypes.number(0.001, 100.0), default=1.0)
-    p.add_argument("--devices", type=argtypes.whole_number(1, 1_000_000), default=200)
+    p.add_argument("--hours", type=argtypes.number(0.001, 100.0), default=1.0,
+                   help="hours of 100 Hz data to generate (0.001 to 100)")
+    p.add_argument("--devices", type=argtypes.whole_number(1, 1_000_000), default=200,
+                   help="trackers streamed side by side")
     p.add_argument("--chunk-s", type=argtypes.number(0.01, 60.0), default=0.25,
                    help="seconds of samples per streamed chunk (0.01: one sample, as live)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true",
+                   help="print the two throughputs as one JSON object")
     p.set_defaults(func=cmd_bench)
+    for command in sub.choices.values():  # every option's help ends with its default
+        command.formatter_class = DefaultsShown
     return parser
+
+
+class DefaultsShown(argparse.HelpFormatter):
+    """Help that ends each option's text with its default, when it has one to show (not
+    None, not a switch's False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help
+        shown = not (action.default is None or action.default is False
+                     or action.default == argparse.SUPPRESS)
+        if text and shown and "%(default)" not in text and action.option_strings:
+            text += " (default: %(default)s)"
+        return text
+
+
+#: The help of the ``--preset`` options.
+PRESET_HELP = "settings preset: 'default' (beyond the thesis) or 'thesis' (its choices)"
+#: The help of the ``--format`` options.
+FORMAT_HELP = f"recording format: auto (found from the content) or one of " \
+    f"{', '.join(FORMAT_NAMES)}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

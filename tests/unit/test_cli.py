@@ -433,3 +433,16 @@ def test_a_fix_no_step_started_from_is_said(capsys):
         "(which ends at 68.26 s)." in notes
     assert "The fix at t = 20 s (1, 1) m moved nothing: a later fix before the next step " \
         "replaced it." in notes
+
+
+def test_every_option_of_every_command_says_what_it_is():
+    from pdr.cli import build_parser
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.dest == "command").choices
+    missing = [f"{name} {action.option_strings or action.dest}"
+               for name, command in commands.items() for action in command._actions
+               if action.dest != "help" and not action.help]
+    assert missing == []
+    # and ends with its default where it has one
+    assert "(default: 200)" in commands["bench"].format_help()

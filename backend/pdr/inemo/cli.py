@@ -30,7 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("recording", help="any recording pdr can read (file or folder)")
     p.add_argument("--loop", action="store_true", help="start over at the end of the recording")
-    p.add_argument("--format", default="auto", help="recording format (default: auto)")
+    p.add_argument("--format", default="auto", help="recording format (auto: found from the "
+                   "content)")
     p.add_argument("--link", help="also make this path a symlink to the tty (stable across "
                    "unplug/plug) and print it instead of the tty's name")
 

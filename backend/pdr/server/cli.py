@@ -33,7 +33,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--data", type=Path, help="data folder: database, recordings, maps "
                    "(default ./pdr-data, or PDR_DATA_DIR)")
     p.add_argument("--log-level", default="info",
-                   choices=("critical", "error", "warning", "info", "debug"))
+                   choices=("critical", "error", "warning", "info", "debug"),
+                   help="how much the server logs")
     p.set_defaults(func=cmd_serve)
     return p
 

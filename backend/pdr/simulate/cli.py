@@ -67,14 +67,15 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
                    help="map JSON file, or the name of a bundled map (e.g. ascom-campus)")
     p.add_argument("--route", required=True, help="name of one of the map's routes")
     p.add_argument("--out", required=True, help="recording file to write")
-    p.add_argument("--placement", choices=sorted(PLACEMENTS), default="waist")
+    p.add_argument("--placement", choices=sorted(PLACEMENTS), default="waist",
+                   help="where the board is worn")
     p.add_argument("--person", default="man",
                    help=f"{', '.join(sorted(PERSONS))}, or a JSON file of person parameters")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same walk)")
     p.add_argument("--format", choices=available_formats(), default=default_format(),
-                   help=f"recording format (default: {default_format()})")
+                   help="recording format")
     p.add_argument("--board", default=DEMO_BOARD,
-                   help="serial number of the simulated board; its sensor errors follow from "
-                   f"it (default: {DEMO_BOARD}, the demo recordings' board)")
+                   help="serial number of the simulated board, whose sensor errors follow "
+                   "from it (the demo recordings' board by default)")
     p.set_defaults(func=command)
     return p
