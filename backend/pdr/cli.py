@@ -152,6 +152,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from .evaluate.runner import evaluate, print_report, without_detail
     from .pipeline.analyze import json_safe
 
+    if args.report and Path(args.report).exists() and not Path(args.report).is_dir():
+        raise PdrError(f"{args.report}: a file, not a folder for the report")
     report = evaluate(Path(args.datasets), settings_mod.preset(args.preset))
     if args.report:
         page = write_report(report, Path(args.datasets), Path(args.report))

@@ -446,3 +446,11 @@ def test_every_option_of_every_command_says_what_it_is():
     assert missing == []
     # and ends with its default where it has one
     assert "(default: 200)" in commands["bench"].format_help()
+
+
+def test_evaluate_says_a_file_is_not_a_folder_before_running(capsys):
+    readme = str(ROOT / "README.md")
+    assert main(["evaluate", readme]) == 2
+    assert "README.md: a file, not the folder holding the data sets" in capsys.readouterr().err
+    assert main(["evaluate", str(ROOT), "--report", readme]) == 2
+    assert "README.md: a file, not a folder for the report" in capsys.readouterr().err

@@ -121,6 +121,8 @@ def evaluate_msft(folder: Path, settings: Settings) -> dict[str, Any]:
     """Waypoint errors of the competition walks, dead reckoning alone and matched to the
     floor map's walls."""
     plain = score_msft(folder, settings)
+    if not settings.map_matching.enabled:  # the walls would change nothing
+        return plain
     matched = score_msft(folder, settings, map_matching=True)
     plain["map_matched"] = {
         "rows": [{"walk": r["walk"], "mean": r["mean"], "p75": r["p75"],
@@ -248,7 +250,9 @@ SETS = {"oxford-step-counter": evaluate_oxford, "mobgap-lowerback": evaluate_mob
 def evaluate(datasets: Path, settings: Settings) -> dict[str, Any]:
     """Every known set found under ``datasets``; sets that are absent are listed as such."""
     if not datasets.is_dir():
-        raise PdrError(f"{datasets}: no such folder of data sets")
+        what = "a file, not the folder holding the data sets" if datasets.exists() else \
+            "no such folder of data sets"
+        raise PdrError(f"{datasets}: {what}")
     report: dict[str, Any] = {"preset": settings.preset, "sets": {}, "missing": [],
                               "empty": {}}
     for name, scorer in SETS.items():
