@@ -77,6 +77,10 @@ def resolve(settings: Settings, recording: Recording, *, start: tuple[float, flo
         site = merge(site, sources[-1][1])
         walls = maps.wall_segments(floor) if floor.walls else None
     overrides = _overrides(settings, sources)
+    if floor is not None and truth is not None and floor.name != truth.site.map:
+        overrides += (f"The map {floor.name!r} is not the one the walk's ground truth was "
+                      f"made on ({truth.site.map!r}): its north, declination and walls "
+                      "apply all the same.",)
     if site:
         settings = with_changes(settings, site)
     # as given: the tracker orders them by time (of two at one time, the later given wins)

@@ -454,3 +454,18 @@ def test_evaluate_says_a_file_is_not_a_folder_before_running(capsys):
     assert "README.md: a file, not the folder holding the data sets" in capsys.readouterr().err
     assert main(["evaluate", str(ROOT), "--report", readme]) == 2
     assert "README.md: a file, not a folder for the report" in capsys.readouterr().err
+
+
+def test_a_map_of_another_site_than_the_truths_is_said(tmp_path, capsys):
+    import shutil
+
+    doc = json.loads((ROOT / "maps" / "ascom-campus.json").read_text(encoding="utf-8"))
+    shutil.copy(ROOT / "maps" / doc["image"], tmp_path / doc["image"])
+    doc["name"] = "other-site"
+    (tmp_path / "other-site.json").write_text(json.dumps(doc), encoding="utf-8")
+    walk = str(ROOT / "recordings" / "exp1-building-b.txt")
+    assert main(["analyze", walk, "--map", str(tmp_path / "other-site.json")]) == 0
+    assert "The map 'other-site' is not the one the walk's ground truth was made on " \
+        "('ascom-campus')" in capsys.readouterr().out
+    assert main(["analyze", walk, "--map", str(ROOT / "maps" / "ascom-campus.json")]) == 0
+    assert "is not the one" not in capsys.readouterr().out
