@@ -35,9 +35,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     recording = read_recording(args.path, args.format)
     floor = None
     if args.map:
-        from .maps import load_map
+        from .maps import find_map, load_map
 
-        floor = load_map(args.map)
+        floor = load_map(find_map(args.map))
     truth = _simulated_truth(args)
     fixes = list(args.fix or [])
     check_fixes(recording, fixes)
@@ -204,8 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", type=argtypes.point, help="start position X,Y in metres")
     p.add_argument("--heading", type=argtypes.number(-360.0, 360.0),
                    help="initial heading, degrees clockwise from +y (-360 to 360)")
-    p.add_argument("--map", help="map JSON (pdr-map): its north and declination, and its walls "
-                   "for map matching")
+    p.add_argument("--map", help="map JSON (pdr-map), or a bundled map's name (e.g. "
+                   "ascom-campus): its north and declination, and its walls for map matching")
     truth = p.add_mutually_exclusive_group()  # both at once silently dropped the named truth
     truth.add_argument("--truth", help="ground-truth JSON of a simulated walk (default: "
                        "<recording stem>.truth.json beside the recording, if there is one)")

@@ -294,6 +294,24 @@ def parse_map(data: object, *, source: str = "map") -> Map:
         raise MapError(f"{source}: invalid map: {describe(error)}") from None
 
 
+#: The repository's bundled maps (``maps/`` at the top of the repository).
+BUNDLED_MAPS = Path(__file__).resolve().parents[2] / "maps"
+
+
+def find_map(spec: str) -> Path:
+    """A map JSON path, or the name of a bundled map (``ascom-campus``); MapError naming
+    the bundled ones when it is neither."""
+    path = Path(spec)
+    if path.is_file():
+        return path
+    bundled = BUNDLED_MAPS / f"{spec}.json"
+    if bundled.is_file():
+        return bundled
+    names = sorted(p.stem for p in BUNDLED_MAPS.glob("*.json")) if BUNDLED_MAPS.is_dir() else []
+    raise MapError(f"{spec}: no such map file, nor a bundled map (bundled: "
+                   f"{', '.join(names) or 'none'})")
+
+
 def load_map(path: str | Path, *, check_image: bool = True) -> Map:
     """Read and validate the map JSON at ``path``; with ``check_image`` its image must exist."""
     source = str(path)

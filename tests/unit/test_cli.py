@@ -469,3 +469,12 @@ def test_a_map_of_another_site_than_the_truths_is_said(tmp_path, capsys):
         "('ascom-campus')" in capsys.readouterr().out
     assert main(["analyze", walk, "--map", str(ROOT / "maps" / "ascom-campus.json")]) == 0
     assert "is not the one" not in capsys.readouterr().out
+
+
+def test_analyze_takes_a_bundled_maps_name_as_simulate_does(capsys):
+    walk = str(ROOT / "recordings" / "exp1-building-b.txt")
+    assert main(["analyze", walk, "--map", "ascom-campus", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["settings"]["tracking"]["north_deg"] == 20.0
+    assert main(["analyze", walk, "--map", "nowhere"]) == 2
+    assert "nowhere: no such map file, nor a bundled map (bundled: ascom-campus)" in \
+        capsys.readouterr().err

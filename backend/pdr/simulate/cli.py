@@ -11,33 +11,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..maps import MapError, load_map
+from ..maps import find_map, load_map
 from .person import PERSONS, load_person
 from .placement import PLACEMENTS
 from .sensors import DEMO_BOARD, make_board
 from .simulator import simulate
 from .writer import available_formats, default_format, write_walk
 
-#: The repository's bundled maps (``maps/`` at the top of the repository).
-BUNDLED_MAPS = Path(__file__).resolve().parents[3] / "maps"
-
-
-def resolve_map(spec: str) -> Path:
-    """A map JSON path, or the name of a bundled map (``ascom-campus``)."""
-    path = Path(spec)
-    if path.is_file():
-        return path
-    bundled = BUNDLED_MAPS / f"{spec}.json"
-    if bundled.is_file():
-        return bundled
-    names = sorted(p.stem for p in BUNDLED_MAPS.glob("*.json")) if BUNDLED_MAPS.is_dir() else []
-    raise MapError(f"{spec}: no such map file, nor a bundled map (bundled: "
-                   f"{', '.join(names) or 'none'})")
-
 
 def command(args: argparse.Namespace) -> int:
     """Run ``pdr simulate`` with parsed arguments; returns the exit status."""
-    map_path = resolve_map(args.map)
+    map_path = find_map(args.map)
     map_ = load_map(map_path)
     person = load_person(args.person)
     out = Path(args.out)
