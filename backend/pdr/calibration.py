@@ -75,8 +75,11 @@ def calibrate_compass(path: str | Path, method: str, base: Settings,
     recording = read_recording(path, fmt)
     if recording.mag is None:
         raise PipelineError(f"{path}: the recording has no magnetometer")
-    fitted = compass.fit_caruso(recording.mag) if method == "caruso" \
-        else compass.fit_ellipsoid(recording.mag)
+    try:
+        fitted = compass.fit_caruso(recording.mag) if method == "caruso" \
+            else compass.fit_ellipsoid(recording.mag)
+    except PipelineError as error:
+        raise PipelineError(f"{path}: {error}") from None
     updated = settings_mod.with_changes(base, {"compass": fitted.as_settings()})
     hard = ", ".join(f"{v:.2f}" for v in fitted.hard_iron_uT)
     warnings = "".join(f"\nwarning: {w}" for w in compass.fit_warnings(recording.mag, fitted))

@@ -548,6 +548,8 @@ def load_tree(path: str | Path) -> dict[str, Any]:
         raise SettingsError(f"{path}: {error}") from None
     if not isinstance(data, dict):
         raise SettingsError(f"{path}: settings must be a JSON object")
+    if data.get("format") == "pdr-map":
+        raise SettingsError(f"{path}: a map (pdr-map), not settings; give it with --map")
     return data
 
 

@@ -478,3 +478,23 @@ def test_analyze_takes_a_bundled_maps_name_as_simulate_does(capsys):
     assert main(["analyze", walk, "--map", "nowhere"]) == 2
     assert "nowhere: no such map file, nor a bundled map (bundled: ascom-campus)" in \
         capsys.readouterr().err
+
+
+def test_a_map_given_as_settings_and_a_failed_compass_fit_name_the_file(capsys):
+    walk = str(ROOT / "recordings" / "demo-synthetic-walk.csv")
+    campus = str(ROOT / "maps" / "ascom-campus.json")
+    assert main(["analyze", walk, "--settings", campus]) == 2
+    assert f"{campus}: a map (pdr-map), not settings; give it with --map" in \
+        capsys.readouterr().err
+    straight = str(ROOT / "recordings" / "calibration" / "k-man-waist.txt")
+    assert main(["calibrate", straight, "--compass"]) == 2
+    assert f"{straight}: the fitted field is" in capsys.readouterr().err
+
+
+def test_an_unknown_mounting_a_recording_declares_names_the_recording(tmp_path, capsys):
+    rows = "".join(f"{i * 0.02:.2f},0,0,9.8\n" for i in range(200))
+    walk = tmp_path / "badmount.csv"
+    walk.write_text(f"# mounting: nonsense\nt_s,acc_x,acc_y,acc_z\n{rows}", encoding="utf-8")
+    assert main(["analyze", str(walk)]) == 2
+    assert "badmount.csv: the recording declares an unknown mounting 'nonsense'" in \
+        capsys.readouterr().err

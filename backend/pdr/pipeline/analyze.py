@@ -10,9 +10,10 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from ..errors import PipelineError
+from ..errors import PipelineError, SettingsError
 from ..samples import FloatArray, Recording
 from ..settings import Settings
 from .mounting import mounting_matrix
@@ -71,7 +72,14 @@ def make_tracker(recording: Recording, settings: Settings, *,
     if len(recording) < 2:
         raise PipelineError("the recording has fewer than two samples")
     declared = recording.meta.get("mounting")
-    matrix = mounting_matrix(settings.mounting, declared if isinstance(declared, str) else None)
+    try:
+        matrix = mounting_matrix(settings.mounting,
+                                 declared if isinstance(declared, str) else None)
+    except SettingsError as error:
+        if settings.mounting.preset != "auto" or not recording.source:
+            raise
+        # its name only: a server's recording lies in the server's own folders
+        raise SettingsError(f"{Path(recording.source).name}: {error}") from None
     return Tracker(settings, recording.sample_rate_hz, matrix,
                    has_gyro=recording.gyro is not None, has_mag=recording.mag is not None,
                    start=start, heading_deg=heading_deg, walls=walls, history=history)
