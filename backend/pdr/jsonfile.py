@@ -20,7 +20,13 @@ def read_json(path: str | Path, what: str) -> Any:
     integer too long to convert, or is nested too deeply."""
     try:
         return json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as error:
+    except FileNotFoundError:
+        raise JsonFileError(f"no such file (of {what})") from None
+    except IsADirectoryError:
+        raise JsonFileError(f"a folder, not a file of {what}") from None
+    except OSError as error:
+        raise JsonFileError(f"cannot read {what}: {error.strerror or error}") from None
+    except UnicodeDecodeError as error:
         raise JsonFileError(f"cannot read {what}: {error}") from None
     except json.JSONDecodeError as error:
         raise JsonFileError(f"not JSON: {error.msg} at line {error.lineno}, "

@@ -116,7 +116,7 @@ def test_load_map_errors_say_where(tmp_path):
     with pytest.raises(MapError, match=r"image 'tiny\.svg' is not beside it"):
         load_map(path)
     assert load_map(path, check_image=False).name == "tiny"
-    with pytest.raises(MapError, match="cannot read"):
+    with pytest.raises(MapError, match=r"missing.json: no such file \(of the map\)"):
         load_map(tmp_path / "missing.json")
 
 
