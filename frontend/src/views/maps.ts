@@ -197,7 +197,8 @@ export class MapsView {
     this.choose(null);
     this.select.value = id ?? "";
     this.deleteButton.disabled = this.title.disabled = this.titleButton.disabled = !id;
-    this.title.value = "";
+    this.title.value = typed ?? "";
+    const shown = this.title.value; // what the field holds while the map loads
     if (!id) {
       this.entry = this.doc = null;
       this.plan.doc = null;
@@ -205,6 +206,7 @@ export class MapsView {
       this.updatePicks();
       return;
     }
+    this.element.setAttribute("aria-busy", "true"); // until the map is drawn
     try {
       this.ctx.forgetMap(id);
       const { entry, image } = await this.ctx.mapWithImage(id);
@@ -213,12 +215,15 @@ export class MapsView {
       this.plan.doc = entry.doc;
       this.plan.image = image ?? (await loadImage(this.ctx.client.mapImageUrl(id, entry.revision)));
       this.north.value = String(entry.doc?.north_deg ?? 0);
-      this.title.value = typed ?? entry.doc?.title ?? "";
+      // a title typed while the map loaded stays too
+      if (this.title.value === shown) this.title.value = typed ?? entry.doc?.title ?? "";
       this.numberIn(this.north, MAP_LIMITS.north);
       this.fit();
       this.updatePicks();
     } catch (e) {
       notify(`The map cannot be opened: ${describe(e)}`, "error");
+    } finally {
+      this.element.removeAttribute("aria-busy");
     }
   }
 
@@ -563,6 +568,8 @@ export class MapsView {
       // only the title changed: the drawing since the map was opened still applies to it
       this.entry = stored;
       this.title.value = stored.doc?.title ?? title;
+      // the drawing holds the saved title now: it is no title typed and not yet saved
+      if (this.doc) this.doc = this.plan.doc = { ...this.doc, title: this.title.value };
       notify(`Saved the title of ${entry.name}: ${mapLabel(stored)}`);
       await this.ctx.refreshMaps();
     } catch (e) {
