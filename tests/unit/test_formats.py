@@ -170,3 +170,11 @@ def test_registry_entries_are_specs() -> None:
 
     specs = [formats._REGISTRY[name] for name in FORMAT_NAMES]
     assert all(isinstance(spec, FormatSpec) and spec.summary for spec in specs)
+
+
+def test_a_folder_format_forced_on_a_file_says_it_read_the_folder_holding_it() -> None:
+    walk = Path(__file__).resolve().parents[2] / "recordings" / "exp1-building-b.txt"
+    with pytest.raises(FormatError, match=r"the folder holds no accelerometer\.txt "
+                       r"\(exp1-building-b\.txt is a file; tyrex-dir reads the folder "
+                       r"holding it\)"):
+        read_recording(walk, "tyrex-dir")

@@ -75,10 +75,19 @@ def read_recording(path: str | Path, format: str = "auto") -> Recording:
         return dataclasses.replace(recording, source=str(path),
                                    notes=(note, *recording.notes))
     probe = _probe(target)
+    forced = spec is not None
     if spec is None:
         spec = _REGISTRY[_detect(probe)]
-    with np.errstate(all="ignore"):  # bad values are caught by validate, not by warnings
-        return spec.read(target)
+    try:
+        with np.errstate(all="ignore"):  # bad values are caught by validate, not by warnings
+            return spec.read(target)
+    except FormatError as error:
+        if not forced or probe.is_dir or error.path in (None, str(target)):
+            raise
+        # a folder format given a file reads the folder holding it: say so, not only the folder
+        raise FormatError(f"{error.reason} ({target.name} is a file; {spec.name} reads the "
+                          "folder holding it)", path=error.path, line=error.line,
+                          column=error.column) from None
 
 
 def detect_format(path: str | Path) -> str:
