@@ -289,7 +289,9 @@ def parse_map(data: object, *, source: str = "map") -> Map:
     if data.get("format") != FORMAT:
         raise MapError(f"{source}: not a pdr map (expected \"format\": \"{FORMAT}\")")
     try:
-        return Map.model_validate(data)
+        # as the JSON it came as, strictly: a string is no number ("metres_per_pixel":
+        # "0.1"), an array is a tuple, an integer a float
+        return Map.model_validate_json(json.dumps(data), strict=True)
     except ValidationError as error:
         raise MapError(f"{source}: invalid map: {describe(error)}") from None
 

@@ -150,3 +150,12 @@ def test_many_checkpoints_are_checked_for_repeated_names_at_once():
     with pytest.raises(MapError, match="repeated checkpoint names: c7"):
         parse_map(minimal(checkpoints=checkpoints))
     assert time.perf_counter() - started < 5.0
+
+
+def test_a_number_written_as_a_string_is_refused() -> None:
+    doc = json.loads(BUNDLED.read_text(encoding="utf-8"))
+    doc["metres_per_pixel"] = "0.1"
+    with pytest.raises(MapError, match="metres_per_pixel: Input should be a valid number"):
+        parse_map(doc)
+    doc["metres_per_pixel"] = 1  # an integer is a number
+    assert parse_map(doc).metres_per_pixel == 1.0
