@@ -491,6 +491,15 @@ def test_a_fix_sent_again_under_its_id_is_taken_once(
             answer = client.post("/api/devices/guard/fix", headers=auth, json=body)
             assert answer.status_code == 200, answer.text
         assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0)]
+        # the first answer lost (the 504 the page retries after): the retry keeps the fix
+        taken = client.post("/api/devices/guard/fix", headers=auth,
+                            json={"x": 7.0, "y": 4.0, "id": "page-fix-3"})
+        assert taken.status_code == 200
+        live._watched["guard"].fixes.pop()  # as if its answer had come too late
+        again = client.post("/api/devices/guard/fix", headers=auth,
+                            json={"x": 7.0, "y": 4.0, "id": "page-fix-3"})
+        assert again.status_code == 200
+        assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0), (7.0, 4.0)]
         refused = client.post("/api/devices/guard/fix", headers=auth,
                               json={"x": 1.0, "y": 1.0, "id": "not an id!"})
         assert refused.status_code == 422

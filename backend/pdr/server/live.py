@@ -389,8 +389,10 @@ class LiveManager:
         if watch is None:
             raise ApiError(404, f"no handset named {name!r}")
         watch.take(reply["facts"])
-        if not reply["repeated"]:
-            watch.fixes.append(tuple(reply["fix"]))
+        fixed = tuple(reply["fix"])
+        # a fix sent again: the first answer may have been lost (a 504), its fix not kept
+        if not reply["repeated"] or fixed not in watch.fixes:
+            watch.fixes.append(fixed)
         return _state(watch)
 
     def fixes(self, name: str) -> list[tuple[float, float, float]]:
