@@ -139,8 +139,9 @@ def truth_of(path: Path) -> GroundTruth | None:
         return None
 
 
-#: Raise when the analysis's output changes without a settings change (9: no yaw over gaps).
-ANALYSIS_REVISION = 9
+#: Raise when the analysis's output changes without a settings change (10: notes on values the
+#: site replaced and on fixes that moved nothing, steps before the truth's start unscored).
+ANALYSIS_REVISION = 10
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 
 
