@@ -59,6 +59,13 @@ def test_person_presets_files_and_errors(tmp_path):
     path.write_text('{"name": "x", "cadence_hz": 9}', encoding="utf-8")
     with pytest.raises(PersonError, match="cadence_hz"):
         load_person(str(path))
+    # a few fields over a preset person
+    path.write_text('{"base": "woman", "step_length_m": 0.8}', encoding="utf-8")
+    tall = load_person(str(path))
+    assert tall.step_length_m == 0.8 and tall.cadence_hz == WOMAN.cadence_hz
+    path.write_text('{"base": "child"}', encoding="utf-8")
+    with pytest.raises(PersonError, match="base 'child' is no person"):
+        load_person(str(path))
 
 
 def test_random_processes_have_their_spread_and_smoothness():

@@ -54,7 +54,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
     p.add_argument("--placement", choices=sorted(PLACEMENTS), default="waist",
                    help="where the board is worn")
     p.add_argument("--person", default="man",
-                   help=f"{', '.join(sorted(PERSONS))}, or a JSON file of person parameters")
+                   help=f"{', '.join(sorted(PERSONS))}, or a JSON file of person parameters "
+                   "(all, or \"base\": one of those and the ones that differ)")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same walk)")
     p.add_argument("--format", choices=available_formats(), default=default_format(),
                    help="recording format")

@@ -101,7 +101,8 @@ PERSONS: dict[str, Person] = {
 
 
 def load_person(spec: str) -> Person:
-    """A person by preset name, or from a JSON file of :class:`Person` fields."""
+    """A person by preset name, or from a JSON file of :class:`Person` fields (all of them,
+    or ``"base": NAME`` and the fields that differ from that preset person)."""
     if spec in PERSONS:
         return PERSONS[spec]
     path = Path(spec)
@@ -112,6 +113,12 @@ def load_person(spec: str) -> Person:
         data = read_json(path, "the person")
     except JsonFileError as error:
         raise PersonError(f"{spec}: {error}") from None
+    if isinstance(data, dict) and "base" in data:  # some fields over a preset person
+        base = data.pop("base")
+        if base not in PERSONS:
+            raise PersonError(f"{spec}: base {base!r} is no person; choose one of "
+                              f"{sorted(PERSONS)}")
+        data = {**PERSONS[base].model_dump(), **data}
     try:
         return Person.model_validate(data)
     except ValidationError as error:
