@@ -11,6 +11,7 @@ README says what differs and why).
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -512,8 +513,9 @@ def from_dict(data: dict[str, Any], *, preset: str | None = None) -> Settings:
         raise SettingsError(f"invalid settings: {_describe(error)}") from None
 
 
+@functools.cache
 def preset(name: str) -> Settings:
-    """The named preset."""
+    """The named preset (built once: settings are frozen)."""
     return from_dict({}, preset=name)
 
 

@@ -43,19 +43,13 @@ def server_limits(model: type[BaseModel], field: str) -> tuple[float, bool, floa
     return low, "exclusiveMinimum" in schema, high, "exclusiveMaximum" in schema
 
 
-@pytest.mark.parametrize(("name", "model", "field"), [
-    ("strength", CircleZone, "strength_uT"), ("radius", CircleZone, "radius_m"),
-    ("distance", Georeference, "distance_m"), ("north", Map, "north_deg")])
-def test_the_editors_limits_are_the_servers(name: str, model: type[BaseModel],
-                                            field: str) -> None:
-    page = page_limits()[name]
+@pytest.mark.parametrize(("source", "name", "model", "field"), [
+    (GEO_TS, "strength", CircleZone, "strength_uT"), (GEO_TS, "radius", CircleZone, "radius_m"),
+    (GEO_TS, "distance", Georeference, "distance_m"), (GEO_TS, "north", Map, "north_deg"),
+    (STEP_LENGTH_TS, "DISTANCE", StepLengthBody, "distance_m")])
+def test_the_pages_limits_are_the_servers(source: Path, name: str, model: type[BaseModel],
+                                          field: str) -> None:
+    page = page_limits(source)[name]
     shown = (float(page["min"]), page["minExclusive"] == "true", float(page["max"]),
              page["maxExclusive"] == "true")
     assert shown == server_limits(model, field)
-
-
-def test_the_step_length_distance_limits_are_the_fit_routes() -> None:
-    page = page_limits(STEP_LENGTH_TS)["DISTANCE"]
-    shown = (float(page["min"]), page["minExclusive"] == "true", float(page["max"]),
-             page["maxExclusive"] == "true")
-    assert shown == server_limits(StepLengthBody, "distance_m")

@@ -422,85 +422,73 @@ def test_live_messages_go_out_by_the_frame_writer(live_server: Any,
     assert sum(batches) >= 201 and max(batches) > 1
 
 
+def emulated(client: Any, auth: dict[str, str], rec_id: str, **extra: Any) -> Any:
+    """The answer to connecting handset ``guard``: an emulated board playing ``rec_id``,
+    not recorded."""
+    made = client.post("/api/devices", headers=auth, json={
+        "name": "guard", "emulate": rec_id, "record": False, **extra})
+    assert made.status_code == 201, made.text
+    return made
+
+
 def test_a_handsets_state_names_the_profile_it_runs_with(
-        configure: Any, auth: dict[str, str]) -> None:
+        client: Any, demo_id: str, auth: dict[str, str]) -> None:
     """Connected with a profile, or given one later, the state names it; settings given
     otherwise clear it; a change naming nothing, or no such profile, is refused."""
-    from fastapi.testclient import TestClient
+    man, woman = (client.post("/api/profiles", headers=auth, json={
+        "name": name, "settings": {"step_length": {"k": k}}}).json()
+        for name, k in (("man", 0.45), ("woman", 0.4)))
+    made = emulated(client, auth, demo_id, profile=man["id"])
+    assert made.json()["profile"] == man["id"]
+    live = client.app.state.services.live  # type: ignore[attr-defined]
 
-    from pdr.server.app import create_app
+    def put(body: dict[str, Any]) -> Any:
+        return client.put("/api/devices/guard/settings", headers=auth, json=body)
 
-    root = Path(__file__).parents[2]
-    walk = root / "recordings" / "exp1-building-b.txt"
-    with TestClient(create_app(configure()), base_url="http://127.0.0.1") as client:
-        man, woman = (client.post("/api/profiles", headers=auth, json={
-            "name": name, "settings": {"step_length": {"k": k}}}).json()
-            for name, k in (("man", 0.45), ("woman", 0.4)))
-        uploaded = client.post("/api/recordings", headers=auth, files={
-            "file": (walk.name, walk.read_bytes(), "text/plain")}).json()
-        made = client.post("/api/devices", headers=auth, json={
-            "name": "guard", "emulate": uploaded["id"], "record": False,
-            "profile": man["id"]})
-        assert made.status_code == 201, made.text
-        assert made.json()["profile"] == man["id"]
-        live = client.app.state.services.live  # type: ignore[attr-defined]
-
-        def put(body: dict[str, Any]) -> Any:
-            return client.put("/api/devices/guard/settings", headers=auth, json=body)
-
-        changed = put({"profile": woman["id"]})
-        assert changed.status_code == 200, changed.text
-        assert changed.json()["profile"] == woman["id"]
-        assert client.get("/api/devices/guard").json()["profile"] == woman["id"]
-        assert live.facts("guard").settings["step_length"]["k"] == \
-            woman["settings"]["step_length"]["k"]
-        # a tree over the profile: the profile's values, the tree's change
-        over = put({"profile": man["id"], "settings": {"steps": {"min_amplitude": 1.5}}})
-        assert over.json()["profile"] == man["id"]
-        settings = live.facts("guard").settings
-        assert settings["step_length"]["k"] == man["settings"]["step_length"]["k"]
-        assert settings["steps"]["min_amplitude"] == 1.5
-        # settings given by hand: no profile named any more
-        by_hand = put({"settings": {"preset": "default"}})
-        assert by_hand.status_code == 200 and by_hand.json()["profile"] is None
-        for body, field in (({}, None), ({"profile": "0" * 16}, "profile")):
-            refused = put(body)
-            assert refused.status_code == 422, (body, refused.text)
-            if field:
-                assert refused.json()["field"] == field
-        assert client.get("/api/devices/guard").json()["profile"] is None
-        assert client.delete("/api/devices/guard", headers=auth).status_code == 200
+    changed = put({"profile": woman["id"]})
+    assert changed.status_code == 200, changed.text
+    assert changed.json()["profile"] == woman["id"]
+    assert client.get("/api/devices/guard").json()["profile"] == woman["id"]
+    assert live.facts("guard").settings["step_length"]["k"] == \
+        woman["settings"]["step_length"]["k"]
+    # a tree over the profile: the profile's values, the tree's change
+    over = put({"profile": man["id"], "settings": {"steps": {"min_amplitude": 1.5}}})
+    assert over.json()["profile"] == man["id"]
+    settings = live.facts("guard").settings
+    assert settings["step_length"]["k"] == man["settings"]["step_length"]["k"]
+    assert settings["steps"]["min_amplitude"] == 1.5
+    # settings given by hand: no profile named any more
+    by_hand = put({"settings": {"preset": "default"}})
+    assert by_hand.status_code == 200 and by_hand.json()["profile"] is None
+    for body, field in (({}, None), ({"profile": "0" * 16}, "profile")):
+        refused = put(body)
+        assert refused.status_code == 422, (body, refused.text)
+        if field:
+            assert refused.json()["field"] == field
+    assert client.get("/api/devices/guard").json()["profile"] is None
+    assert client.delete("/api/devices/guard", headers=auth).status_code == 200
 
 
 def test_a_fix_sent_again_under_its_id_is_taken_once(
-        configure: Any, auth: dict[str, str]) -> None:
-    from fastapi.testclient import TestClient
-
-    from pdr.server.app import create_app
-
-    walk = Path(__file__).parents[2] / "recordings" / "exp1-building-b.txt"
-    with TestClient(create_app(configure()), base_url="http://127.0.0.1") as client:
-        uploaded = client.post("/api/recordings", headers=auth, files={
-            "file": (walk.name, walk.read_bytes(), "text/plain")}).json()
-        assert client.post("/api/devices", headers=auth, json={
-            "name": "guard", "emulate": uploaded["id"], "record": False}).status_code == 201
-        live = client.app.state.services.live  # type: ignore[attr-defined]
-        for body in ({"x": 3.0, "y": 4.0, "id": "page-fix-1"},
-                     {"x": 3.0, "y": 4.0, "id": "page-fix-1"},
-                     {"x": 5.0, "y": 4.0, "id": "page-fix-2"}):
-            answer = client.post("/api/devices/guard/fix", headers=auth, json=body)
-            assert answer.status_code == 200, answer.text
-        assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0)]
-        # the first answer lost (the 504 the page retries after): the retry keeps the fix
-        taken = client.post("/api/devices/guard/fix", headers=auth,
-                            json={"x": 7.0, "y": 4.0, "id": "page-fix-3"})
-        assert taken.status_code == 200
-        live._watched["guard"].fixes.pop()  # as if its answer had come too late
-        again = client.post("/api/devices/guard/fix", headers=auth,
-                            json={"x": 7.0, "y": 4.0, "id": "page-fix-3"})
-        assert again.status_code == 200
-        assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0), (7.0, 4.0)]
-        refused = client.post("/api/devices/guard/fix", headers=auth,
-                              json={"x": 1.0, "y": 1.0, "id": "not an id!"})
-        assert refused.status_code == 422
-        assert client.delete("/api/devices/guard", headers=auth).status_code == 200
+        client: Any, demo_id: str, auth: dict[str, str]) -> None:
+    emulated(client, auth, demo_id)
+    live = client.app.state.services.live  # type: ignore[attr-defined]
+    for body in ({"x": 3.0, "y": 4.0, "id": "page-fix-1"},
+                 {"x": 3.0, "y": 4.0, "id": "page-fix-1"},
+                 {"x": 5.0, "y": 4.0, "id": "page-fix-2"}):
+        answer = client.post("/api/devices/guard/fix", headers=auth, json=body)
+        assert answer.status_code == 200, answer.text
+    assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0)]
+    # the first answer lost (the 504 the page retries after): the retry keeps the fix
+    taken = client.post("/api/devices/guard/fix", headers=auth,
+                        json={"x": 7.0, "y": 4.0, "id": "page-fix-3"})
+    assert taken.status_code == 200
+    live._watched["guard"].fixes.pop()  # as if its answer had come too late
+    again = client.post("/api/devices/guard/fix", headers=auth,
+                        json={"x": 7.0, "y": 4.0, "id": "page-fix-3"})
+    assert again.status_code == 200
+    assert [f[1:] for f in live.fixes("guard")] == [(3.0, 4.0), (5.0, 4.0), (7.0, 4.0)]
+    refused = client.post("/api/devices/guard/fix", headers=auth,
+                          json={"x": 1.0, "y": 1.0, "id": "not an id!"})
+    assert refused.status_code == 422
+    assert client.delete("/api/devices/guard", headers=auth).status_code == 200

@@ -387,7 +387,7 @@ export function wsUrl(path: string, location: { protocol: string; host: string }
 
 /** A fresh fix id: 16 random hex digits (``crypto.getRandomValues`` works on plain http too,
  * where ``randomUUID`` does not). */
-export function fixId(): string {
+function fixId(): string {
   const bytes = crypto.getRandomValues(new Uint8Array(8));
   return Array.from(bytes, (b) => b.toString(16).padStart(2, "0")).join("");
 }

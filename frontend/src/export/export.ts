@@ -4,10 +4,14 @@ import type { Analysis } from "../api/types";
 
 const STEP_COLUMNS = ["index", "t", "t_start", "x", "y", "dr_x", "dr_y", "length_m", "heading_deg", "compass_deg", "gyro_deg", "disturbance_level", "disturbed", "rate_difference_dps", "m2_deviation_uT", "closed_by"] as const;
 
+/** ``points`` from the start, as the map draws a track. */
+function fromStart(a: Analysis, points: number[][]): number[][] {
+  return a.start ? [[a.start[0], a.start[1]], ...points] : points;
+}
+
 /** The track's points: the start, then each step's end (the map draws the same line). */
 function trackPoints(a: Analysis): number[][] {
-  const points = a.steps.map((s) => [s.x, s.y]);
-  return a.start ? [[a.start[0], a.start[1]], ...points] : points;
+  return fromStart(a, a.steps.map((s) => [s.x, s.y]));
 }
 
 /** The map-matched track smoothed with hindsight (one point per step), when there is one. */
@@ -16,24 +20,19 @@ function hindsight(a: Analysis): readonly [number, number][] | null {
   return track && track.length === a.steps.length && track.length ? track : null;
 }
 
-/** The hindsight track's points, from the start as the map draws it. */
-function hindsightPoints(a: Analysis): number[][] {
-  const points = (hindsight(a) ?? []).map(([x, y]) => [x, y]);
-  return a.start ? [[a.start[0], a.start[1]], ...points] : points;
-}
-
 /** A FeatureCollection: the track as a LineString (from the start), the hindsight track
  * when the analysis has one (a map with walls), and each step as a
  * Point; ``mapName`` is the pdr map's name, which the frame refers to. */
 export function trackGeoJson(a: Analysis, mapName: string | null = null): object {
   const coordinates = trackPoints(a);
+  const smoothed = hindsight(a);
   return {
     type: "FeatureCollection",
     // Not WGS84: indoor map-frame metres (x right, y up) of the named pdr map.
     properties: { frame: "pdr-map metres: x right, y up", map: mapName, recording: a.recording.source, steps: a.summary.steps, distance_m: a.summary.distance_m },
     features: [
       { type: "Feature", geometry: { type: "LineString", coordinates }, properties: { kind: "track", recording: a.recording.source } },
-      ...(hindsight(a) ? [{ type: "Feature", geometry: { type: "LineString", coordinates: hindsightPoints(a) }, properties: { kind: "hindsight", recording: a.recording.source } }] : []),
+      ...(smoothed ? [{ type: "Feature", geometry: { type: "LineString", coordinates: fromStart(a, smoothed.map(([x, y]) => [x, y])) }, properties: { kind: "hindsight", recording: a.recording.source } }] : []),
       ...a.steps.map((s) => ({
         type: "Feature",
         geometry: { type: "Point", coordinates: [s.x, s.y] },

@@ -70,6 +70,8 @@ export class MapsView {
   private saveButton = button("Save drawing", () => void this.saveContents(), { disabled: true });
   private deleteButton = button("Delete map", () => void this.deleteMap(), { disabled: true });
   private title = h("input", { type: "text", maxlength: 200, disabled: true });
+  /** A title typed and not yet saved: it stays while the same map opens again. */
+  private titleEdited = false;
   private titleButton = button("Save title", () => void this.saveTitle(), { disabled: true });
   /** The message beside each number field the editor checks. */
   private fieldErrors = new Map<HTMLInputElement, HTMLElement>();
@@ -88,6 +90,7 @@ export class MapsView {
       if (!this.mayDiscard()) return void (this.select.value = this.entry?.id ?? "");
       void this.open(this.select.value || null);
     });
+    this.title.addEventListener("input", () => (this.titleEdited = true));
     // a reload or a closed tab would lose the drawing too: the browser asks first
     window.addEventListener("beforeunload", (event) => {
       if (this.dirty) event.preventDefault();
@@ -188,7 +191,7 @@ export class MapsView {
 
   private async open(id: string | null): Promise<void> {
     // the same map opened again (after a save): a title typed and not yet saved stays
-    const typed = id !== null && this.entry?.id === id && this.title.value !== (this.doc?.title ?? "") ? this.title.value : null;
+    if (id === null || this.entry?.id !== id) this.titleEdited = false;
     this.a = this.b = this.origin = this.northA = this.circleCentre = null;
     this.polygon = [];
     this.drawn = [];
@@ -197,8 +200,7 @@ export class MapsView {
     this.choose(null);
     this.select.value = id ?? "";
     this.deleteButton.disabled = this.title.disabled = this.titleButton.disabled = !id;
-    this.title.value = typed ?? "";
-    const shown = this.title.value; // what the field holds while the map loads
+    if (!this.titleEdited) this.title.value = "";
     if (!id) {
       this.entry = this.doc = null;
       this.plan.doc = null;
@@ -215,8 +217,8 @@ export class MapsView {
       this.plan.doc = entry.doc;
       this.plan.image = image ?? (await loadImage(this.ctx.client.mapImageUrl(id, entry.revision)));
       this.north.value = String(entry.doc?.north_deg ?? 0);
-      // a title typed while the map loaded stays too
-      if (this.title.value === shown) this.title.value = typed ?? entry.doc?.title ?? "";
+      // a title typed before or while the map loaded stays
+      if (!this.titleEdited) this.title.value = entry.doc?.title ?? "";
       this.numberIn(this.north, MAP_LIMITS.north);
       this.fit();
       this.updatePicks();
@@ -568,8 +570,7 @@ export class MapsView {
       // only the title changed: the drawing since the map was opened still applies to it
       this.entry = stored;
       this.title.value = stored.doc?.title ?? title;
-      // the drawing holds the saved title now: it is no title typed and not yet saved
-      if (this.doc) this.doc = this.plan.doc = { ...this.doc, title: this.title.value };
+      this.titleEdited = false;
       notify(`Saved the title of ${entry.name}: ${mapLabel(stored)}`);
       await this.ctx.refreshMaps();
     } catch (e) {

@@ -197,7 +197,6 @@ export class MonitorView {
       const listed = names.length ? names.map((n) => ({ value: n, label: n })) : [{ value: "", label: "(no handset)" }];
       options(this.fixHandset, listed);
       options(this.settingsHandset, listed, this.settingsHandset.value);
-      this.showHandsetProfile();
     }
     const operatorsPick = picked !== "" && names.includes(picked) && picked !== this.offered;
     if (operatorsPick) return;

@@ -5,6 +5,7 @@ import type { StepLengthFit } from "../api/client";
 import { type Context, defaultRecording } from "../context";
 import { button, describe, h, labelled, notify, options } from "../ui/dom";
 import { checkNumber, type NumberRange } from "../ui/number";
+import { withValue } from "../state/settings";
 
 /** The distance field's range: what the server takes (m). */
 const DISTANCE: NumberRange = { min: 0, minExclusive: true, max: 1e5, maxExclusive: false, unit: "m" };
@@ -113,9 +114,8 @@ export class StepLengthPanel {
     // profile the walk was analysed with (its mounting and step detection gave the k) and k
     const existing = this.ctx.profiles.find((p) => p.name === name);
     const from = existing ?? this.ctx.profiles.find((p) => p.id === base);
-    const stepLength = { ...(from?.settings.step_length as object | undefined), k: fitted.k };
     try {
-      const settings = from ? { ...from.settings, step_length: stepLength } : { preset: "default", step_length: stepLength };
+      const settings = withValue(from?.settings ?? { preset: "default" }, "step_length.k", fitted.k);
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);
       await this.ctx.refreshProfiles();
       notify(existing ? `Updated k of profile ${row.name} to ${fitted.k.toFixed(4)}` : `Saved profile ${row.name} with k = ${fitted.k.toFixed(4)}`);

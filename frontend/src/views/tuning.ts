@@ -358,19 +358,19 @@ export class TuningView {
       this.showDeltas();
       // say only what took effect: the site's values hold over some edits
       const ignored = overridden(changes, a.settings).map((o) => ({ ...o, by: imposedBy(o.path, request, a) }));
-      this.ignored = ignored;
       this.showOverridden(ignored);
       this.setStatus(Object.keys(changes).length ? runText(changes, ignored) : "Back at the baseline.");
     } catch (e) {
       if (token !== this.runToken) return;
-      this.ignored = [];
       this.showOverridden([]);
       this.setStatus(`Refused: ${describe(e)}`);
       this.markRefusal(e);
     }
   }
 
+  /** Mark the edits the site overrode (and keep them, for the save note). */
   private showOverridden(ignored: readonly Imposed[]): void {
+    this.ignored = ignored;
     for (const note of this.notes.values()) note.textContent = "";
     for (const o of ignored) {
       const note = this.notes.get(o.path);
