@@ -65,21 +65,32 @@ def calibrate_step_length(path: str | Path, distance_m: float, base: Settings,
     return updated, fitted.report()
 
 
+def fit_compass(recording: Recording, method: str, *, name: str = "the recording"
+                ) -> compass.IronCalibration:
+    """Hard and soft iron fitted by ``method`` (:data:`compass.FITS`) on a recording of the
+    device turned through 360°; PipelineError (naming ``name``) when it cannot be.
+
+    ``caruso`` (eqs. 2.11-2.14) and ``ellipse`` assume the turn was about the device's z
+    axis, held level; ``ellipsoid`` needs the device turned through many orientations.
+    """
+    if method not in compass.FITS:
+        raise PipelineError(f"unknown compass fit {method!r}; one of "
+                            f"{', '.join(sorted(compass.FITS))}")
+    if recording.mag is None:
+        raise PipelineError(f"{name}: the recording has no magnetometer")
+    try:
+        return compass.FITS[method](recording.mag)
+    except PipelineError as error:
+        raise PipelineError(f"{name}: {error}") from None
+
+
 def calibrate_compass(path: str | Path, method: str, base: Settings,
                       fmt: str = "auto") -> tuple[Settings, str]:
-    """Fit hard and soft iron from a recording of the device turned through 360°.
-
-    ``caruso`` (eqs. 2.11-2.14) assumes the turn was about the device's z axis, held level;
-    ``ellipsoid`` needs the device turned through many orientations.
-    """
+    """Fit hard and soft iron from a recording of the device turned through 360°
+    (:func:`fit_compass`); returns the updated settings and a report."""
     recording = read_recording(path, fmt)
-    if recording.mag is None:
-        raise PipelineError(f"{path}: the recording has no magnetometer")
-    try:
-        fitted = compass.fit_caruso(recording.mag) if method == "caruso" \
-            else compass.fit_ellipsoid(recording.mag)
-    except PipelineError as error:
-        raise PipelineError(f"{path}: {error}") from None
+    fitted = fit_compass(recording, method, name=str(path))
+    assert recording.mag is not None
     updated = settings_mod.with_changes(base, {"compass": fitted.as_settings()})
     hard = ", ".join(f"{v:.2f}" for v in fitted.hard_iron_uT)
     warnings = "".join(f"\nwarning: {w}" for w in compass.fit_warnings(recording.mag, fitted))

@@ -227,10 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="known length of the walk (m)")
     group.add_argument("--compass", action="store_true", help="fit hard/soft iron from a "
                        "recording of the device turned through 360°")
-    p.add_argument("--method", choices=("caruso", "ellipsoid"), default="ellipsoid",
+    p.add_argument("--method", choices=COMPASS_FITS, default="ellipsoid",
                    help="with --compass: 'ellipsoid' needs the device turned through many "
-                   "orientations; 'caruso' (eqs. 2.11-2.14) assumes one level turn about its "
-                   "z axis")
+                   "orientations; 'ellipse' (least squares) and 'caruso' (eqs. 2.11-2.14) "
+                   "assume one level turn about its z axis")
     p.add_argument("--profile", help="settings JSON to update (created if missing)")
     p.add_argument("--preset", choices=sorted(settings_mod.PRESETS), default=None,
                    help=PRESET_HELP + " for the analysis (a --profile keeps its own)")
@@ -289,6 +289,8 @@ class DefaultsShown(argparse.HelpFormatter):
 
 
 #: The help of the ``--preset`` options.
+#: ``pdr calibrate --method`` (pdr.pipeline.compass.FITS, not imported for a fast start).
+COMPASS_FITS = ("caruso", "ellipse", "ellipsoid")
 PRESET_HELP = "settings preset: 'default' (beyond the thesis) or 'thesis' (its choices)"
 #: The help of the ``--format`` options.
 FORMAT_HELP = f"recording format: auto (found from the content) or one of " \

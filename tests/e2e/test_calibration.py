@@ -49,6 +49,13 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
         (hard.inner_text(), backend.hard_iron_uT)
     radius = numbers(view.get_by_label("Field radius", exact=True).inner_text())[0]
     assert abs(radius - backend.field_uT) < 0.05 * backend.field_uT
+    # the level turn's least-squares ellipse, as `pdr calibrate --method ellipse` fits it
+    ellipse = compass.fit_ellipse(field)
+    view.get_by_label("Method", exact=True).select_option("ellipse")
+    expect(view.get_by_text("; ellipse")).to_be_visible()
+    assert np.allclose(numbers(hard.inner_text()), ellipse.hard_iron_uT, atol=0.005)
+    view.get_by_label("Method", exact=True).select_option("ellipsoid")
+    expect(view.get_by_text("; ellipsoid")).to_be_visible()
     # a walk through the building fits an ellipsoid of a plausible radius: said untrustworthy
     picker.select_option(server.recording_id("exp1-building-b.txt"))
     expect(view.get_by_role("alert").filter(has_text="magnitude varies by 8.")).to_be_visible()

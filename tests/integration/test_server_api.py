@@ -8,6 +8,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
@@ -781,3 +782,60 @@ def test_weinbergs_k_is_fitted_on_a_stored_walk_as_pdr_calibrate_fits_it(
     assert impossible.status_code == 422 and "cannot have walked" in impossible.json()["detail"]
     assert client.post("/api/recordings/0123456789abcdef/step-length-fit",
                        json={"distance_m": 40.0}).status_code == 404
+
+
+
+def uploaded(client: TestClient, auth: dict[str, str], name: str, content: bytes) -> str:
+    answer = upload(client, auth, name, content)
+    assert answer.status_code == 201, answer.text
+    rec_id: str = answer.json()["id"]
+    return rec_id
+
+
+def test_the_compass_is_fitted_on_a_stored_turn_as_pdr_calibrate_fits_it(
+        client: TestClient, auth: dict[str, str], demo_path: Path) -> None:
+    from pdr.calibration import fit_compass
+    from pdr.errors import PipelineError
+    from pdr.formats import read_recording
+    from pdr.pipeline import compass
+
+    turn_path = Path(__file__).parents[2] / "recordings" / "compass-calibration.txt"
+    turn = uploaded(client, auth, turn_path.name, turn_path.read_bytes())
+    recording = read_recording(turn_path)
+    assert recording.mag is not None
+    for method in ("ellipsoid", "ellipse", "caruso"):
+        answer = client.post(f"/api/recordings/{turn}/compass-fit", json={"method": method})
+        assert answer.status_code == 200, answer.text
+        fit = answer.json()
+        expected = fit_compass(recording, method)
+        assert fit["method"] == method and fit["refused"] is None and fit["warnings"] == []
+        assert fit["hard_iron_uT"] == pytest.approx(expected.hard_iron_uT)
+        assert np.array(fit["soft_iron"]) == pytest.approx(np.array(expected.soft_iron))
+        assert fit["field_uT"] == pytest.approx(expected.field_uT)
+        # the samples for the plot: evenly spaced, at most PLOT_SAMPLES, calibrated by the fit
+        assert fit["samples"] == len(recording.mag)
+        shown = np.array(fit["raw_uT"])
+        assert 0 < len(shown) <= 4000 and shown[0] == pytest.approx(recording.mag[0], abs=1e-3)
+        assert np.array(fit["calibrated_uT"]) == pytest.approx(expected.apply(shown), abs=2e-3)
+    # ellipsoid by default
+    assert client.post(f"/api/recordings/{turn}/compass-fit").json()["method"] == "ellipsoid"
+    # a walk is no calibration: the fit is refused with the reason, the samples still shown
+    walk_id = uploaded(client, auth, demo_path.name, demo_path.read_bytes())
+    walk = client.post(f"/api/recordings/{walk_id}/compass-fit",
+                       json={"method": "ellipsoid"}).json()
+    with pytest.raises(PipelineError) as raised:
+        compass.fit_ellipsoid(read_recording(demo_path).mag)  # type: ignore[arg-type]
+    assert walk["refused"] == str(raised.value) and walk["raw_uT"]
+    assert walk["calibrated_uT"] is None and walk["hard_iron_uT"] is None
+    # no magnetometer, a method that is none, a recording that is not there
+    text = demo_path.read_text(encoding="utf-8").splitlines()
+    header = next(line for line in text if not line.startswith("#")).split(",")
+    keep = [i for i, name in enumerate(header) if not name.startswith("mag")]
+    rows = [",".join(line.split(",")[i] for i in keep) if not line.startswith("#") else line
+            for line in text]
+    acc_only = uploaded(client, auth, "no-field.csv", ("\n".join(rows) + "\n").encode())
+    refused = client.post(f"/api/recordings/{acc_only}/compass-fit")
+    assert refused.status_code == 422 and "has no magnetometer" in refused.json()["detail"]
+    wrong = client.post(f"/api/recordings/{turn}/compass-fit", json={"method": "sphere"})
+    assert wrong.status_code == 422 and wrong.json()["field"] == "body.method"
+    assert client.post("/api/recordings/0123456789abcdef/compass-fit").status_code == 404

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from pdr.cli import COMPASS_FITS
 from pdr.errors import PipelineError
 from pdr.pipeline import compass
 from pdr.pipeline.tilt import level_caruso, level_projection, roll_pitch
@@ -89,6 +90,32 @@ def test_ellipsoid_fit_recovers_hard_and_soft_iron():
         json.dumps(fit.as_settings())))
     norms = np.linalg.norm(calibrated, axis=1)
     assert norms.std() / norms.mean() < 1e-6
+
+
+def test_ellipse_fit_undoes_a_soft_iron_turned_in_the_plane():
+    # a level turn whose ellipse is stretched along 30°: Caruso's axis-aligned scale factors
+    # cannot undo it, the least-squares ellipse can (z is left as it is)
+    turn = np.radians(30.0)
+    rotate = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+    stretch = rotate @ np.diag([1.3, 0.8]) @ rotate.T
+    a = np.linspace(0, 2 * np.pi, 500, endpoint=False)
+    horizontal = 20.0 * np.column_stack((np.cos(a), np.sin(a))) @ stretch.T + [4.0, -6.0]
+    mag = np.column_stack((horizontal, np.full(len(a), -40.0)))
+    fit = compass.fit_ellipse(mag)
+    assert fit.method == "ellipse" and fit.hard_iron_uT == pytest.approx((4.0, -6.0, 0.0))
+    calibrated = fit.apply(mag)
+    radii = np.hypot(calibrated[:, 0], calibrated[:, 1])
+    assert radii.std() / radii.mean() < 1e-9
+    assert radii.mean() == pytest.approx(fit.field_uT)
+    assert calibrated[:, 2] == pytest.approx(mag[:, 2])
+    caruso = compass.fit_caruso(mag).apply(mag)
+    assert np.hypot(caruso[:, 0], caruso[:, 1]).std() > 1.0
+    assert tuple(sorted(compass.FITS)) == COMPASS_FITS  # pdr calibrate --method offers each
+    with pytest.raises(PipelineError, match=r"horizontal field is 2\.0 µT"):
+        compass.fit_ellipse(level_turn(360.0, field_uT=2.0))
+    with pytest.raises(PipelineError, match="do not lie on an ellipse"):
+        compass.fit_ellipse(np.column_stack((np.linspace(0, 50, 100), np.linspace(0, 20, 100),
+                                             np.zeros(100))))
 
 
 def test_a_device_that_did_not_turn_cannot_be_calibrated():

@@ -2,7 +2,8 @@
 
 The calibration is stored as a hard-iron offset ``b`` and a soft-iron matrix ``W`` and
 applied in the device frame: ``m_cal = W (m − b)``. Caruso's 2-D method (eqs. 2.11-2.16)
-is one way to obtain them; a full ellipsoid fit is another.
+is one way to obtain them; a least-squares ellipse of a level turn, and a full ellipsoid of
+a device turned through all orientations, are others (:data:`FITS`).
 """
 
 from __future__ import annotations
@@ -108,11 +109,44 @@ def fit_ellipsoid(mag: FloatArray) -> IronCalibration:
                                          "ellipsoid", field))
 
 
+def fit_ellipse(mag: FloatArray) -> IronCalibration:
+    """Least-squares ellipse of a level turn in the device's x-y plane, the 2-D case of
+    :func:`fit_ellipsoid`: the conic ``A x² + 2B xy + C y² + 2D x + 2E y = 1`` through the
+    horizontal samples, mapped onto a circle by ``W = r·√M``; z is left as it is.
+
+    Unlike Caruso's extremes (eqs. 2.11-2.14) it uses every sample, and a soft iron whose
+    axes are not the device's (an ellipse turned in the plane) is undone too.
+    """
+    _require_turn(mag)
+    mean = mag[:, :2].mean(axis=0)
+    scale = float(np.abs(mag[:, :2] - mean).max()) or 1.0
+    u, v = ((mag[:, :2] - mean) / scale).T
+    design = np.column_stack((u * u, 2 * u * v, v * v, 2 * u, 2 * v))
+    coef, *_ = np.linalg.lstsq(design, np.ones(len(mag)), rcond=None)
+    quad = np.array([[coef[0], coef[1]], [coef[1], coef[2]]])
+    if np.any(np.linalg.eigvalsh(quad) <= 0):
+        raise PipelineError("the samples do not lie on an ellipse; turn the device through a "
+                            "full circle, held level")
+    center_scaled = -np.linalg.solve(quad, coef[3:5])
+    shape = quad / (1.0 + center_scaled @ quad @ center_scaled) / scale**2
+    radius = float(np.linalg.det(shape) ** -0.25)
+    soft = np.eye(3)
+    soft[:2, :2] = np.real(sqrtm(shape)) * radius
+    hard = mean + scale * center_scaled
+    return _checked(mag, IronCalibration((float(hard[0]), float(hard[1]), 0.0), _mat(soft),
+                                         "ellipse", radius))
+
+
+#: The fits by name (``pdr calibrate --method``, the server's compass fit).
+FITS = {"caruso": fit_caruso, "ellipse": fit_ellipse, "ellipsoid": fit_ellipsoid}
+
 #: A calibration turn must sweep this much of the circle, seen in the calibrated field.
 MIN_TURN_DEG = 270.0
-#: The calibrated field must come out in this range (µT): the Earth's is 22-67 µT. Caruso's
-#: level turn sees only its horizontal part, down to a few µT near the magnetic poles.
-FIELD_RANGE_UT = {"ellipsoid": (15.0, 150.0), "caruso": (3.0, 150.0)}
+#: The calibrated field must come out in this range (µT): the Earth's is 22-67 µT. A level
+#: turn (Caruso's, the ellipse) sees only its horizontal part, down to a few µT near the
+#: magnetic poles.
+FIELD_RANGE_UT = {"ellipsoid": (15.0, 150.0), "ellipse": (3.0, 150.0),
+                  "caruso": (3.0, 150.0)}
 
 
 def _checked(mag: FloatArray, fit: IronCalibration) -> IronCalibration:
@@ -120,7 +154,7 @@ def _checked(mag: FloatArray, fit: IronCalibration) -> IronCalibration:
     (a straight walk fits an ellipse of a few µT that would wreck every heading)."""
     low, high = FIELD_RANGE_UT[fit.method]
     if not low <= fit.field_uT <= high:
-        part = "horizontal field" if fit.method == "caruso" else "field"
+        part = "field" if fit.method == "ellipsoid" else "horizontal field"
         raise PipelineError(f"the fitted {part} is {fit.field_uT:.1f} µT, not the Earth's "
                             f"({low:g}-{high:g} µT): the device did not turn through a full "
                             "circle, or sat next to iron")

@@ -109,6 +109,29 @@ export interface StepLengthFit {
   readonly report: string;
 }
 
+export type CompassFitMethod = "ellipsoid" | "ellipse" | "caruso";
+type Vector = [number, number, number];
+
+/** ``POST /api/recordings/{id}/compass-fit``: the recording's magnetometer samples and the
+ * hard and soft iron fitted on them (m_cal = soft_iron (m − hard_iron_uT)), or why not. */
+export interface CompassFit {
+  readonly method: CompassFitMethod;
+  /** Magnetometer samples the fit used. */
+  readonly samples: number;
+  /** Up to 4000 of them, evenly spaced, in the device's axes (µT). */
+  readonly raw_uT: Vector[];
+  /** The same samples calibrated (null when refused). */
+  readonly calibrated_uT: Vector[] | null;
+  readonly hard_iron_uT: Vector | null;
+  readonly soft_iron: [Vector, Vector, Vector] | null;
+  /** The calibrated field's radius (a level turn's: its horizontal part). */
+  readonly field_uT: number | null;
+  /** Why a fit that was made may still be wrong. */
+  readonly warnings: string[];
+  /** Why no fit was made. */
+  readonly refused: string | null;
+}
+
 /** A format an upload may be read as (``GET /api/recordings/formats``). */
 export interface UploadFormat {
   readonly name: string;
@@ -207,12 +230,6 @@ export class Client {
     return `${this.base}/api/recordings/${encodeURIComponent(id)}/file`;
   }
 
-  async downloadText(id: string): Promise<string> {
-    const response = await fetch(this.downloadUrl(id), { headers: this.headers(false) });
-    if (!response.ok) throw new ApiError(response.status, toProblem(response.status, null, "download"));
-    return response.text();
-  }
-
   deleteRecording(id: string): Promise<unknown> {
     return this.request("DELETE", `/api/recordings/${encodeURIComponent(id)}`);
   }
@@ -220,6 +237,11 @@ export class Client {
   /** Weinberg's k fitted on a walk of ``distance_m`` (``pdr calibrate --distance``). */
   stepLengthFit(id: string, body: { distance_m: number; profile?: string; settings?: SettingsTree }): Promise<StepLengthFit> {
     return this.request("POST", `/api/recordings/${encodeURIComponent(id)}/step-length-fit`, body, "the step-length fit");
+  }
+
+  /** Hard and soft iron fitted on a turn of the device (``pdr calibrate --compass``). */
+  compassFit(id: string, method: CompassFitMethod): Promise<CompassFit> {
+    return this.request("POST", `/api/recordings/${encodeURIComponent(id)}/compass-fit`, { method }, "the compass fit");
   }
 
   analysis(id: string, body: AnalysisRequest = {}): Promise<Analysis> {

@@ -1,11 +1,12 @@
 // Calibration: a compass-calibration recording (the device turned through 360°, held
 // level) shown as the raw magnetometer ellipse and the calibrated circle, with the fitted
 // hard- and soft-iron values; they can be saved as a settings profile.
-// The fit runs in the browser (calib/fit.ts) on the recording's file (pdr-csv or iNEMO
-// GUI log): the 3-D ellipsoid (device turned through all orientations) or, for a level
-// turn, the 2-D ellipse or Caruso's method; the plot shows one plane at a time. Beside it,
-// the step length's k from a walk of known length (steplength.ts).
-import { applyFit, applyFit3, asSettings, type Fit2D, type Fit3D, fitCaruso, fitEllipse, fitEllipsoid, fitWarnings, type MagSamples, parseMagCsv } from "../calib/fit";
+// The fit is the server's (POST /api/recordings/{id}/compass-fit, what `pdr calibrate
+// --compass` does, on a recording of any format it reads): the 3-D ellipsoid (device turned
+// through all orientations) or, for a level turn, the 2-D ellipse or Caruso's method; the
+// plot shows one plane at a time. Beside it, the step length's k from a walk of known
+// length (steplength.ts).
+import type { CompassFit, CompassFitMethod } from "../api/client";
 import type { Context } from "../context";
 import { drawCross } from "../map/layers";
 import { boundsOf, type Viewport, toDevice } from "../map/scale";
@@ -68,9 +69,11 @@ export class CalibrationView {
   private error = h("p", { className: "error", role: "alert" });
   private profileName = h("input", { type: "text", value: "compass-calibration", maxlength: 80 });
   private plane = h("select", {});
-  private samples: MagSamples | null = null;
-  private fit: Fit2D | Fit3D | null = null;
-  private loaded = "";
+  private fit: CompassFit | null = null;
+  /** The fits asked for, by recording and method (a recording does not change). */
+  private fits = new Map<string, Promise<CompassFit>>();
+  private shown = "";
+  private opened = false;
   private stepLength: StepLengthPanel;
 
   constructor(private readonly ctx: Context) {
@@ -83,7 +86,7 @@ export class CalibrationView {
       { value: "xz", label: "x–z" },
       { value: "yz", label: "y–z" },
     ]);
-    this.plane.addEventListener("change", () => this.refit());
+    this.plane.addEventListener("change", () => this.draw());
     options(this.method, [
       { value: "ellipsoid", label: "3-D ellipsoid (all orientations)" },
       { value: "ellipse", label: "2-D ellipse (level turn)" },
@@ -93,7 +96,7 @@ export class CalibrationView {
     ctx.on("recordings", fill);
     fill();
     this.recording.addEventListener("change", () => void this.load());
-    this.method.addEventListener("change", () => this.refit());
+    this.method.addEventListener("change", () => void this.load());
     const side = h(
       "aside",
       { className: "side" },
@@ -127,7 +130,8 @@ export class CalibrationView {
   }
 
   show(): void {
-    if (!this.loaded) {
+    if (!this.opened) {
+      this.opened = true;
       // the recording chosen elsewhere if it may be a calibration, else one named so
       const offered = [...this.recording.options].map((o) => ({ id: o.value, name: o.textContent ?? "" }));
       const current = offered.find((o) => o.id === this.ctx.recordingId);
@@ -141,58 +145,51 @@ export class CalibrationView {
 
   hide(): void {}
 
+  /** Ask for the fit of the recording and method chosen (unless it is shown) and show it. */
   private async load(): Promise<void> {
     const id = this.recording.value;
-    if (!id || id === this.loaded) return;
-    this.loaded = id;
-    this.error.textContent = "";
-    try {
-      const text = await this.ctx.client.downloadText(id);
-      const m = parseMagCsv(text);
-      this.samples = m;
-      this.refit();
-    } catch (e) {
-      this.samples = null;
-      this.fit = null;
-      this.layer.raw = this.layer.calibrated = { x: [], y: [] };
-      this.layer.fit = null;
-      this.result.replaceChildren();
-      this.error.textContent = `This recording cannot be shown: ${describe(e)}`;
-      this.view.invalidate();
+    const method = this.method.value as CompassFitMethod;
+    const key = `${id}|${method}`;
+    if (!id || key === this.shown) return;
+    this.shown = key;
+    let pending = this.fits.get(key);
+    if (!pending) {
+      pending = this.ctx.client.compassFit(id, method);
+      this.fits.set(key, pending);
+      pending.catch(() => this.fits.delete(key)); // asked again next time
     }
+    try {
+      const fit = await pending;
+      if (this.shown !== key) return; // another was chosen meanwhile
+      this.fit = fit;
+      this.error.textContent = fit.refused ? sentence(fit.refused) : "";
+    } catch (e) {
+      if (this.shown !== key) return;
+      this.fit = null;
+      this.shown = "";
+      this.error.textContent = `This recording cannot be shown: ${describe(e)}`;
+    }
+    this.draw();
   }
 
-  private refit(): void {
-    const s = this.samples;
-    if (!s) return;
-    const method = this.method.value;
-    try {
-      this.fit = method === "ellipsoid" ? fitEllipsoid(s.x, s.y, s.z) : method === "caruso" ? fitCaruso(s.x, s.y) : fitEllipse(s.x, s.y);
-      this.error.textContent = "";
-    } catch (e) {
-      this.fit = null;
-      this.error.textContent = describe(e);
-    }
-    const f = this.fit;
-    let cal: MagSamples = { x: [], y: [], z: [] };
-    if (f && f.method === "ellipsoid") cal = applyFit3(f, s);
-    else if (f) cal = { ...applyFit(f, s.x, s.y), z: s.z };
-    const axes = { xy: ["x", "y"], xz: ["x", "z"], yz: ["y", "z"] }[this.plane.value as "xy" | "xz" | "yz"] as ["x" | "y" | "z", "x" | "y" | "z"];
-    const hardAll: number[] = f ? (f.hard.length === 3 ? [...f.hard] : [...f.hard, 0]) : [0, 0, 0];
-    const idx = { x: 0, y: 1, z: 2 };
-    this.layer.raw = { x: s[axes[0]], y: s[axes[1]] };
-    this.layer.calibrated = { x: cal[axes[0]], y: cal[axes[1]] };
-    this.layer.fit = f ? { hard: [hardAll[idx[axes[0]]]!, hardAll[idx[axes[1]]]!], radius: f.radius } : null;
-    const soft = f ? (f.method === "ellipsoid" ? f.soft : [[f.soft[0], f.soft[1]], [f.soft[2], f.soft[3]]]) : [];
+  /** The plane chosen of the fit shown: raw and calibrated samples, the values, warnings. */
+  private draw(): void {
+    const fit = this.fit;
+    const axes = { xy: [0, 1], xz: [0, 2], yz: [1, 2] }[this.plane.value as "xy" | "xz" | "yz"] as [number, number];
+    const plane = (rows: readonly number[][] | null): { x: number[]; y: number[] } => ({ x: (rows ?? []).map((r) => r[axes[0]]!), y: (rows ?? []).map((r) => r[axes[1]]!) });
+    this.layer.raw = plane(fit?.raw_uT ?? null);
+    this.layer.calibrated = plane(fit?.calibrated_uT ?? null);
+    const hard = fit?.hard_iron_uT;
+    this.layer.fit = hard && fit.field_uT !== null ? { hard: [hard[axes[0]]!, hard[axes[1]]!], radius: fit.field_uT } : null;
     this.result.replaceChildren(
-      ...(f
+      ...(fit && hard && fit.soft_iron && fit.field_uT !== null
         ? [
-            h("p", {}, "Hard iron b (µT): ", h("output", { "aria-label": "Hard iron" }, hardAll.slice(0, f.method === "ellipsoid" ? 3 : 2).map((v) => fmt(v, 2)).join(", "))),
+            h("p", {}, "Hard iron b (µT): ", h("output", { "aria-label": "Hard iron" }, hard.map((v) => fmt(v, 2)).join(", "))),
             h("p", {}, "Soft iron W:"),
-            h("table", { className: "matrix", "aria-label": "Soft iron" }, h("tbody", {}, ...soft.map((row) => h("tr", {}, ...row.map((v) => h("td", {}, fmt(v, 4))))))),
-            h("p", {}, "Field radius: ", h("output", { "aria-label": "Field radius" }, fmt(f.radius, 2, "µT"))),
-            h("p", { className: "muted small" }, `${s.x.length} samples; m_cal = W (m − b); ${f.method}`),
-            ...fitWarnings(f.method, f.radius, cal).map((w) => h("p", { className: "error", role: "alert" }, w)),
+            h("table", { className: "matrix", "aria-label": "Soft iron" }, h("tbody", {}, ...fit.soft_iron.map((row) => h("tr", {}, ...row.map((v) => h("td", {}, fmt(v, 4))))))),
+            h("p", {}, "Field radius: ", h("output", { "aria-label": "Field radius" }, fmt(fit.field_uT, 2, "µT"))),
+            h("p", { className: "muted small" }, `${fit.samples} samples; m_cal = W (m − b); ${fit.method}`),
+            ...fit.warnings.map((w) => h("p", { className: "error", role: "alert" }, sentence(w))),
           ]
         : []),
     );
@@ -201,12 +198,12 @@ export class CalibrationView {
 
   private compassSettings(): { hard_iron_uT: number[]; soft_iron: number[][] } | null {
     const f = this.fit;
-    if (!f) return null;
-    return f.method === "ellipsoid" ? { hard_iron_uT: [...f.hard], soft_iron: f.soft } : asSettings(f);
+    if (!f?.hard_iron_uT || !f.soft_iron) return null;
+    return { hard_iron_uT: [...f.hard_iron_uT], soft_iron: f.soft_iron.map((row) => [...row]) };
   }
 
   private fitView(): void {
-    if (!this.samples) return;
+    if (!this.fit) return this.view.invalidate();
     // the plane shown: its raw and calibrated points, the origin and the fitted circle
     const { raw, calibrated, fit } = this.layer;
     const r = fit?.radius ?? 0;
@@ -235,4 +232,10 @@ export class CalibrationView {
       notify(`The profile was not saved: ${describe(e)}`, "error");
     }
   }
+}
+
+/** A message of the server's as a sentence: capital first, full stop last. */
+function sentence(text: string): string {
+  const capital = text.charAt(0).toUpperCase() + text.slice(1);
+  return /[.!?]$/.test(capital) ? capital : `${capital}.`;
 }

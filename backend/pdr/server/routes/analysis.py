@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
-from typing import Annotated, Any
+import math
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body
 from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field
 
+from ...errors import PipelineError
+from ...pipeline import compass
+from ...samples import FloatArray
 from ..analysis import (
     AnalysisBody,
     StoreId,
@@ -17,6 +21,7 @@ from ..analysis import (
     cached_analysis,
     fit_step_length_of,
 )
+from ..catalog import Catalog
 from ..problems import responses
 from ..services import Services
 from .common import StoreIdPath, check_id
@@ -95,3 +100,80 @@ async def fit_step_length(services: Services, rec_id: StoreIdPath,
                                          check_id(rec_id, "recording"), request,
                                          body.distance_m)
     return StepLengthOut(**dataclasses.asdict(fitted), report=fitted.report())
+
+
+#: At most this many magnetometer samples are sent for the plot (evenly spaced).
+PLOT_SAMPLES = 4000
+
+#: A vector in the device's axes (a list, not a tuple: the tuple's OpenAPI ``prefixItems``
+#: trips schemathesis's response validation).
+Vector = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class CompassFitBody(BaseModel):
+    """Which fit (``pdr calibrate --compass --method``)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    method: Literal["caruso", "ellipse", "ellipsoid"] = Field(
+        default="ellipsoid", description="'ellipsoid': the device turned through all "
+        "orientations; 'ellipse' (least squares) and 'caruso' (eqs. 2.11-2.14): one level "
+        "turn about its z axis.")
+
+
+class CompassFitOut(BaseModel):
+    """The recording's magnetometer samples and the hard and soft iron fitted on them
+    (``m_cal = soft_iron (m − hard_iron_uT)``), or why no fit is to be had."""
+
+    method: str
+    samples: int = Field(description="Magnetometer samples the fit used.")
+    raw_uT: list[Vector] = Field(description=f"At most {PLOT_SAMPLES} of the samples, evenly "
+                                 "spaced, in the device's axes (µT).")
+    calibrated_uT: list[Vector] | None = Field(description="The same samples calibrated.")
+    hard_iron_uT: Vector | None
+    soft_iron: Annotated[list[Vector], Field(min_length=3, max_length=3)] | None
+    field_uT: float | None = Field(description="The calibrated field's radius (a level "
+                                   "turn's: its horizontal part).")
+    warnings: list[str] = Field(description="Why a fit that was made may still be wrong.")
+    refused: str | None = Field(description="Why no fit was made (the samples are still "
+                                "there to look at).")
+
+
+def _points(rows: FloatArray) -> list[list[float]]:
+    return [[round(float(x), 3), round(float(y), 3), round(float(z), 3)] for x, y, z in rows]
+
+
+def compass_fit_of(catalog: Catalog, rec_id: str, method: str) -> CompassFitOut:
+    """The fit of ``pdr calibrate --compass --method METHOD`` on a stored recording."""
+    row, recording = catalog.load(rec_id)
+    mag = recording.mag
+    if mag is None:
+        raise PipelineError(f"{row.name} has no magnetometer: a compass calibration is a "
+                            "recording of its field while the device turns")
+    shown = mag[::max(1, math.ceil(len(mag) / PLOT_SAMPLES))]
+    try:
+        fitted = compass.FITS[method](mag)
+    except PipelineError as error:
+        return CompassFitOut(method=method, samples=len(mag), raw_uT=_points(shown),
+                             calibrated_uT=None, hard_iron_uT=None, soft_iron=None,
+                             field_uT=None, warnings=[], refused=str(error))
+    return CompassFitOut(method=method, samples=len(mag), raw_uT=_points(shown),
+                         calibrated_uT=_points(fitted.apply(shown)),
+                         hard_iron_uT=list(fitted.hard_iron_uT),
+                         soft_iron=[list(row) for row in fitted.soft_iron],
+                         field_uT=fitted.field_uT,
+                         warnings=compass.fit_warnings(mag, fitted), refused=None)
+
+
+@router.post("/recordings/{rec_id}/compass-fit", summary="Fit hard and soft iron on a turn",
+             response_model=CompassFitOut, responses=responses(404, 422))
+async def fit_compass(services: Services, rec_id: StoreIdPath,
+                      body: Annotated[CompassFitBody | None, Body()] = None) -> CompassFitOut:
+    """Fit the compass calibration on the recording, a device turned through 360° (what
+    ``pdr calibrate --compass`` does), with the samples for a plot. A fit the samples do
+    not allow (no full turn, a field that is not the Earth's) is ``refused`` with the
+    reason; a recording without a magnetometer is a 422."""
+    method = (body or CompassFitBody()).method
+    async with analysis_slot():
+        return await asyncio.to_thread(compass_fit_of, services.catalog,
+                                       check_id(rec_id, "recording"), method)
