@@ -280,6 +280,22 @@ def test_pdr_csv_minimal_defaults(tmp_path: Path) -> None:
     assert rec.meta == {"name": "min", "placement": "unknown", "mounting": "unknown"}
 
 
+@pytest.mark.parametrize(("sep", "name"), [(";", "semicolons"), ("\t", "tabs")])
+def test_pdr_csv_separated_by_semicolons_or_tabs_is_still_pdr_csv(
+        tmp_path: Path, sep: str, name: str) -> None:
+    """A spreadsheet's export: the header's separator is the file's. It was read as an
+    iNEMO log, its gyro in rad/s taken as dps and its mounting dropped."""
+    path = tmp_path / "semi.csv"
+    path.write_text(PDR.read_text(encoding="utf-8").replace(",", sep), encoding="utf-8")
+    rec, comma = read_recording(path), read_recording(PDR)
+    assert rec.format == "pdr-csv" and rec.meta == {**comma.meta, "name": "semi"}
+    assert rec.gyro is not None and comma.gyro is not None
+    _close(rec.gyro, comma.gyro)
+    _close(rec.acc, comma.acc)
+    assert f"Separator: {name} (the header's), not commas." in rec.notes
+    assert not any("Separator" in note for note in comma.notes)
+
+
 @pytest.mark.parametrize(("header", "message"), [
     ("t_s,acc_x,acc_y,acc_z,speed", "unknown column names 'speed'"),
     ("t_s,acc_x,acc_y", "missing columns: acc_z"),

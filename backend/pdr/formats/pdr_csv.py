@@ -12,7 +12,9 @@ Example::
 Rules:
 
 * UTF-8 text, one sample a line, fields separated by commas, ``.`` as the decimal point,
-  no quotes; blank lines are ignored.
+  no quotes; blank lines are ignored. A header without commas whose fields are separated
+  by semicolons or tabs (a spreadsheet's export) sets that separator for the file, with a
+  note; the decimal point stays ``.``.
 * Optional comment lines *before* the header, ``# key: value``. The key (letters, digits,
   ``_ - .``, starting with a letter or ``_``) and value go into ``Recording.meta``; a value
   that is valid JSON is decoded (``3`` -> 3, ``[1, 2]`` -> a list, ``"007"`` -> the string
@@ -72,8 +74,11 @@ def read(path: Path) -> Recording:
     if start == len(lines):
         raise FormatError("no header line (expected 't_s,acc_x,acc_y,acc_z,...')", path=source)
     header_no, header = lines[start]
-    columns = _columns(header, source, header_no)
-    table = parse_table(lines[start + 1:], sep=",", ncols=len(columns), path=source)
+    sep = _separator(header)
+    if sep != ",":
+        notes.append(f"Separator: {SEPARATOR_NAMES[sep]} (the header's), not commas.")
+    columns = _columns(header, source, header_no, sep)
+    table = parse_table(lines[start + 1:], sep=sep, ncols=len(columns), path=source)
     meta.setdefault("name", path.stem)
     meta.setdefault("placement", "unknown")
     meta.setdefault("mounting", "unknown")
@@ -95,8 +100,17 @@ def sniff(probe: Probe) -> bool:
     line = None if probe.is_dir else probe.first_content_line()
     if line is None:
         return False
-    names = {name.strip() for name in line.split(",")}
+    names = {name.strip() for name in line.split(_separator(line))}
     return {TIME, ACC[0]} <= names <= set(COLUMNS)
+
+
+#: The separators a header may set, and how a note names them.
+SEPARATOR_NAMES = {",": "commas", ";": "semicolons", "\t": "tabs"}
+
+
+def _separator(header: str) -> str:
+    """The header's field separator: commas, else semicolons or tabs if it has them."""
+    return next((sep for sep in SEPARATOR_NAMES if sep in header), ",")
 
 
 def write_pdr_csv(recording: Recording, path: str | Path) -> tuple[str, ...]:
@@ -167,9 +181,9 @@ def _float(number: float) -> float:
         return math.copysign(math.inf, number)
 
 
-def _columns(header: str, source: str, line_no: int) -> list[str]:
+def _columns(header: str, source: str, line_no: int, sep: str) -> list[str]:
     """Header names, checked: known, not repeated, required present, groups complete."""
-    names = [name.strip() for name in header.split(",")]
+    names = [name.strip() for name in header.split(sep)]
     unknown = [name for name in names if name not in COLUMNS]
     if unknown:
         raise FormatError(f"unknown column names {name_list(unknown, quoted=True)}; pdr-csv "
