@@ -338,6 +338,18 @@ def test_a_json_number_too_long_to_convert_is_a_clear_error(tmp_path, capsys, op
     assert err.startswith("pdr: error:") and str(path) in err and "digits" in err
 
 
+@pytest.mark.parametrize("option", ["--settings", "--map", "--truth"])
+def test_a_json_key_given_twice_is_refused_not_settled_silently(tmp_path, capsys, option):
+    """Python's JSON keeps the last of two equal keys (other parsers the first); a settings
+    file with two "steps" objects ran with the second only, saying nothing."""
+    path = tmp_path / "twice.json"
+    path.write_text('{"steps": {"min_amplitude": 0.5},\n "extra": {"a": 1, "a": 2}}')
+    assert main(["analyze", str(DEMO), option, str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pdr: error:") and str(path) in err
+    assert "the key 'a' is given twice in one object" in err
+
+
 def test_a_person_file_with_a_number_too_long_is_a_clear_error(tmp_path, capsys):
     path = tmp_path / "long.json"
     path.write_text('{"height_m": ' + "1" * 5000 + "}")
