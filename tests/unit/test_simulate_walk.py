@@ -19,7 +19,9 @@ from pdr.simulate.cli import add_parser
 from pdr.simulate.score import score_json, score_lines
 from pdr.simulate.truth import TruthError, truth_path
 from pdr.simulate.turn import simulate_turn
-from pdr.simulate.writer import PDR_CSV, WriteError, available_formats, write_walk
+from pdr.simulate.writer import PDR_CSV, SUFFIXES, WriteError, available_formats, write_walk
+
+ONE_FILE = {fmt for fmt, suffix in SUFFIXES.items() if suffix}
 
 MAP = campus_map()
 
@@ -84,14 +86,16 @@ def test_a_disturbed_walk_marks_its_disturbed_steps_near_the_zones():
     assert max(s.deflection_deg for s in disturbed) > 20.0
 
 
-def test_written_and_read_back(straight, tmp_path):
+@pytest.mark.parametrize("suffix", [".rec", ".zip"])
+def test_written_and_read_back(straight, tmp_path, suffix):
+    """In every format; a ``.zip`` path zipped (it had made a folder named ``walk.zip``)."""
     for fmt in available_formats():
-        out = tmp_path / f"walk-{fmt}.rec"
+        out = tmp_path / f"walk-{fmt}{suffix}"
         path, truth_file, truth = write_walk(straight.recording, straight.truth, out, fmt)
         assert truth_file == tmp_path / f"walk-{fmt}.truth.json"
         assert load_truth(truth_file) == truth and truth.recording_format == fmt
         back = read_recording(path)
-        assert back.format == fmt
+        assert back.format == fmt and path.is_file() == (suffix == ".zip" or fmt in ONE_FILE)
         exact = fmt != PDR_CSV
         for name in ("t", "acc", "gyro", "mag"):
             assert np.allclose(getattr(back, name), getattr(straight.recording, name),

@@ -50,7 +50,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser],
     p.add_argument("--map", required=True,
                    help="map JSON file, or the name of a bundled map (e.g. ascom-campus)")
     p.add_argument("--route", required=True, help="name of one of the map's routes")
-    p.add_argument("--out", required=True, help="recording file to write")
+    p.add_argument("--out", required=True, help="recording file (or a folder format's "
+                   "folder) to write; a path ending in .zip gets it zipped")
     p.add_argument("--placement", choices=sorted(PLACEMENTS), default="waist",
                    help="where the board is worn")
     p.add_argument("--person", default="man",

@@ -3,7 +3,9 @@
 The preferred format is the iNEMO GUI log (what the board's own software saves), written
 by ``pdr.formats.inemo_log.write_inemo_log``; the others are the project's ``pdr-csv`` and
 the export folders of two phone apps, ``phyphox`` and ``sensor-logger`` (the board's
-samples as a phone app would have saved them, for trying those readers). For
+samples as a phone app would have saved them, for trying those readers). A path ending in
+``.zip`` gets the recording zipped (a folder format's folder, named after the archive, or
+the file), as an upload of a phone's export is; the readers open it as they open any zip. For
 ``pdr-csv`` the values are rounded to 1e-6 (m/s², rad/s) and 1e-3 µT, far below the
 iNEMO's own steps (1 mg, 1 °/s, 0.1 µT), which keeps the files small. The ground truth
 goes beside the recording as ``<stem>.truth.json``.
@@ -11,6 +13,8 @@ goes beside the recording as ``<stem>.truth.json``.
 
 from __future__ import annotations
 
+import tempfile
+import zipfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -55,9 +59,12 @@ def _compact(recording: Recording) -> Recording:
 
 
 def write_recording(recording: Recording, path: str | Path, fmt: str) -> None:
-    """Write ``recording`` to ``path`` in ``fmt`` (one of :func:`available_formats`)."""
+    """Write ``recording`` to ``path`` in ``fmt`` (one of :func:`available_formats`); a
+    ``.zip`` path gets it zipped."""
     target = Path(path)
-    if fmt == INEMO_LOG:
+    if target.suffix.lower() == ".zip":
+        _write_zipped(recording, target, fmt)
+    elif fmt == INEMO_LOG:
         write_inemo_log(recording, target)
     elif fmt == PDR_CSV:
         write_pdr_csv(_compact(recording), target)
@@ -68,6 +75,19 @@ def write_recording(recording: Recording, path: str | Path, fmt: str) -> None:
     else:
         raise WriteError(f"cannot write format {fmt!r}; choose one of "
                          f"{', '.join(available_formats())}")
+
+
+def _write_zipped(recording: Recording, target: Path, fmt: str) -> None:
+    """The recording written in ``fmt`` as ``<stem><suffix>`` (a folder or a file) in a
+    scratch folder, then zipped into ``target`` under that name."""
+    with tempfile.TemporaryDirectory(prefix="pdr-zip-") as scratch:
+        inner = Path(scratch) / f"{target.stem}{SUFFIXES.get(fmt, '')}"
+        write_recording(recording, inner, fmt)
+        files = sorted(inner.rglob("*")) if inner.is_dir() else [inner]
+        with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+            for file in files:
+                if file.is_file():
+                    archive.write(file, file.relative_to(scratch).as_posix())
 
 
 def write_walk(recording: Recording, truth: GroundTruth, path: str | Path,
