@@ -40,6 +40,7 @@ from pydantic import (
     field_validator,
 )
 
+from . import repository
 from .errors import PdrError
 from .jsonfile import JsonFileError, read_json
 from .pipeline.map_matching import crosses
@@ -297,7 +298,7 @@ def parse_map(data: object, *, source: str = "map") -> Map:
 
 
 #: The repository's bundled maps (``maps/`` at the top of the repository).
-BUNDLED_MAPS = Path(__file__).resolve().parents[2] / "maps"
+BUNDLED_MAPS = repository.ROOT / "maps"
 
 
 def find_map(spec: str) -> Path:

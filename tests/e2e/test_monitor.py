@@ -17,16 +17,24 @@ from playwright.sync_api import expect
 from walks import walk_then_stop
 
 
+@pytest.fixture(autouse=True)
+def disconnect_handsets(server: Server) -> Iterator[None]:
+    """Every handset a test connected is disconnected after it, passed or failed (the
+    server is shared by the browser tests)."""
+    before = {d["name"] for d in server.api("GET", "/api/devices")}
+    yield
+    for device in server.api("GET", "/api/devices"):
+        if device["name"] not in before:
+            with contextlib.suppress(Exception):  # gone meanwhile
+                server.api("DELETE", f"/api/devices/{device['name']}")
+
+
 @pytest.fixture
-def stopping_recording(server: Server, tmp_path: Path) -> Iterator[str]:
+def stopping_recording(server: Server, tmp_path: Path) -> str:
     path = walk_then_stop(tmp_path / "e2e-walk-then-stop.csv")
     with path.open("rb") as f:
         row = server.api("POST", "/api/recordings", files={"file": (path.name, f, "text/csv")})
-    yield str(row["id"])
-    for name in ("walker", "stopper"):
-        # already gone when the test failed before connecting it
-        with contextlib.suppress(Exception):
-            server.api("DELETE", f"/api/devices/{name}")
+    return str(row["id"])
 
 
 def connect_form(page: Any, server: Server, name: str) -> tuple[Any, Any]:
@@ -138,29 +146,26 @@ def test_the_operator_fixes_a_handsets_position_at_a_checkpoint_and_by_a_click(
     expect(panel.get_by_label("Handset to fix", exact=True)).to_contain_text("(no handset)")
     server.api("POST", "/api/devices", json={"name": "guard", "emulate": demo,
                                              "start": [10.0, 8.0]})
-    try:
-        guard = view.get_by_role("list", name="Handsets").locator('[data-handset="guard"]')
-        expect(guard).to_contain_text(re.compile(r"[1-9]\d* steps"), timeout=10_000)
-        panel.get_by_label("Handset to fix", exact=True).select_option("guard")
-        panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
-        panel.get_by_role("button", name="Fix at checkpoint").click()
-        expect(guard.get_by_label("guard last fix", exact=True)).to_contain_text(
-            "fixed at A-lobby")
-        state = server.api("GET", "/api/devices/guard")
-        assert abs(state["x"] - 32.0) < 3.0 and abs(state["y"] - 8.0) < 3.0, state
-        shot("fixed at a checkpoint")
-        # placed by a click: the next click on the map puts it there (Escape cancels)
-        panel.get_by_role("button", name="Place the handset by a click on the map").click()
-        expect(panel.get_by_label("Position fix status")).to_contain_text("Click the map")
-        page.keyboard.press("Escape")
-        expect(panel.get_by_label("Position fix status")).to_have_text("Placing cancelled.")
-        panel.get_by_role("button", name="Place the handset by a click on the map").click()
-        click_map_point(page, "Live map", 60.0, 8.0)
-        expect(panel.get_by_label("Position fix status")).to_contain_text("guard fixed at (")
-        placed = server.api("GET", "/api/devices/guard")
-        assert abs(placed["x"] - 60.0) < 3.0 and abs(placed["y"] - 8.0) < 3.0, placed
-    finally:
-        server.api("DELETE", "/api/devices/guard")
+    guard = view.get_by_role("list", name="Handsets").locator('[data-handset="guard"]')
+    expect(guard).to_contain_text(re.compile(r"[1-9]\d* steps"), timeout=10_000)
+    panel.get_by_label("Handset to fix", exact=True).select_option("guard")
+    panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
+    panel.get_by_role("button", name="Fix at checkpoint").click()
+    expect(guard.get_by_label("guard last fix", exact=True)).to_contain_text(
+        "fixed at A-lobby")
+    state = server.api("GET", "/api/devices/guard")
+    assert abs(state["x"] - 32.0) < 3.0 and abs(state["y"] - 8.0) < 3.0, state
+    shot("fixed at a checkpoint")
+    # placed by a click: the next click on the map puts it there (Escape cancels)
+    panel.get_by_role("button", name="Place the handset by a click on the map").click()
+    expect(panel.get_by_label("Position fix status")).to_contain_text("Click the map")
+    page.keyboard.press("Escape")
+    expect(panel.get_by_label("Position fix status")).to_have_text("Placing cancelled.")
+    panel.get_by_role("button", name="Place the handset by a click on the map").click()
+    click_map_point(page, "Live map", 60.0, 8.0)
+    expect(panel.get_by_label("Position fix status")).to_contain_text("guard fixed at (")
+    placed = server.api("GET", "/api/devices/guard")
+    assert abs(placed["x"] - 60.0) < 3.0 and abs(placed["y"] - 8.0) < 3.0, placed
     assert page_errors == []
 
 
@@ -172,33 +177,29 @@ def test_the_handset_to_fix_stays_the_one_picked_while_another_is_followed(
     expect(view.get_by_label("Live connection", exact=True)).to_have_text("live")
     for name, start in (("alpha", [10.0, 8.0]), ("beta", [20.0, 8.0])):
         server.api("POST", "/api/devices", json={"name": name, "emulate": demo, "start": start})
-    try:
-        handsets = view.get_by_role("list", name="Handsets")
-        for name in ("alpha", "beta"):
-            expect(handsets.locator(f'[data-handset="{name}"]')).to_contain_text(
-                re.compile(r"[1-9]\d* steps"), timeout=10_000)
-        panel = view.get_by_role("region", name="Position fix")
-        chosen = panel.get_by_label("Handset to fix", exact=True)
-        handsets.get_by_role("button", name="Follow beta").click()
-        expect(chosen).to_have_value("beta")  # nothing picked: the followed one is offered
-        handsets.get_by_role("button", name="Follow alpha").click()
-        expect(chosen).to_have_value("alpha")
-        chosen.select_option("beta")  # the operator's pick stays, though alpha is followed
-        page.wait_for_timeout(1500)  # positions and steps keep coming meanwhile
-        assert chosen.input_value() == "beta"
-        panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
-        panel.get_by_role("button", name="Fix at checkpoint").click()
-        expect(handsets.locator('[data-handset="beta"]').get_by_label("beta last fix")
-               ).to_contain_text("fixed at A-lobby")
-        expect(handsets.locator('[data-handset="alpha"]').get_by_label("alpha last fix")
-               ).to_have_count(0)
-        # the picker names the map the handsets are shown on
-        shown = view.get_by_label("Map", exact=True).input_value()
-        assert shown and shown == next(m["id"] for m in server.api("GET", "/api/maps")
-                                       if m["name"] == "ascom-campus")
-    finally:
-        for name in ("alpha", "beta"):
-            server.api("DELETE", f"/api/devices/{name}")
+    handsets = view.get_by_role("list", name="Handsets")
+    for name in ("alpha", "beta"):
+        expect(handsets.locator(f'[data-handset="{name}"]')).to_contain_text(
+            re.compile(r"[1-9]\d* steps"), timeout=10_000)
+    panel = view.get_by_role("region", name="Position fix")
+    chosen = panel.get_by_label("Handset to fix", exact=True)
+    handsets.get_by_role("button", name="Follow beta").click()
+    expect(chosen).to_have_value("beta")  # nothing picked: the followed one is offered
+    handsets.get_by_role("button", name="Follow alpha").click()
+    expect(chosen).to_have_value("alpha")
+    chosen.select_option("beta")  # the operator's pick stays, though alpha is followed
+    page.wait_for_timeout(1500)  # positions and steps keep coming meanwhile
+    assert chosen.input_value() == "beta"
+    panel.get_by_label("At checkpoint", exact=True).select_option("A-lobby")
+    panel.get_by_role("button", name="Fix at checkpoint").click()
+    expect(handsets.locator('[data-handset="beta"]').get_by_label("beta last fix")
+           ).to_contain_text("fixed at A-lobby")
+    expect(handsets.locator('[data-handset="alpha"]').get_by_label("alpha last fix")
+           ).to_have_count(0)
+    # the picker names the map the handsets are shown on
+    shown = view.get_by_label("Map", exact=True).input_value()
+    assert shown and shown == next(m["id"] for m in server.api("GET", "/api/maps")
+                                   if m["name"] == "ascom-campus")
     assert page_errors == []
 
 
@@ -214,15 +215,11 @@ def test_a_handset_connected_at_a_checkpoint_starts_there(
     expect(start_at.locator("option", has_text="A-lobby")).to_have_count(1)
     start_at.select_option("A-lobby")
     form.get_by_role("button", name="Connect").click()
-    try:
-        porter = view.get_by_role("list", name="Handsets").locator('[data-handset="porter"]')
-        expect(porter).to_have_count(1, timeout=10_000)
-        state = server.api("GET", "/api/devices/porter")
-        # at A-lobby (32, 8) or a step or two from it: not at the map's origin
-        assert abs(state["x"] - 32.0) < 4.0 and abs(state["y"] - 8.0) < 4.0, state
-    finally:
-        with contextlib.suppress(Exception):
-            server.api("DELETE", "/api/devices/porter")
+    porter = view.get_by_role("list", name="Handsets").locator('[data-handset="porter"]')
+    expect(porter).to_have_count(1, timeout=10_000)
+    state = server.api("GET", "/api/devices/porter")
+    # at A-lobby (32, 8) or a step or two from it: not at the map's origin
+    assert abs(state["x"] - 32.0) < 4.0 and abs(state["y"] - 8.0) < 4.0, state
     assert page_errors == []
 
 
@@ -234,56 +231,52 @@ def test_a_handset_runs_with_the_profile_it_is_connected_with_then_with_another(
     expect(choice.locator("option", has_text=re.compile(r"^man-waist$"))).to_have_count(1)
     choice.select_option(label="man-waist")
     form.get_by_role("button", name="Connect").click()
-    try:
-        nurse = view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
-        expect(nurse).to_have_count(1, timeout=10_000)
-        # the next handset is another board: the form offers the automatic choice again
-        expect(choice).to_have_value("")
-        expect(nurse).to_contain_text(re.compile(r"[1-9]\d* steps?"), timeout=10_000)
-        # the handset runs with the profile's k and compass calibration, not the defaults
-        rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
-        assert rerun["settings"]["step_length"]["k"] == profile["settings"]["step_length"]["k"]
-        assert rerun["settings"]["compass"]["hard_iron_uT"] == \
-            profile["settings"]["compass"]["hard_iron_uT"]
-        assert server.api("GET", "/api/devices/nurse")["profile"] == profile["id"]
-        expect(nurse.get_by_label("nurse profile", exact=True)).to_have_text("profile man-waist")
-        # another profile from now on, chosen in the handset settings panel
-        other = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "woman-waist")
-        assert other["settings"]["step_length"]["k"] != profile["settings"]["step_length"]["k"]
-        panel = view.get_by_role("region", name="Handset settings")
-        panel.get_by_label("Handset", exact=True).select_option("nurse")
-        chosen = panel.get_by_label("Profile", exact=True)
-        expect(chosen).to_have_value(profile["id"])  # what it was connected with
-        chosen.select_option(label="woman-waist")
-        panel.get_by_role("button", name="Apply profile").click()
-        expect(page.get_by_role("status").filter(
-            has_text="nurse runs with profile woman-waist from now on")).to_be_visible()
-        rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
-        assert rerun["settings"]["step_length"]["k"] == other["settings"]["step_length"]["k"]
-        assert server.api("GET", "/api/devices/nurse")["profile"] == other["id"]
-        # the handset's state names it: a reload (or another operator) offers it too
-        page.reload()
-        panel = page.get_by_role("region", name="Monitor").get_by_role(
-            "region", name="Handset settings")
-        panel.get_by_label("Handset", exact=True).select_option("nurse")
-        chosen = panel.get_by_label("Profile", exact=True)
-        expect(chosen).to_have_value(other["id"], timeout=10_000)
-        expect(view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
-               .get_by_label("nurse profile", exact=True)).to_have_text("profile woman-waist")
-        # and back to the defaults
-        chosen.select_option(label="(default preset)")
-        panel.get_by_role("button", name="Apply profile").click()
-        expect(page.get_by_role("status").filter(
-            has_text="nurse runs with the default preset from now on")).to_be_visible()
-        rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
-        default = server.api("GET", "/api/settings/presets")["default"]
-        assert rerun["settings"]["step_length"]["k"] == default["step_length"]["k"]
-        assert server.api("GET", "/api/devices/nurse")["profile"] is None
-        expect(view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
-               .get_by_label("nurse profile", exact=True)).to_have_count(0)
-    finally:
-        with contextlib.suppress(Exception):
-            server.api("DELETE", "/api/devices/nurse")
+    nurse = view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+    expect(nurse).to_have_count(1, timeout=10_000)
+    # the next handset is another board: the form offers the automatic choice again
+    expect(choice).to_have_value("")
+    expect(nurse).to_contain_text(re.compile(r"[1-9]\d* steps?"), timeout=10_000)
+    # the handset runs with the profile's k and compass calibration, not the defaults
+    rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
+    assert rerun["settings"]["step_length"]["k"] == profile["settings"]["step_length"]["k"]
+    assert rerun["settings"]["compass"]["hard_iron_uT"] == \
+        profile["settings"]["compass"]["hard_iron_uT"]
+    assert server.api("GET", "/api/devices/nurse")["profile"] == profile["id"]
+    expect(nurse.get_by_label("nurse profile", exact=True)).to_have_text("profile man-waist")
+    # another profile from now on, chosen in the handset settings panel
+    other = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "woman-waist")
+    assert other["settings"]["step_length"]["k"] != profile["settings"]["step_length"]["k"]
+    panel = view.get_by_role("region", name="Handset settings")
+    panel.get_by_label("Handset", exact=True).select_option("nurse")
+    chosen = panel.get_by_label("Profile", exact=True)
+    expect(chosen).to_have_value(profile["id"])  # what it was connected with
+    chosen.select_option(label="woman-waist")
+    panel.get_by_role("button", name="Apply profile").click()
+    expect(page.get_by_role("status").filter(
+        has_text="nurse runs with profile woman-waist from now on")).to_be_visible()
+    rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
+    assert rerun["settings"]["step_length"]["k"] == other["settings"]["step_length"]["k"]
+    assert server.api("GET", "/api/devices/nurse")["profile"] == other["id"]
+    # the handset's state names it: a reload (or another operator) offers it too
+    page.reload()
+    panel = page.get_by_role("region", name="Monitor").get_by_role(
+        "region", name="Handset settings")
+    panel.get_by_label("Handset", exact=True).select_option("nurse")
+    chosen = panel.get_by_label("Profile", exact=True)
+    expect(chosen).to_have_value(other["id"], timeout=10_000)
+    expect(view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+           .get_by_label("nurse profile", exact=True)).to_have_text("profile woman-waist")
+    # and back to the defaults
+    chosen.select_option(label="(default preset)")
+    panel.get_by_role("button", name="Apply profile").click()
+    expect(page.get_by_role("status").filter(
+        has_text="nurse runs with the default preset from now on")).to_be_visible()
+    rerun = server.api("POST", "/api/devices/nurse/rerun", json={})
+    default = server.api("GET", "/api/settings/presets")["default"]
+    assert rerun["settings"]["step_length"]["k"] == default["step_length"]["k"]
+    assert server.api("GET", "/api/devices/nurse")["profile"] is None
+    expect(view.get_by_role("list", name="Handsets").locator('[data-handset="nurse"]')
+           .get_by_label("nurse profile", exact=True)).to_have_count(0)
     assert page_errors == []
 
 
@@ -319,17 +312,13 @@ def test_a_handset_on_the_default_preset_shows_it_in_the_handset_settings(
         page: Any, server: Server, page_errors: list[str]) -> None:
     view, form = connect_form(page, server, "porter2")
     form.get_by_role("button", name="Connect").click()
-    try:
-        expect(view.get_by_role("list", name="Handsets").locator('[data-handset="porter2"]')
-               ).to_have_count(1, timeout=10_000)
-        panel = view.get_by_role("region", name="Handset settings")
-        expect(panel.get_by_label("Handset", exact=True)).to_have_value("porter2")
-        chosen = panel.get_by_label("Profile", exact=True)
-        expect(chosen).to_have_value("")
-        expect(chosen.locator("option:checked")).to_have_text("(default preset)")
-    finally:
-        with contextlib.suppress(Exception):
-            server.api("DELETE", "/api/devices/porter2")
+    expect(view.get_by_role("list", name="Handsets").locator('[data-handset="porter2"]')
+           ).to_have_count(1, timeout=10_000)
+    panel = view.get_by_role("region", name="Handset settings")
+    expect(panel.get_by_label("Handset", exact=True)).to_have_value("porter2")
+    chosen = panel.get_by_label("Profile", exact=True)
+    expect(chosen).to_have_value("")
+    expect(chosen.locator("option:checked")).to_have_text("(default preset)")
     assert page_errors == []
 
 

@@ -15,13 +15,12 @@ from typing import Annotated, Literal
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-#: The repository holding this package when it is installed editable (bundled data lives
-#: there); None when installed from a wheel.
-_REPO = Path(__file__).resolve().parents[3]
+from .. import repository
 
 
 def _bundled(name: str) -> Path | None:
-    folder = _REPO / name
+    """The repository's folder ``name``, if it is there (not when installed from a wheel)."""
+    folder = repository.ROOT / name
     return folder if folder.is_dir() else None
 
 
@@ -102,8 +101,9 @@ class ServerConfig(BaseSettings):
                                       description="Folder of bundled maps (pdr-map JSON).")
     bundled_recordings: Path | None = Field(default_factory=lambda: _bundled("recordings"),
                                             description="Folder of bundled demo recordings.")
-    frontend_dist: Path | None = Field(default_factory=lambda: _REPO / "frontend" / "dist",
-                                       description="The built dashboard to serve at /.")
+    frontend_dist: Path | None = Field(
+        default_factory=lambda: repository.ROOT / "frontend" / "dist",
+        description="The built dashboard to serve at /.")
 
     @field_validator("cors_origins", "allowed_hosts", mode="before")
     @classmethod

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import repository
 from .. import settings as settings_mod
 from ..calibration import calibrate_compass, calibrate_step_length
 from ..formats import read_recording
@@ -47,7 +48,7 @@ from .truth import load_truth, save_calibration_truth, truth_path
 from .turn import simulate_turn
 from .writer import SUFFIXES, default_format, write_recording, write_walk
 
-REPO = Path(__file__).resolve().parents[3]
+REPO = repository.ROOT
 #: Length of the straight calibration walk (m), the "known distance" of section 3.1.2.
 CALIBRATION_DISTANCE_M = 40.0
 CALIBRATION_SEED = 2011

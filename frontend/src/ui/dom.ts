@@ -48,6 +48,14 @@ export function options(select: HTMLSelectElement, items: { value: string; label
 const NOTICE_MS = { info: 6000, error: 12000 } as const;
 
 /** Announce a message in the page's status line (polite) or as an alert. */
+/** Mark ``control`` invalid with ``message`` in ``note`` (its text beside it), or, with
+ * null, valid and the note empty. */
+export function markField(control: Element | undefined, note: Element | undefined, message: string | null): void {
+  if (message === null) control?.removeAttribute("aria-invalid");
+  else control?.setAttribute("aria-invalid", "true");
+  if (note) note.textContent = message ?? "";
+}
+
 export function notify(text: string, kind: "info" | "error" = "info"): void {
   const region = document.getElementById(kind === "error" ? "alert-region" : "status-region") as (HTMLElement & { _t?: number }) | null;
   if (!region) return;

@@ -142,12 +142,17 @@ export function mapPicker(ctx: Context, onChange: (id: string | null) => void, s
   return labelled("Map", select);
 }
 
+/** ``select`` offers ``first`` (the value "") and the saved profiles (by id, labelled with
+ * ``prefix`` and the name), keeping its choice unless ``selected`` is given. */
+export function profileOptions(select: HTMLSelectElement, ctx: Context, first: string, { selected, prefix = "" }: { selected?: string; prefix?: string } = {}): void {
+  options(select, [{ value: "", label: first }, ...ctx.profiles.map((p) => ({ value: p.id, label: `${prefix}${p.name}` }))], selected);
+}
+
 /** The settings profile analyses start from: the default preset or a stored profile; it
  * follows the recording (its walker's profile) until the operator picks one. */
 export function profilePicker(ctx: Context): HTMLElement {
   const select = h("select", {});
-  const render = (): void =>
-    options(select, [{ value: "", label: "(default preset)" }, ...ctx.profiles.map((p) => ({ value: p.id, label: p.name }))], ctx.profileId ?? "");
+  const render = (): void => profileOptions(select, ctx, "(default preset)", { selected: ctx.profileId ?? "" });
   select.addEventListener("change", () => ctx.selectProfile(select.value || null));
   ctx.on("profiles", render);
   ctx.on("selection", render);

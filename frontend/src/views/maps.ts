@@ -10,7 +10,7 @@ import { FloorPlanLayer, PickLayer, ScaleBarLayer } from "../map/layers";
 import { CanvasView, zoomControls } from "../map/view";
 import { drawingChanges, reapplied, reappliedText } from "../state/redraw";
 import { bearingDeg, fromPixel, MAP_LIMITS, toPixel, nearestDrawn, safeName, scaleFromTwoPoints, uniqueName, withoutDrawn } from "../state/geo";
-import { button, describe, fmt, h, labelled, loadImage, newId, notify, options } from "../ui/dom";
+import { button, describe, fmt, h, labelled, markField, loadImage, newId, notify, options } from "../ui/dom";
 import { checkNumber, type NumberRange, rangeText } from "../ui/number";
 import { counted } from "../ui/text";
 import { mapLabel } from "./common";
@@ -402,10 +402,7 @@ export class MapsView {
 
   /** Mark ``input`` invalid with ``message`` beside it, or (null) valid. */
   private markField(input: HTMLInputElement, message: string | null): void {
-    if (message === null) input.removeAttribute("aria-invalid");
-    else input.setAttribute("aria-invalid", "true");
-    const error = this.fieldErrors.get(input);
-    if (error) error.textContent = message ?? "";
+    markField(input, this.fieldErrors.get(input), message);
   }
 
   /** The georeference's fields a refusal names, marked with its message. */

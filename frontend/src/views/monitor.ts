@@ -12,9 +12,9 @@ import { HandsetLayer, STATUS_COLOURS } from "../map/layers";
 import { boundsOf } from "../map/scale";
 import { alarmKey, checkTrailMinutes, connectionNote, type Handset, initialMonitor, type MonitorAction, type MonitorState, otherProblem, reduceMonitor, TRAIL_MINUTES, unacknowledged } from "../state/monitor";
 import { Store } from "../state/store";
-import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { button, describe, fmt, h, labelled, markField, notify, options } from "../ui/dom";
 import { counted } from "../ui/text";
-import { MapPane, mapPicker } from "./common";
+import { MapPane, mapPicker, profileOptions } from "./common";
 
 /** A handset's name, as the server takes it (backend/pdr/server/routes/devices.py). */
 const HANDSET_NAME = /^[A-Za-z0-9][A-Za-z0-9_.-]{0,39}$/;
@@ -207,13 +207,8 @@ export class MonitorView {
   /** The trail typed, if it is one; else the field says why and the last valid one stays. */
   private setTrail(): void {
     const checked = checkTrailMinutes(this.trail.value);
-    if (!checked.ok) {
-      this.trail.setAttribute("aria-invalid", "true");
-      this.trailError.textContent = `${checked.error} The map keeps showing the last ${this.store.state.trailMinutes}.`;
-      return;
-    }
-    this.trail.removeAttribute("aria-invalid");
-    this.trailError.textContent = "";
+    markField(this.trail, this.trailError, checked.ok ? null : `${checked.error} The map keeps showing the last ${this.store.state.trailMinutes}.`);
+    if (!checked.ok) return;
     this.store.dispatch({ kind: "trail", minutes: checked.minutes });
   }
 
@@ -423,9 +418,4 @@ export class MonitorView {
       notify(`Cannot disconnect: ${describe(e)}`, "error");
     }
   }
-}
-
-/** ``select`` offers ``first`` (the value "") and the saved profiles, keeping its choice. */
-function profileOptions(select: HTMLSelectElement, ctx: Context, first: string): void {
-  options(select, [{ value: "", label: first }, ...ctx.profiles.map((p) => ({ value: p.id, label: p.name }))]);
 }

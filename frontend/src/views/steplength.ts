@@ -3,9 +3,10 @@
 // settings the walk is analysed with; the k can be kept in a settings profile.
 import type { StepLengthFit } from "../api/client";
 import { type Context, defaultRecording } from "../context";
-import { button, describe, h, labelled, notify, options } from "../ui/dom";
+import { button, describe, h, labelled, markField, notify, options } from "../ui/dom";
 import { checkNumber, type NumberRange } from "../ui/number";
 import { withValue } from "../state/settings";
+import { profileOptions } from "./common";
 
 /** The distance field's range: what the server takes (m). */
 const DISTANCE: NumberRange = { min: 0, minExclusive: true, max: 1e5, maxExclusive: false, unit: "m" };
@@ -33,7 +34,7 @@ export class StepLengthPanel {
   constructor(private readonly ctx: Context) {
     this.distance.setAttribute("aria-describedby", this.distanceNote.id);
     const fillWalks = (): void => options(this.walk, ctx.recordings.map((r) => ({ value: r.id, label: r.name })));
-    const fillBases = (): void => options(this.base, [{ value: "", label: "(default preset)" }, ...ctx.profiles.map((p) => ({ value: p.id, label: `profile: ${p.name}` }))]);
+    const fillBases = (): void => profileOptions(this.base, ctx, "(default preset)", { prefix: "profile: " });
     ctx.on("recordings", fillWalks);
     ctx.on("profiles", fillBases);
     fillWalks();
@@ -87,9 +88,7 @@ export class StepLengthPanel {
 
   private async fit(): Promise<void> {
     const distance = checkDistance(this.distance.value);
-    if (distance.ok) this.distance.removeAttribute("aria-invalid");
-    else this.distance.setAttribute("aria-invalid", "true");
-    this.distanceNote.textContent = distance.ok ? "" : distance.error;
+    markField(this.distance, this.distanceNote, distance.ok ? null : distance.error);
     if (!distance.ok) return;
     this.forget();
     const ask = this.asked;

@@ -10,7 +10,7 @@ import type { Analysis, SettingsTree } from "../api/types";
 import { type Context, defaultRecording } from "../context";
 import { trackFromSteps } from "../map/layers";
 import { checkValue, fieldProblems, leaves, metricDeltas, type Overridden, overlay, overridden, rangeText, type SettingField, settingsFields, valueAt, withoutValue, withValue } from "../state/settings";
-import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { button, describe, fmt, h, labelled, markField, notify, options } from "../ui/dom";
 import { legend, MapPane, mapPicker } from "./common";
 import { startOf } from "./replay";
 
@@ -304,17 +304,14 @@ export class TuningView {
   private mark(path: string, message: string, byServer = false): void {
     const control = this.inputs.get(path);
     if (!control) return;
-    control.setAttribute("aria-invalid", "true");
-    this.errors.get(path)!.textContent = message;
+    markField(control, this.errors.get(path), message);
     this.invalid.set(path, message);
     if (byServer) this.serverMarked.add(path);
     this.showStatus();
   }
 
   private unmark(path: string): void {
-    this.inputs.get(path)?.removeAttribute("aria-invalid");
-    const error = this.errors.get(path);
-    if (error) error.textContent = "";
+    markField(this.inputs.get(path), this.errors.get(path), null);
     const was = this.invalid.delete(path);
     this.serverMarked.delete(path);
     if (was) this.showStatus();
