@@ -463,7 +463,10 @@ _THESIS_OVERRIDES: dict[str, Any] = {
     "map_matching": {"enabled": False},
 }
 
-_DEFAULT_OVERRIDES: dict[str, Any] = {"preset": "default"}
+#: The default preset's k is the least-squares k (section 3.1.2) over the 21 walks and bouts
+#: of known length in the shared data, with this preset (``pdr evaluate``: 0.413; the
+#: thesis preset keeps the field's 0.42, an earlier fit).
+_DEFAULT_OVERRIDES: dict[str, Any] = {"preset": "default", "step_length": {"k": 0.413}}
 
 PRESETS: dict[str, dict[str, Any]] = {"default": _DEFAULT_OVERRIDES, "thesis": _THESIS_OVERRIDES}
 

@@ -37,7 +37,7 @@ def test_lower_back_turn_factor_keeps_the_distance_of_the_steps_a_lower_threshol
     plain = runner.evaluate_mobgap(datasets / "mobgap-lowerback", lower)
     result = runner.evaluate_mobgap(datasets / "mobgap-lowerback", turned)
     assert result["mean_abs_count_error"] <= 0.101
-    assert result["mean_abs_distance_error"] <= 0.169
+    assert result["mean_abs_distance_error"] <= 0.173  # 0.172 at the default's k 0.413
     assert plain["mean_abs_distance_error"] > 0.25
 
 
@@ -51,6 +51,22 @@ def test_competition_waypoints(datasets, default_settings):
     smoothed = result["map_matched"]["overall_smoothed_mean"]
     assert smoothed <= BASELINE["msft_map_matched_smoothed_mean_waypoint_error_m_max"]
     assert smoothed < matched  # hindsight helps
+
+
+def test_competition_waypoints_with_each_walks_k_fitted_without_it(datasets, default_settings):
+    """The waypoint error no walk's own length has informed (the shared k is fitted on
+    the competition walks too)."""
+    sets = {"msft-indoor-2020": runner.evaluate_msft(datasets / "msft-indoor-2020",
+                                                     default_settings),
+            "mobgap-lowerback": runner.evaluate_mobgap(datasets / "mobgap-lowerback",
+                                                       default_settings)}
+    loo = runner.leave_one_out_k(sets, default_settings.step_length.k)
+    assert loo["walks"] == 21
+    assert loo["msft_mean_waypoint_error_left_out"] <= \
+        BASELINE["msft_left_out_k_mean_waypoint_error_m_max"]
+    # the preset's k is the least-squares k of these walks (section 3.1.2), within about 1 %:
+    # a change that moves the fit further should refit the preset's k
+    assert abs(loo["k_all"] - default_settings.step_length.k) < 0.005
 
 
 def test_pocket_walking_heading(datasets, default_settings):

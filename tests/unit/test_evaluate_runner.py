@@ -31,6 +31,24 @@ def test_leave_one_out_is_worse_than_fitted_when_walks_disagree():
     assert loo["k_min"] < loo["k_all"] < loo["k_max"]
 
 
+def test_competition_waypoints_are_scored_with_each_walks_left_out_k():
+    """Straight walks east from (2, 3), all over-estimated by 10 %: the k fitted without
+    any one of them is k / 1.1, which puts every step back on its waypoint."""
+    def walk(i, metres):
+        waypoints = [[0.0, 2.0, 3.0], [10.0, 2.0 + metres, 3.0]]
+        track = [[t, 2.0 + 1.1 * metres * t / 10.0, 3.0] for t in range(1, 11)]
+        return {"walk": f"w{i}", "estimated_distance_m": 1.1 * metres, "distance_m": metres,
+                "detail": {"track": track, "waypoints": waypoints}}
+
+    sets = {"msft-indoor-2020": {"rows": [walk(0, 10.0), walk(1, 20.0), walk(2, 15.0)]}}
+    loo = runner.leave_one_out_k(sets, 0.5)
+    assert loo["msft_mean_waypoint_error_left_out"] == pytest.approx(0.0, abs=1e-9)
+    # a walk that the k given fits as it is pulls the other walks' left-out k off theirs
+    sets["msft-indoor-2020"]["rows"][2]["estimated_distance_m"] = 15.0
+    shifted = runner.leave_one_out_k(sets, 0.5)["msft_mean_waypoint_error_left_out"]
+    assert shifted > 0.1
+
+
 def test_leave_one_out_needs_two_walks():
     assert runner.leave_one_out_k(msft_rows([(1.0, 1.0)]), 0.5) == {"walks": 1}
 

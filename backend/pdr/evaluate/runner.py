@@ -302,9 +302,30 @@ def leave_one_out_k(sets: dict[str, Any], k: float) -> dict[str, Any]:
         ks.append(k_j)
         errors_out.append(abs(k_j * sums[j] - truth[j]) / truth[j])
         errors_in.append(abs(k_all * sums[j] - truth[j]) / truth[j])
-    return {"walks": len(walks), "k_all": k_all, "k_min": min(ks), "k_max": max(ks),
-            "mean_abs_distance_error_fitted": float(np.mean(errors_in)),
-            "mean_abs_distance_error_left_out": float(np.mean(errors_out))}
+    out = {"walks": len(walks), "k_all": k_all, "k_min": min(ks), "k_max": max(ks),
+           "mean_abs_distance_error_fitted": float(np.mean(errors_in)),
+           "mean_abs_distance_error_left_out": float(np.mean(errors_out))}
+    competition = sets.get("msft-indoor-2020", {}).get("rows", [])
+    if competition and all("detail" in row for row in competition):  # first in ``walks``
+        out["msft_mean_waypoint_error_left_out"] = _waypoints_left_out(competition, ks, k)
+    return out
+
+
+def _waypoints_left_out(rows: list[dict[str, Any]], ks: list[float], k: float) -> float:
+    """Mean waypoint error of the competition walks, each with the k fitted without it
+    (``ks[j]`` for ``rows[j]``). Their tracks are dead reckoning from the first waypoint,
+    so another k scales every position's offset from it by the ratio of the two."""
+    errors: list[float] = []
+    for row, k_j in zip(rows, ks, strict=False):
+        track = np.asarray(row["detail"]["track"], dtype=float).reshape(-1, 3)
+        waypoints = np.asarray(row["detail"]["waypoints"], dtype=float)
+        track = track[track[:, 0] >= waypoints[0, 0]]
+        start = waypoints[0, 1:3]
+        moved = start + (track[:, 1:3] - start) * (k_j / k)
+        errors.extend(metrics.waypoint_errors(waypoints, track[:, 0].tolist(),
+                                              moved[:, 0].tolist(),
+                                              moved[:, 1].tolist())[1:].tolist())
+    return float(np.mean(errors))
 
 
 def without_detail(report: dict[str, Any]) -> dict[str, Any]:
@@ -389,5 +410,8 @@ def print_report(report: dict[str, Any]) -> None:
               f"{loo['k_all']:.3f} (leaving one out: {loo['k_min']:.3f} … {loo['k_max']:.3f}); "
               f"distance error {100 * loo['mean_abs_distance_error_fitted']:.1f} % fitted, "
               f"{100 * loo['mean_abs_distance_error_left_out']:.1f} % left out")
+        if "msft_mean_waypoint_error_left_out" in loo:
+            print(f"competition walks, each with the k fitted without it: mean waypoint error "
+                  f"{loo['msft_mean_waypoint_error_left_out']:.2f} m")
     for name in report["missing"]:
         print(f"\n{name}: not found, skipped")
