@@ -81,8 +81,9 @@ def test_a_bad_zone_strength_or_radius_is_refused_not_replaced(
             expect(strength).to_have_attribute("aria-invalid", "true")
             expect(view.get_by_text(why)).to_be_visible()
             click_image_pixel(page, 300, 200)
-            expect(page.get_by_role("alert").filter(has_text="Not drawn: the zone strength")) \
-                .to_be_visible()
+            # this refusal's own alert (each names its reason), not the one before it
+            expect(page.get_by_role("alert").filter(
+                has_text=f"Not drawn: the zone strength {why}")).to_be_visible()
             expect(scale).to_contain_text("0 zones")
         strength.fill("30")
         expect(strength).not_to_have_attribute("aria-invalid", "true")
@@ -471,6 +472,8 @@ def test_a_map_is_deleted_after_the_operator_confirms(
                 dialog.accept() if accept else dialog.dismiss()
             page.once("dialog", handle)
 
+        deletes: list[str] = []  # every DELETE the page sends, in order
+        page.on("request", lambda r: deletes.append(r.url) if r.method == "DELETE" else None)
         delete = view.get_by_role("button", name="Delete map")
         answer(False)
         delete.click()  # returns once the dialog was answered
@@ -483,6 +486,8 @@ def test_a_map_is_deleted_after_the_operator_confirms(
         delete.click()
         expect(page.get_by_role("status").filter(has_text=f"Deleted the map {name}")) \
             .to_be_visible()
+        # one DELETE, the confirmed one's: the declined click sent none, even late
+        assert [url.rsplit("/", 1)[-1] for url in deletes] == [map_id], deletes
         assert len(asked) == 2 and name in asked[1], asked
         assert "Recordings are not affected" in asked[1], asked
         assert "new data folder" in asked[1], asked

@@ -319,6 +319,19 @@ def test_a_handset_on_the_default_preset_shows_it_in_the_handset_settings(
     chosen = panel.get_by_label("Profile", exact=True)
     expect(chosen).to_have_value("")
     expect(chosen.locator("option:checked")).to_have_text("(default preset)")
+    # "" is also what the list shows before any handset's state: another handset on a
+    # profile shows that, and going back to porter2 shows the default preset again
+    profile = next(p for p in server.api("GET", "/api/profiles") if p["name"] == "man-waist")
+    server.api("POST", "/api/devices", json={
+        "name": "porter3", "emulate": server.recording_id("demo-synthetic-walk.csv"),
+        "profile": profile["id"]})
+    handset = panel.get_by_label("Handset", exact=True)
+    expect(handset.locator('option[value="porter3"]')).to_have_count(1, timeout=10_000)
+    handset.select_option("porter3")
+    expect(chosen).to_have_value(profile["id"])
+    handset.select_option("porter2")
+    expect(chosen).to_have_value("")
+    expect(chosen.locator("option:checked")).to_have_text("(default preset)")
     assert page_errors == []
 
 
