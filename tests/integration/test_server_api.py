@@ -839,3 +839,17 @@ def test_the_compass_is_fitted_on_a_stored_turn_as_pdr_calibrate_fits_it(
     wrong = client.post(f"/api/recordings/{turn}/compass-fit", json={"method": "sphere"})
     assert wrong.status_code == 422 and wrong.json()["field"] == "body.method"
     assert client.post("/api/recordings/0123456789abcdef/compass-fit").status_code == 404
+
+
+@pytest.mark.parametrize(("body", "field"), [
+    ({"heading_deg": "90"}, "body.heading_deg"), ({"heading_deg": True}, "body.heading_deg"),
+    ({"start": ["1", 2]}, "body.start.0"), ({"fixes": [[1.0, 2.0, "3"]]}, "body.fixes.0.2"),
+])
+def test_analysis_numbers_written_as_strings_or_booleans_are_refused(
+        client: TestClient, demo_id: str, body: dict[str, Any], field: str) -> None:
+    answer = client.post(f"/api/recordings/{demo_id}/analysis", json=body)
+    assert answer.status_code == 422 and answer.json()["field"] == field, answer.text
+    # the same as numbers is fine (JSON arrays for the pairs and triples)
+    fine = {k: [[1.0, 2.0, 3.0]] if k == "fixes" else [1, 2] if k == "start" else 90
+            for k in body}
+    assert client.post(f"/api/recordings/{demo_id}/analysis", json=fine).status_code == 200

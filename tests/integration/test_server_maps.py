@@ -193,3 +193,20 @@ def test_a_new_georeference_keeps_everything_drawn_on_its_pixels(client: TestCli
     assert pixel(circle["center"]) == [100, 300] and circle["radius_m"] == pytest.approx(0.5)
     assert pixel(polygon["points"][2]) == [120, 280]
     assert [pixel(p) for p in doc["routes"][0]["waypoints"]] == [[100, 300], [300, 200]]
+
+
+@pytest.mark.parametrize(("body", "field"), [
+    ({"points_px": [[0, 0], [100, 0]], "distance_m": "50"}, "body.distance_m"),
+    ({"points_px": [[0, 0], [100, 0]], "distance_m": True}, "body.distance_m"),
+    ({"points_px": [["0", 0], [100, 0]], "distance_m": 50}, "body.points_px.0.0"),
+    ({"points_px": [[0, 0], [100, 0]], "distance_m": 50, "north_deg": "90"},
+     "body.north_deg"),
+    ({"points_px": [[0, 0], [100, 0]], "distance_m": 50, "revision": "1"}, "body.revision"),
+])
+def test_a_number_written_as_a_string_or_a_boolean_is_refused(
+        client: TestClient, auth: dict[str, str], body: dict[str, Any], field: str) -> None:
+    """Lax validation read "50" as 50 and true as 1; a client sending either has a bug
+    that should be said, as the map files' and settings' strict reading says it."""
+    map_id = upload(client, auth, "lab-strict", SVG).json()["id"]
+    answer = client.post(f"/api/maps/{map_id}/georeference", headers=auth, json=body)
+    assert answer.status_code == 422 and answer.json()["field"] == field, answer.text

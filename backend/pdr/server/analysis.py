@@ -31,7 +31,7 @@ import weakref
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool
+from pydantic import BaseModel, ConfigDict, Field, Strict, StrictBool
 
 from .. import __version__, maps
 from ..analysis_inputs import Inputs, analysis_json, check_fixes
@@ -48,9 +48,11 @@ from .store import ID_PATTERN, MapRow, RecordingRow, Store
 
 log = logging.getLogger("pdr.server")
 
-Finite = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
+#: A JSON number (not a string of digits, not true or false: lax validation reads "90" as
+#: 90 and true as 1), finite and within a million.
+Finite = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 #: A time on a recording's clock (s): some formats keep the Unix time.
-Time = Annotated[float, Field(allow_inf_nan=False, ge=-1e10, le=1e10)]
+Time = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e10, le=1e10)]
 StoreId = Annotated[str, Field(pattern=ID_PATTERN)]
 
 
@@ -65,7 +67,8 @@ class AnalysisBody(BaseModel):
                                                 "metres; default: the first waypoint the "
                                                 "recording declares, or its ground truth's "
                                                 "start, else (0, 0).")
-    heading_deg: Annotated[float, Field(allow_inf_nan=False, ge=-360.0, le=360.0)] | None = \
+    heading_deg: Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-360.0,
+                                                  le=360.0)] | None = \
         Field(default=None, description="Initial heading, degrees clockwise from +y.")
     map: StoreId | None = Field(default=None, description="Map whose north, declination and "
                                 "walls apply.")

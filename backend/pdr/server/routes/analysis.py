@@ -9,7 +9,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body
 from fastapi.responses import Response
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat
 
 from ...errors import PipelineError
 from ...pipeline import compass
@@ -68,8 +68,8 @@ class StepLengthBody(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    distance_m: float = Field(gt=0.0, le=1e5, allow_inf_nan=False,
-                              description="The distance walked, start to end (m).")
+    distance_m: StrictFloat = Field(gt=0.0, le=1e5, allow_inf_nan=False,
+                                    description="The distance walked, start to end (m).")
     profile: StoreId | None = Field(default=None, description="Profile to start from.")
     settings: dict[str, Any] | None = Field(default=None, description="Partial settings "
                                             "tree (over the preset, or over ``profile``).")

@@ -16,7 +16,7 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, File, Form, UploadFile, status
 from fastapi.responses import FileResponse
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, Strict, StrictFloat, StrictInt, ValidationError
 
 from ... import maps
 from ..auth import Operator
@@ -32,8 +32,8 @@ router = APIRouter(prefix="/maps", tags=["maps"])
 #: Provisional scale of a map that is not georeferenced yet (m per px).
 PROVISIONAL_MPP = 0.05
 
-Pixel = tuple[Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)],
-              Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]]
+Pixel = tuple[Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)],
+              Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-1e6, le=1e6)]]
 
 
 class MapSummary(BaseModel):
@@ -73,14 +73,14 @@ class Georeference(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     points_px: tuple[Pixel, Pixel] = Field(description="Two clicked image points (px).")
-    distance_m: float = Field(gt=0.0, le=1e5, allow_inf_nan=False,
-                              description="Their distance on the ground (m).")
+    distance_m: StrictFloat = Field(gt=0.0, le=1e5, allow_inf_nan=False,
+                                    description="Their distance on the ground (m).")
     origin_px: Pixel | None = Field(default=None, description="Image point of the map's (0, "
                                     "0); default: the first point.")
-    north_deg: float | None = Field(default=None, ge=-360.0, le=360.0,
+    north_deg: StrictFloat | None = Field(default=None, ge=-360.0, le=360.0,
                                     description="True north, clockwise from the image's up.")
-    declination_deg: float | None = Field(default=None, ge=-180.0, le=180.0)
-    revision: int | None = None
+    declination_deg: StrictFloat | None = Field(default=None, ge=-180.0, le=180.0)
+    revision: StrictInt | None = None
 
 
 class MapEdit(BaseModel):
@@ -96,7 +96,7 @@ class MapEdit(BaseModel):
     routes: list[maps.Route] | None = None
     buildings: list[maps.Building] | None = None
     earth_field: maps.EarthField | None = None
-    revision: int | None = Field(default=None, description="Refuse (409) unless the map is "
+    revision: StrictInt | None = Field(default=None, description="Refuse (409) unless the map is "
                                  "still at this revision.")
 
 
