@@ -1,5 +1,5 @@
 // The dashboard: a header with the views and the operator token, and one view at a time
-// (chosen by the URL hash: #/monitor, #/replay, #/tuning, #/maps, #/calibration).
+// (chosen by the URL hash: #/monitor, #/replay, #/tuning, #/maps, #/calibration, #/results).
 import "./styles.css";
 import { Client, sessionToken } from "./api/client";
 import { Context } from "./context";
@@ -9,6 +9,7 @@ import { CalibrationView } from "./views/calibration";
 import { MapsView } from "./views/maps";
 import { MonitorView } from "./views/monitor";
 import { ReplayView } from "./views/replay";
+import { ResultsView } from "./views/results";
 import { TuningView } from "./views/tuning";
 
 interface View {
@@ -23,6 +24,7 @@ const ROUTES = [
   ["tuning", "Tuning"],
   ["maps", "Maps"],
   ["calibration", "Calibration"],
+  ["results", "Results"],
 ] as const;
 type Route = (typeof ROUTES)[number][0];
 
@@ -46,6 +48,7 @@ function main(): void {
     tuning: new TuningView(ctx),
     maps: new MapsView(ctx),
     calibration: new CalibrationView(ctx),
+    results: new ResultsView(ctx),
   };
   const links = ROUTES.map(([id, label]) => h("a", { href: `#/${id}`, "data-route": id }, label));
   const tokenInput = h("input", { type: "password", id: "operator-token", autocomplete: "off", placeholder: "needed for changes", value: token.get() });

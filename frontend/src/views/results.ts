@@ -1,0 +1,172 @@
+// Results: the thesis's Table 4.2 for every stored walk with ground truth (a simulated
+// walk's truth, or declared waypoints), each analysed by the server with the settings
+// chosen: by default each walk with its walker's profile, as the thesis fitted k per
+// walker; or one profile, or the default preset, for all. With it, both magnetic
+// detectors' found / false-alarm rates on the simulated walks. Exported as CSV.
+import type { Context } from "../context";
+import { download } from "../export/export";
+import { detectorText, meanRow, type ResultRow, resultRow, resultsCsv, scoredRecordings } from "../state/results";
+import { button, describe, fmt, h, labelled, notify } from "../ui/dom";
+import { profileOptions } from "./common";
+
+/** The settings choice that runs every walk with its walker's profile. */
+const EACH_WALKER = "@walker";
+
+interface Line {
+  readonly id: string;
+  readonly walk: string;
+  readonly settings: string;
+  row: ResultRow | null;
+  /** Why the walk has no row (an error, or no Table 4.2). */
+  problem: string | null;
+  done: boolean;
+}
+
+export class ResultsView {
+  readonly element: HTMLElement;
+  private choice = h("select", {});
+  private body = h("tbody", {});
+  private foot = h("tfoot", {});
+  private state = h("p", { className: "muted small", "aria-live": "polite", "aria-label": "Results state" });
+  private lines: Line[] = [];
+  /** Counts runs: the answers of an older one are dropped. */
+  private run = 0;
+  private shown = "";
+  /** The settings chosen (a profile id, "" for the default preset, or EACH_WALKER). */
+  private chosen = EACH_WALKER;
+
+  constructor(private readonly ctx: Context) {
+    const fill = (): void => {
+      profileOptions(this.choice, ctx, "(default preset)", { prefix: "profile: " });
+      this.choice.prepend(h("option", { value: EACH_WALKER }, "each walk's walker profile"));
+      // the choice stays, unless its profile is gone
+      if (![...this.choice.options].some((o) => o.value === this.chosen)) this.chosen = EACH_WALKER;
+      this.choice.value = this.chosen;
+    };
+    ctx.on("profiles", () => {
+      fill();
+      if (!this.element.hidden) void this.refresh();
+    });
+    ctx.on("recordings", () => {
+      if (!this.element.hidden) void this.refresh();
+    });
+    fill();
+    this.choice.addEventListener("change", () => {
+      this.chosen = this.choice.value;
+      void this.refresh();
+    });
+    const head = h(
+      "thead",
+      {},
+      h(
+        "tr",
+        {},
+        ...["Walk", "Settings", "Walked", "Estimated", "Distance error", "Max position error", "Max error / walked", "Mean waypoint error", "Rate detector: found / false alarms", "m2 detector: found / false alarms"].map((c) => h("th", { scope: "col" }, c)),
+      ),
+    );
+    const side = h(
+      "aside",
+      { className: "side" },
+      h(
+        "section",
+        { className: "panel" },
+        h("h2", {}, "Settings"),
+        h("p", { className: "muted small" }, "Each walk is analysed by the server, as `pdr analyze` would: with its walker's profile (the thesis fitted k per walker), or with one profile or the default preset for all."),
+        labelled("Analyse with", this.choice),
+        this.state,
+        button("Export CSV", () => this.exportCsv()),
+      ),
+    );
+    this.element = h(
+      "section",
+      { className: "view two-col", "aria-label": "Results" },
+      side,
+      h(
+        "div",
+        { className: "main" },
+        h("h2", {}, "Results against ground truth (Table 4.2)"),
+        h("table", { className: "results", "aria-label": "Table 4.2 of every walk with ground truth" }, head, this.body, this.foot),
+        h("p", { className: "muted small" }, "Distance error: estimated against walked. Max position error: the largest distance from the true position at a step's end (simulated walks) or at a declared waypoint, also as a share of the distance walked, as in the thesis. Detectors (simulated walks): disturbed steps flagged / clean steps flagged."),
+      ),
+    );
+  }
+
+  show(): void {
+    void this.refresh();
+  }
+
+  hide(): void {}
+
+  /** The profile a walk runs with: its walker's, the one chosen, or none (the preset). */
+  private profileFor(walker: string | null | undefined): { id: string | null; label: string } {
+    const v = this.choice.value;
+    if (v === EACH_WALKER) {
+      const own = walker ? this.ctx.profiles.find((p) => p.name === walker) : undefined;
+      return own ? { id: own.id, label: `profile: ${own.name}` } : { id: null, label: "(default preset)" };
+    }
+    const p = this.ctx.profiles.find((q) => q.id === v);
+    return p ? { id: p.id, label: `profile: ${p.name}` } : { id: null, label: "(default preset)" };
+  }
+
+  /** Analyse every scored walk with the settings chosen (unless that is what is shown). */
+  private async refresh(): Promise<void> {
+    const walks = scoredRecordings(this.ctx.recordings);
+    const key = `${this.choice.value}|${walks.map((r) => r.id).join(",")}|${this.ctx.profiles.map((p) => p.id).join(",")}`;
+    if (key === this.shown) return;
+    this.shown = key;
+    const run = ++this.run;
+    this.lines = walks.map((r) => {
+      const profile = this.profileFor(r.walker);
+      return { id: r.id, walk: r.name, settings: profile.label, row: null, problem: null, done: false };
+    });
+    this.render();
+    if (!walks.length) {
+      this.state.textContent = "No stored walk has ground truth: upload a simulated walk with its truth, or a recording that declares waypoints.";
+      return;
+    }
+    for (const [i, r] of walks.entries()) {
+      this.state.textContent = `Analysing ${i + 1} of ${walks.length}…`;
+      const line = this.lines[i]!;
+      const profile = this.profileFor(r.walker);
+      try {
+        const analysis = await this.ctx.client.analysis(r.id, profile.id ? { profile: profile.id } : {});
+        if (run !== this.run) return;
+        line.row = resultRow(analysis);
+        if (!line.row) line.problem = "no Table 4.2 (no truth to score against)";
+      } catch (e) {
+        if (run !== this.run) return;
+        line.problem = `not analysed: ${describe(e)}`;
+      }
+      line.done = true;
+      this.render();
+    }
+    const scored = this.lines.filter((l) => l.row).length;
+    this.state.textContent = `${scored} of ${walks.length} walks scored.`;
+  }
+
+  private render(): void {
+    const pct = (v: number): string => `${(100 * v).toFixed(1)} %`;
+    this.body.replaceChildren(
+      ...this.lines.map((l) => {
+        const r = l.row;
+        const cells: (string | HTMLElement)[] = r
+          ? [fmt(r.walked_m, 1, "m"), fmt(r.estimated_m, 1, "m"), pct(Math.abs(r.distance_error_rate)), fmt(r.max_position_error_m, 1, "m"), pct(r.max_position_error_rate), r.mean_error_m === null ? "" : fmt(r.mean_error_m, 2, "m"), detectorText(r.rate), detectorText(r.m2)]
+          : [h("span", { className: l.problem ? "error" : "muted" }, l.problem ?? (l.done ? "" : "analysing…"))];
+        return h("tr", { "data-recording": l.id }, h("th", { scope: "row" }, l.walk), h("td", {}, l.settings), ...cells.map((c, i) => h("td", r ? {} : { colSpan: i === 0 ? 8 : 1 }, c)));
+      }),
+    );
+    const rows = this.lines.flatMap((l) => (l.row ? [l.row] : []));
+    const mean = meanRow(rows);
+    this.foot.replaceChildren(
+      ...(mean
+        ? [h("tr", {}, h("th", { scope: "row" }, `mean of ${rows.length}`), h("td", {}), h("td", {}), h("td", {}), h("td", { "aria-label": "Mean distance error" }, pct(mean.distance_error_rate)), h("td", {}), h("td", { "aria-label": "Mean max error / walked" }, pct(mean.max_position_error_rate)), h("td", {}), h("td", {}), h("td", {}))]
+        : []),
+    );
+  }
+
+  private exportCsv(): void {
+    const rows = this.lines.flatMap((l) => (l.row ? [{ walk: l.walk, settings: l.settings, row: l.row }] : []));
+    if (!rows.length) return notify("No walk has been scored yet.", "error");
+    download("table-4-2.csv", resultsCsv(rows), "text/csv");
+  }
+}
