@@ -56,3 +56,23 @@ describe("the maps list", () => {
     expect(selections).toEqual([null]);
   });
 });
+
+describe("the profile a recording fits", () => {
+  it("is the one a live session ran with while it is saved, else its walker's", async () => {
+    let profiles: ProfileRow[] = [{ id: "p1", name: "man-waist", settings: {} }, { id: "p2", name: "tuned", settings: {} }];
+    const client = { profiles: () => Promise.resolve(profiles) } as unknown as Client;
+    const ctx = new Context(client);
+    await ctx.refreshProfiles();
+    ctx.recordings = [
+      { id: "live", name: "guard-iNemo.tsv", format: "inemo-log", profile: "p2", walker: null },
+      { id: "sim", name: "exp1.txt", format: "inemo-log", walker: "man-waist" },
+      { id: "plain", name: "x.csv", format: "pdr-csv" },
+    ] as RecordingRow[];
+    expect(ctx.walkerProfile("live")).toBe("p2");
+    expect(ctx.walkerProfile("sim")).toBe("p1");
+    expect(ctx.walkerProfile("plain")).toBeNull();
+    profiles = [profiles[0]!]; // "tuned" deleted since
+    await ctx.refreshProfiles();
+    expect(ctx.walkerProfile("live")).toBeNull();
+  });
+});

@@ -97,10 +97,13 @@ export class Context {
     this.emit("selection");
   }
 
-  /** The profile named after a simulated recording's walker and placement (`man-waist`),
-   * as the bundled profiles are, if there is one. */
+  /** The profile a recording fits: the one a live handset's session ran with (while it is
+   * still saved), else the one named after a simulated recording's walker and placement
+   * (`man-waist`), as the bundled profiles are, if there is one. */
   walkerProfile(recordingId: string | null): string | null {
-    const walker = this.recording(recordingId)?.walker;
+    const r = this.recording(recordingId);
+    if (r?.profile && this.profiles.some((p) => p.id === r.profile)) return r.profile;
+    const walker = r?.walker;
     return walker ? (this.profiles.find((p) => p.name === walker)?.id ?? null) : null;
   }
 

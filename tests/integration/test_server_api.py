@@ -616,15 +616,40 @@ def test_a_log_recovered_after_a_crash_keeps_its_mounting_and_fixes(tmp_path: Pa
     log.parent.mkdir(parents=True)
     shutil.copyfile(Path(__file__).resolve().parents[2] / "recordings" / "exp1-building-b.txt",
                     log)
-    fix_log.write_session(log, "flu")  # as the handset wrote them before the server died
+    # as the handset wrote them before the server died
+    fix_log.write_session(log, "flu", start=(30.0, 8.0), heading_deg=90.0, map_id="gone")
     fix_log.append(log, (12.0, 30.0, 8.0))
     catalog = Catalog(Store(tmp_path / "data"))
     assert live_logs.recover(catalog, tmp_path / "data" / "live") == [
         "h2-iNemo_01012026_000000.tsv"]
     (row,) = catalog.store.recordings()
     assert row.info["mounting"] == "flu" and row.info["fixes"] == [[12.0, 30.0, 8.0]]
+    assert row.info["session"] == {"start": [30.0, 8.0], "heading_deg": 90.0,
+                                   "map_id": "gone", "profile": None}
+    assert row.info.get("site_map") is None  # no map of that id any more
     assert catalog.load(row.id)[1].meta["mounting"] == "flu"
     assert list(log.parent.iterdir()) == []  # nothing is left beside the log
+
+
+def test_a_kept_live_log_names_the_profile_it_ran_with(tmp_path: Path) -> None:
+    from pdr.server import live_logs
+    from pdr.server.catalog import Catalog
+    from pdr.server.handset import HandsetFacts
+    from pdr.server.routes.recordings import RecordingOut
+    from pdr.server.store import Store
+
+    log = tmp_path / "data" / "live" / "h4" / "iNemo_01012026_000000.tsv"
+    log.parent.mkdir(parents=True)
+    shutil.copyfile(Path(__file__).resolve().parents[2] / "recordings" / "exp1-building-b.txt",
+                    log)
+    facts = HandsetFacts(name="h4", port="/dev/pts/9", connected_at=0.0, log_path=str(log),
+                         start=(45.5, 34.0), heading0_deg=None)
+    row, why = live_logs.keep(Catalog(Store(tmp_path / "data")), facts, [],
+                              profile="0123456789abcdef")
+    assert row is not None, why
+    out = RecordingOut.of(row)
+    assert out.profile == "0123456789abcdef" and out.start == (45.5, 34.0)
+    assert out.site_map is None and out.fixes == 0
 
 
 def test_a_fix_line_a_full_disk_cut_short_costs_only_itself(tmp_path: Path) -> None:

@@ -295,6 +295,17 @@ def test_a_position_fix_moves_the_handset_and_the_steps_after_it(
                 "map": campus, "start": [10.0, 8.0], "heading_deg": 90.0,
                 "fixes": []})).json()
             assert without["fixes"] == []
+            # ... and it knows where the track began and on which map: told nothing, its
+            # analysis (the Replay's) is the live track, not one from the origin
+            assert stored["start"] == [10.0, 8.0] and stored["site_map"] == "ascom-campus"
+            assert stored["profile"] is None  # connected without one
+            own = (await http.post(f"/api/recordings/{stored['id']}/analysis",
+                                   json={"map": campus})).json()
+            assert own["start"] == [10.0, 8.0]
+            assert [s["x"] for s in own["steps"]] == pytest.approx(
+                [s["x"] for s in kept["steps"]], abs=1e-9)
+            assert [s["y"] for s in own["steps"]] == pytest.approx(
+                [s["y"] for s in kept["steps"]], abs=1e-9)
             # disconnected, the handset no longer holds its map
             assert (await http.delete(f"/api/maps/{campus}", headers=auth)).status_code == 204
 

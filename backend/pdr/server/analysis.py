@@ -12,9 +12,11 @@ recording (``recording.source`` is the recording's name):
    against the truth;
 3. a map's north and declination (over the settings, as ``--map``) and its walls for map
    matching;
-4. the start: the request's, else the first waypoint the recording declares, else the
-   truth's, else (0, 0); with declared waypoints the result carries the Table 4.2 row;
-5. the request's position fixes ``[t, x, y]``.
+4. the start: the request's, else a live handset's recording's (where the handset was
+   connected, with its initial heading), else the first waypoint the recording declares,
+   else the truth's, else (0, 0); with declared waypoints the result carries the Table 4.2
+   row;
+5. the request's position fixes ``[t, x, y]`` (by default the recording's own).
 
 The result is computed once per recording, effective inputs and map revision, then served
 from the store.
@@ -144,7 +146,7 @@ def truth_of(path: Path) -> GroundTruth | None:
 
 #: Raise when the analysis's output changes without a settings change (10: notes on values the
 #: site replaced and on fixes that moved nothing, steps before the truth's start unscored).
-ANALYSIS_REVISION = 10
+ANALYSIS_REVISION = 11
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 
 
@@ -171,7 +173,20 @@ def load_inputs(catalog: Catalog, rec_id: str, body: AnalysisBody
         body = body.model_copy(update={"fixes": [tuple(f) for f in row.info.get("fixes", [])]})
     else:
         checked_fixes(recording, body.fixes)
-    return row, recording, resolve(catalog.store, body, recording, truth)
+    return row, recording, resolve(catalog.store, _session_start(body, row), recording, truth)
+
+
+def _session_start(body: AnalysisBody, row: RecordingRow) -> AnalysisBody:
+    """``body`` with a live session's start and initial heading where it gives none: the
+    recording of a live handset starts where the handset was connected."""
+    session = row.info.get("session") or {}
+    start, heading = session.get("start"), session.get("heading_deg")
+    changes: dict[str, Any] = {}
+    if body.start is None and start is not None:
+        changes["start"] = (float(start[0]), float(start[1]))
+    if body.heading_deg is None and heading is not None:
+        changes["heading_deg"] = float(heading)
+    return body.model_copy(update=changes) if changes else body
 
 
 async def cached_analysis(catalog: Catalog, rec_id: str, body: AnalysisBody

@@ -1,10 +1,11 @@
 """What a live handset's log does not say, kept beside it: the session and its fixes.
 
-``<log stem>.session.json`` holds how the board is worn (its mounting), written when the
-handset connects; ``<log stem>.fixes.jsonl`` one JSON line ``[t, x, y]`` per position fix,
-appended as it is given. Both outlive the session (and the server): when the log becomes a
-stored recording (:mod:`.live_logs`) they become the recording's own, which its analyses
-and replays take, so the live track and the analysis of its recording stay one.
+``<log stem>.session.json`` holds how the board is worn (its mounting) and where its track
+began (its start, initial heading and map), written when the handset connects;
+``<log stem>.fixes.jsonl`` one JSON line ``[t, x, y]`` per position fix, appended as it is
+given. Both outlive the session (and the server): when the log becomes a stored recording
+(:mod:`.live_logs`) they become the recording's own, which its analyses and replays take,
+so the live track and the analysis of its recording stay one.
 """
 
 from __future__ import annotations
@@ -38,22 +39,41 @@ def is_beside(path: Path) -> bool:
     return path.name.endswith((SUFFIX, SESSION_SUFFIX))
 
 
-def write_session(log_path: str | Path, mounting: str) -> None:
-    """Note how the board of the log at ``log_path`` is worn (a failure is logged)."""
+def write_session(log_path: str | Path, mounting: str, *,
+                  start: tuple[float, float] = (0.0, 0.0), heading_deg: float | None = None,
+                  map_id: str | None = None) -> None:
+    """Note how the board of the log at ``log_path`` is worn and where its track began (a
+    failure is logged)."""
+    session = {"mounting": mounting, "start": list(start), "heading_deg": heading_deg,
+               "map_id": map_id}
     try:
-        _session_path(log_path).write_text(json.dumps({"mounting": mounting}),
-                                           encoding="utf-8")
+        _session_path(log_path).write_text(json.dumps(session), encoding="utf-8")
     except OSError as error:
         log.warning("the session of %s was not noted: %s", Path(log_path).name, error)
 
 
 def read_session(log_path: str | Path) -> dict[str, object]:
-    """What was noted of the log's session ({} when nothing was)."""
+    """What was noted of the log's session ({} when nothing was; a value of the wrong kind
+    is left out)."""
     try:
         data = json.loads(_session_path(log_path).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
-    return {k: v for k, v in data.items() if k == "mounting"} if isinstance(data, dict) else {}
+    if not isinstance(data, dict):
+        return {}
+    out: dict[str, object] = {}
+    if isinstance(data.get("mounting"), str):
+        out["mounting"] = data["mounting"]
+    start = data.get("start")
+    if isinstance(start, list) and len(start) == 2 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in start):
+        out["start"] = (float(start[0]), float(start[1]))
+    heading = data.get("heading_deg")
+    if isinstance(heading, int | float) and not isinstance(heading, bool):
+        out["heading_deg"] = float(heading)
+    if isinstance(data.get("map_id"), str):
+        out["map_id"] = data["map_id"]
+    return out
 
 
 def forget(log_path: str | Path) -> None:

@@ -110,7 +110,8 @@ class Handset:
             settings=setup.settings.model_dump(mode="json"), mounting=setup.mounting,
             start=setup.start, heading0_deg=setup.heading_deg, map_id=setup.map_id)
         if log is not None:
-            fix_log.write_session(log, setup.mounting)
+            fix_log.write_session(log, setup.mounting, start=setup.start,
+                                  heading_deg=setup.heading_deg, map_id=setup.map_id)
 
     def apply_settings(self, settings: Settings) -> None:
         """Use ``settings`` from the next batch on."""

@@ -117,6 +117,10 @@ export interface RecordingRow {
   /** The walker and placement its ground truth names (`man-waist`), as the bundled
    * profiles are named. */
   readonly walker?: string | null;
+  /** The saved profile a live handset's session ran with last (its id). */
+  readonly profile?: string | null;
+  /** Where a live handset's track began (m): its analyses start there. */
+  readonly start?: [number, number] | null;
 }
 
 export type Point = [number, number];

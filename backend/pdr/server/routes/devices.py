@@ -250,7 +250,8 @@ def _start_emulator(services: Services, rec_id: str) -> Emulator:
 async def disconnect(services: Services, _: Operator, name: str) -> DisconnectOut:
     fixes = services.live.fixes(name)
     state, facts = await services.live.disconnect(name)
-    row, note = await asyncio.to_thread(live_logs.keep, services.catalog, facts, fixes)
+    row, note = await asyncio.to_thread(live_logs.keep, services.catalog, facts, fixes,
+                                        profile=state.profile)
     return DisconnectOut(handset=state, recording=None if row is None else RecordingOut.of(row),
                          fixes=fixes, note=note)
 

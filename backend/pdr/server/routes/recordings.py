@@ -46,6 +46,11 @@ class RecordingOut(BaseModel):
                                "profile of that name fits it.")
     fixes: int = Field(default=0, description="Position fixes it carries (a live session's), "
                        "which its analyses take unless told otherwise.")
+    profile: str | None = Field(default=None, description="The saved profile a live "
+                                "handset's session ran with last (its id), which fits it.")
+    start: tuple[float, float] | None = Field(default=None, description="Where a live "
+                                              "handset's track began (m), which its "
+                                              "analyses start from unless told otherwise.")
 
     @classmethod
     def of(cls, row: RecordingRow) -> RecordingOut:
@@ -57,7 +62,14 @@ class RecordingOut(BaseModel):
                    samples=info["samples"], notes=info["notes"], declared=info["declared"],
                    waypoints=info["waypoints"], truth=info.get("truth", False),
                    site_map=info.get("site_map"), walker=info.get("walker"),
-                   fixes=len(info.get("fixes", [])))
+                   fixes=len(info.get("fixes", [])), **_session_facts(info))
+
+
+def _session_facts(info: dict[str, Any]) -> dict[str, Any]:
+    session = info.get("session") or {}
+    start = session.get("start")
+    return {"profile": session.get("profile"),
+            "start": None if start is None else (float(start[0]), float(start[1]))}
 
 
 FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
