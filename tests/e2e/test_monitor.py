@@ -346,6 +346,12 @@ def test_connect_without_a_port_or_a_recording_says_what_to_enter(
     expect(alert).to_have_text("Enter a serial port or choose a recording to emulate.")
     expect(form.get_by_label("Serial port", exact=True)).to_be_focused()
     assert all(d["name"] != "handset-1" for d in server.api("GET", "/api/devices"))
+    # the name field's own pattern works (a pattern the browser cannot compile is ignored)
+    name = form.get_by_label("Handset name", exact=True)
+    name.fill("a b")
+    assert name.evaluate("(el) => el.validity.patternMismatch")
+    name.fill("guard-2.b_c")
+    assert not name.evaluate("(el) => el.validity.patternMismatch")
     assert page_errors == []
 
 

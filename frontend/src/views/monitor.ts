@@ -17,7 +17,9 @@ import { counted } from "../ui/text";
 import { MapPane, mapPicker, profileOptions } from "./common";
 
 /** A handset's name, as the server takes it (backend/pdr/server/routes/devices.py). */
-const HANDSET_NAME = /^[A-Za-z0-9][A-Za-z0-9_.-]{0,39}$/;
+// the '-' escaped: the input's pattern attribute is compiled with the v flag, where a bare
+// '-' in a class is an error (the browser then ignores the pattern)
+const HANDSET_NAME = /^[A-Za-z0-9][A-Za-z0-9_.\-]{0,39}$/;
 
 export class MonitorView {
   readonly element: HTMLElement;
