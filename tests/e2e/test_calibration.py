@@ -84,11 +84,21 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
     stored = server.api("GET", f"/api/profiles/{saved[0]['id']}")
     assert np.allclose(stored["settings"]["compass"]["hard_iron_uT"], backend.hard_iron_uT,
                        atol=0.05)
-    # saved again under the same name (after a fit by another method): the profile is updated
+    # saved again under the same name (after a fit by another method): asked first, declined
+    # nothing changes; accepted, the profile is updated
     view.get_by_label("Method", exact=True).select_option("caruso")
+    asked: list[str] = []
+    saves: list[str] = []  # every profile write the page sends
+    page.on("request", lambda r: saves.append(r.method) if "/api/profiles" in r.url
+            and r.method in ("POST", "PUT") else None)
+    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    view.get_by_role("button", name="Save as profile").click()
+    assert len(asked) == 1 and "e2e compass" in asked[0], asked
+    page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
     view.get_by_role("button", name="Save as profile").click()
     expect(page.get_by_role("status").filter(
         has_text="Updated the compass calibration of profile e2e compass")).to_be_visible()
+    assert len(asked) == 2 and saves == ["PUT"], (asked, saves)  # the declined one sent none
     again = [p for p in server.api("GET", "/api/profiles") if p["name"] == "e2e compass"]
     assert [p["id"] for p in again] == [saved[0]["id"]]
     assert not np.allclose(again[0]["settings"]["compass"]["hard_iron_uT"],

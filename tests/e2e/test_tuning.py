@@ -352,3 +352,27 @@ def test_at_800_px_the_controls_and_deltas_come_before_the_settings_table(
     assert table.bounding_box()["width"] <= box["width"] + 0.5, "the table is wider than its box"
     expect(setting_row(view, "steps.min_amplitude")).to_contain_text("0 … 50")  # still a table
     assert page_errors == []
+
+
+def test_leaving_the_page_with_edits_not_saved_asks_first(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    view = open_tuning(page, server, "exp1-building-b.txt")
+    asked: list[str] = []
+    page.on("dialog", lambda d: (asked.append(d.type), d.accept()))
+    set_setting(view, "steps.min_amplitude", "1.5")
+    expect(run_status(view)).not_to_have_text("Change a setting to re-run the analysis.")
+    page.close(run_before_unload=True)
+    page.wait_for_event("close")
+    assert asked == ["beforeunload"], asked
+
+
+def test_leaving_the_page_without_edits_asks_nothing(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    open_tuning(page, server, "exp1-building-b.txt")
+    asked: list[str] = []
+    page.on("dialog", lambda d: (asked.append(d.type), d.accept()))
+    page.get_by_label("Recording", exact=True).click()  # the page has had a user's gesture
+    page.keyboard.press("Escape")
+    page.close(run_before_unload=True)
+    page.wait_for_event("close")
+    assert asked == [], asked

@@ -223,6 +223,7 @@ export class CalibrationView {
     const name = this.profileName.value.trim();
     // a profile of that name keeps its other settings and takes the new calibration
     const existing = this.ctx.profiles.find((p) => p.name === name);
+    if (existing && !window.confirm(`Replace the compass calibration of the saved profile ${name} with this fit? Its other settings stay as they are; give another name to keep it as it is.`)) return;
     try {
       const settings = existing ? { ...existing.settings, compass: { ...(existing.settings.compass as object | undefined), ...compass } } : { preset: "default", compass };
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);

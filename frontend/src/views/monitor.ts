@@ -108,7 +108,7 @@ export class MonitorView {
       { className: "panel", "aria-label": "Connect a handset" },
       h("h2", {}, "Connect a handset"),
       labelled("Handset name", name),
-      labelled("Emulate recording", emulate, "plays a stored recording on an emulated iNEMO board"),
+      labelled("Emulate recording", emulate, "plays a stored recording on an emulated iNEMO board, over and over: each pass walks on from where the last one ended"),
       labelled("Serial port", port, "the ports the server sees are offered"),
       this.portList,
       labelled("Settings profile", profile, "the board's calibration and the walker's k; automatic: an emulated demo walk's walker's, else the defaults"),

@@ -113,6 +113,7 @@ export class StepLengthPanel {
     // profile the walk was analysed with (its mounting and step detection gave the k) and k
     const existing = this.ctx.profiles.find((p) => p.name === name);
     const from = existing ?? this.ctx.profiles.find((p) => p.id === base);
+    if (existing && !window.confirm(`Change k of the saved profile ${name} to ${fitted.k.toFixed(4)}? Its other settings stay as they are; give another name to keep it as it is.`)) return;
     try {
       const settings = withValue(from?.settings ?? { preset: "default" }, "step_length.k", fitted.k);
       const row = await this.ctx.client.saveProfile(name, settings, existing?.id);

@@ -54,6 +54,10 @@ export class TuningView {
   private startChosen = false;
 
   constructor(private readonly ctx: Context) {
+    // edits not saved as a profile are lost with the page: the browser asks first
+    window.addEventListener("beforeunload", (event) => {
+      if (Object.keys(this.edits).length) event.preventDefault();
+    });
     this.pane = new MapPane(ctx, "Tuning map");
     const fillRecordings = (): void => options(this.recording, ctx.recordings.map((r) => ({ value: r.id, label: r.name })), ctx.recordingId ?? undefined);
     const fillProfiles = (): void =>
