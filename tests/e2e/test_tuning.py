@@ -329,7 +329,18 @@ def test_saving_over_a_profile_asks_first_and_keeps_it_when_declined(
     assert len(asked) == 1
     made = [p for p in server.api("GET", "/api/profiles")
             if p["name"] == "e2e man-waist touchy detector"]
-    server.api("DELETE", f"/api/profiles/{made[0]['id']}")
+    assert len(made) == 1
+    # deleting it (the view runs on it now) asks too: declined, it stays
+    deletes: list[str] = []
+    page.on("request", lambda r: deletes.append(r.url) if r.method == "DELETE" else None)
+    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    view.get_by_role("button", name="Delete profile").click()
+    assert len(asked) == 2 and "e2e man-waist touchy detector" in asked[1], asked
+    page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
+    view.get_by_role("button", name="Delete profile").click()
+    expect(page.get_by_role("status").filter(
+        has_text="Deleted profile e2e man-waist touchy detector")).to_be_visible()
+    assert [url.rsplit("/", 1)[-1] for url in deletes] == [made[0]["id"]], deletes
 
 
 def test_at_800_px_the_controls_and_deltas_come_before_the_settings_table(

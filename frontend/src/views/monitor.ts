@@ -240,6 +240,12 @@ export class MonitorView {
   /** The settings panel's profile: the one the chosen handset's state says it runs with,
    * else the default preset; the operator's pick stays while the same handset stays chosen
    * and its state names the same profile. */
+  /** How a handset's card names the profile it runs with (one deleted since: so). */
+  private profileLabel(id: string): string {
+    const saved = this.ctx.profiles.find((p) => p.id === id);
+    return saved ? `profile ${saved.name}` : "a deleted profile (its settings still run)";
+  }
+
   private showHandsetProfile(force = false): void {
     const name = this.settingsHandset.value;
     const runs = this.store.state.handsets[name]?.state.profile ?? "";
@@ -354,7 +360,7 @@ export class MonitorView {
           h("span", { className: "pick-meta" }, `${counted(st.steps, "step")} · ${fmt(st.distance_m, 1, "m")} · (${fmt(hs.x, 1)}, ${fmt(hs.y, 1)}) m${st.lost_frames ? ` · ${counted(st.lost_frames, "frame")} lost` : ""}`),
           note ? h("span", { className: "pick-meta problem", "aria-label": `${name} connection` }, note) : null,
           other ? h("span", { className: "pick-meta problem", "aria-label": `${name} last problem` }, `${new Date(other.at).toLocaleTimeString()}: ${other.message}`) : null,
-          st.profile ? h("span", { className: "pick-meta", "aria-label": `${name} profile` }, `profile ${this.ctx.profiles.find((p) => p.id === st.profile)?.name ?? st.profile}`) : null,
+          st.profile ? h("span", { className: "pick-meta", "aria-label": `${name} profile` }, this.profileLabel(st.profile)) : null,
           hs.fix ? h("span", { className: "pick-meta", "aria-label": `${name} last fix` }, `${new Date(hs.fix.at).toLocaleTimeString()}: fixed${hs.fix.checkpoint ? ` at ${hs.fix.checkpoint}` : ""}, ${fmt(hs.fix.moved_m, 1)} m from the track`) : null,
           button("Disconnect", () => void this.disconnect(name), { "aria-label": `Disconnect ${name}`, className: "small" }),
         );

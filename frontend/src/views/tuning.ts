@@ -484,6 +484,7 @@ export class TuningView {
   private async remove(): Promise<void> {
     const p = this.selectedProfile();
     if (!p) return notify("Pick a saved profile to delete.", "error");
+    if (!window.confirm(`Delete the saved profile ${p.name}? Handsets running with it keep its settings until they are given others; recordings are not affected.`)) return;
     try {
       await this.ctx.client.deleteProfile(p.id);
       this.startChosen = true;
