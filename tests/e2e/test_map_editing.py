@@ -83,7 +83,7 @@ def test_a_bad_zone_strength_or_radius_is_refused_not_replaced(
             click_image_pixel(page, 300, 200)
             # this refusal's own alert (each names its reason), not the one before it
             expect(page.get_by_role("alert").filter(
-                has_text=f"Not drawn: the zone strength {why}")).to_be_visible()
+                has_text=f"Not drawn: the zone strength is not valid ({why}")).to_be_visible()
             expect(scale).to_contain_text("0 zones")
         strength.fill("30")
         expect(strength).not_to_have_attribute("aria-invalid", "true")

@@ -53,3 +53,24 @@ def test_the_pages_limits_are_the_servers(source: Path, name: str, model: type[B
     shown = (float(page["min"]), page["minExclusive"] == "true", float(page["max"]),
              page["maxExclusive"] == "true")
     assert shown == server_limits(model, field)
+
+
+@pytest.mark.parametrize(("name", "good"), [
+    ("man-waist", True), ("Anna 2.b_c", True), ("-lead", False), ("trail ", False),
+    ("a/b", False), ("x" * 80, True)])
+def test_the_pages_profile_name_rule_is_the_servers(name: str, good: bool) -> None:
+    """frontend/src/ui/text.ts checks a profile's name before saving, as routes/profiles.py
+    will: the same pattern, and both take and refuse the same names."""
+    from pydantic import TypeAdapter, ValidationError
+
+    from pdr.server.routes.profiles import ProfileName
+
+    page = re.search(r"const PROFILE_NAME = /(.+)/;", (FRONTEND / "ui" / "text.ts").read_text())
+    assert page is not None
+    assert bool(re.fullmatch(page.group(1), name)) == good
+    try:
+        TypeAdapter(ProfileName).validate_python(name)
+        taken = True
+    except ValidationError:
+        taken = False
+    assert taken == good

@@ -523,3 +523,16 @@ def test_a_full_queue_drops_exactly_the_batches_beyond_it(
     with pytest.raises(DeviceError, match=f"{dropped} rows"):
         writer.close()
     assert (tmp_path / "queue.tsv").read_text().split("\n", 1)[1] == "".join(kept)
+
+
+def test_a_log_cut_before_its_first_sample_says_so(tmp_path: Path) -> None:
+    """Its header alone was "cannot tell the format of this file": it is a GUI log's, whose
+    reader says it has no samples."""
+    path = tmp_path / "iNemo_01012026_000000.tsv"
+    path.write_text("Time[ms],AccX[mg],AccY[mg],AccZ[mg],GyroX[dps],GyroY[dps],GyroZ[dps]\n",
+                    encoding="utf-8")
+    with pytest.raises(FormatError, match="no numeric rows found"):
+        read_recording(path)
+    path.write_text("Speed,Colour\n", encoding="utf-8")  # a header of something else
+    with pytest.raises(FormatError, match="cannot tell the format"):
+        read_recording(path)

@@ -117,7 +117,9 @@ def sniff(probe: Probe) -> bool:
     try:
         layout = _layout(lines[:200], str(probe.path))
     except FormatError:
-        return False
+        # a GUI log cut before its first sample: read as one, its reader says there are
+        # no rows (not "cannot tell the format")
+        return _a_header_alone(lines)
     data = [ln for _, ln in lines[layout.data_start:layout.data_start + 4]]
     fields = [_split(ln, layout) for ln in data if not _is_comment(ln)]
     if layout.header is not None:
@@ -130,6 +132,19 @@ def sniff(probe: Probe) -> bool:
         return False
     first = [float(f[0]) for f in fields]
     return all(b > a for a, b in pairwise(first))
+
+
+def _a_header_alone(lines: list[tuple[int, str]]) -> bool:
+    """Whether the file's only content is a header mapping time and acc x, y, z."""
+    content = [line for _, line in lines if not _is_comment(line)]
+    if len(content) != 1:
+        return False
+    for sep in (",", "\t", ";"):
+        names = [name.strip() for name in content[0].split(sep)]
+        keys = {c.key for c in map(map_header_field, names) if c is not None}
+        if {"time", "acc_x", "acc_y", "acc_z"} <= keys:
+            return True
+    return False
 
 
 def write_inemo_log(recording: Recording, path: str | Path) -> None:

@@ -41,11 +41,18 @@ class BodyLimit:
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
                 if seen > limit:
-                    raise HTTPException(413, f"the request body is larger than the limit of "
-                                        f"{limit} bytes")
+                    raise HTTPException(413, "the request body is larger than the limit of "
+                                        f"{size_text(limit)}")
             return message
 
         await self.app(scope, limited, send)
+
+
+def size_text(limit: int) -> str:
+    """A size limit as an operator reads it: ``64.1 MiB (67174400 bytes)``."""
+    if limit < 1 << 20:
+        return f"{limit} bytes"
+    return f"{limit / (1 << 20):.1f} MiB ({limit} bytes)"
 
 
 def _content_length(scope: Scope) -> int | None:
@@ -59,8 +66,8 @@ def _content_length(scope: Scope) -> int | None:
 
 
 async def _too_large(send: Send, limit: int) -> None:
-    body = json.dumps({"detail": f"the request body is larger than the limit of {limit} "
-                       "bytes"}).encode()
+    body = json.dumps({"detail": "the request body is larger than the limit of "
+                       f"{size_text(limit)}"}).encode()
     await send({"type": "http.response.start", "status": 413,
                 "headers": [(b"content-type", b"application/json"),
                             (b"content-length", str(len(body)).encode()),

@@ -37,6 +37,7 @@ describe("checkValue", () => {
     expect(checkValue(f, "0.01")).toEqual({ ok: false, error: "must be at least 0.05 s" });
     expect(checkValue(f, "3")).toEqual({ ok: false, error: "must be at most 2 s" });
     expect(checkValue(f, "abc")).toEqual({ ok: false, error: "enter a number" });
+    expect(checkValue(f, "1e400")).toEqual({ ok: false, error: "is too large a number for any setting" });
   });
   it("integers refuse fractions, and every number refuses non-decimal text", () => {
     const particles = byPath("map_matching.particles");

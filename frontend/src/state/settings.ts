@@ -3,7 +3,7 @@
 // default, range and kind, value checks against the same bounds the server enforces,
 // the partial tree of what changed, and the metric deltas between two analyses.
 import type { Analysis, Problem, SettingsTree, Table42Row } from "../api/types";
-import { type Checked, outOfRange, parseDecimal, rangeText } from "../ui/number";
+import { type Checked, exponentProblem, outOfRange, parseDecimal, rangeText } from "../ui/number";
 
 export { type Checked, rangeText };
 
@@ -131,7 +131,7 @@ export function checkValue(f: SettingField, raw: string | boolean): Checked {
   if (f.kind === "optional-number" && text === "") return { ok: true, value: null };
   // decimal text only (an exponent too: some settings are as small as 1e-6)
   const value = parseDecimal(text, { exponent: true });
-  if (value === null) return { ok: false, error: f.integer ? "enter a whole number" : "enter a number" };
+  if (value === null) return { ok: false, error: exponentProblem(text, true) ?? (f.integer ? "enter a whole number" : "enter a number") };
   if (f.integer && !Number.isInteger(value)) return { ok: false, error: "enter a whole number" };
   const error = outOfRange(value, f);
   if (error) return { ok: false, error };

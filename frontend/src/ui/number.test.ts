@@ -26,7 +26,7 @@ describe("checkNumber", () => {
     expect(checkNumber("0", strength)).toEqual({ ok: false, error: "must be greater than 0 µT" });
     expect(checkNumber("1000", strength)).toEqual({ ok: false, error: "must be at most 500 µT" });
     expect(checkNumber("abc", strength)).toMatchObject({ ok: false, error: expect.stringMatching(/^enter a number/) });
-    expect(checkNumber("1e2", strength)).toMatchObject({ ok: false });
+    expect(checkNumber("1e2", strength)).toEqual({ ok: false, error: "write it without an exponent (digits, a '.' and a sign)" });
   });
   it("words inclusive and exclusive bounds", () => {
     const range = { min: -360, minExclusive: false, max: 360, maxExclusive: true, unit: "" };

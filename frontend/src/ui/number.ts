@@ -33,10 +33,17 @@ export function outOfRange(value: number, range: NumberRange): string | null {
   return null;
 }
 
+/** Why a number typed with an exponent ("1e9") is not taken where plain decimals are,
+ * or (with ``exponent``) why it is none at all ("1e400"), else null. */
+export function exponentProblem(text: string, exponent: boolean): string | null {
+  if (!WITH_EXPONENT.test(text.trim())) return null;
+  return exponent ? "is too large a number for any setting" : "write it without an exponent (digits, a '.' and a sign)";
+}
+
 /** A typed plain decimal number within ``range``, or why not. */
 export function checkNumber(text: string, range: NumberRange): { ok: true; value: number } | { ok: false; error: string } {
   const value = parseDecimal(text);
-  if (value === null) return { ok: false, error: "enter a number (digits, a '.' and a sign)" };
+  if (value === null) return { ok: false, error: exponentProblem(text, false) ?? "enter a number (digits, a '.' and a sign)" };
   const error = outOfRange(value, range);
   return error ? { ok: false, error } : { ok: true, value };
 }

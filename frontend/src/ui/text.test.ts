@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { counted, uploadRefusal } from "./text";
+import { counted, profileNameProblem, uploadRefusal } from "./text";
 
 describe("counted", () => {
   it("says one thing in the singular and others in the plural", () => {
@@ -25,5 +25,16 @@ describe("uploadRefusal", () => {
     expect(uploadRefusal("x.csv, line 1: unknown column names 'foo'")).toEqual({ headline: "Upload refused: x.csv, line 1: unknown column names 'foo'", whole: null });
     const long = "y".repeat(300);
     expect(uploadRefusal(long)).toEqual({ headline: `Upload refused: ${"y".repeat(200)}…`, whole: long });
+  });
+});
+
+describe("profileNameProblem", () => {
+  it("takes the server's names and says why others are not", () => {
+    expect(profileNameProblem("man-waist")).toBeNull();
+    expect(profileNameProblem("Anna 2.b_c")).toBeNull();
+    expect(profileNameProblem("")).toBe("Give the profile a name first.");
+    expect(profileNameProblem("-lead")).toMatch(/^A profile name is letters/);
+    expect(profileNameProblem("a/b")).toMatch(/^A profile name is letters/);
+    expect(profileNameProblem("x".repeat(81))).toBe("A profile name is at most 80 characters.");
   });
 });

@@ -15,3 +15,14 @@ export function uploadRefusal(message: string): { headline: string; whole: strin
   if (message.length > 240) return { headline: `Upload refused: ${message.slice(0, 200)}…`, whole: message };
   return { headline: `Upload refused: ${message}`, whole: null };
 }
+
+/** The server's rule for a profile name (ProfileName in routes/profiles.py). */
+const PROFILE_NAME = /^[A-Za-z0-9]([A-Za-z0-9 _.-]*[A-Za-z0-9_.-])?$/;
+
+/** Why ``name`` (trimmed) cannot be a profile's name, in words, else null. */
+export function profileNameProblem(name: string): string | null {
+  if (!name) return "Give the profile a name first.";
+  if (name.length > 80) return "A profile name is at most 80 characters.";
+  if (!PROFILE_NAME.test(name)) return "A profile name is letters, digits, spaces, '_', '.' and '-', and starts with a letter or a digit.";
+  return null;
+}

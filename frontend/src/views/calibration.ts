@@ -12,6 +12,7 @@ import { drawCross } from "../map/layers";
 import { boundsOf, type Viewport, toDevice } from "../map/scale";
 import { CanvasView, type Layer, zoomControls } from "../map/view";
 import { button, describe, fmt, h, labelled, notify, options } from "../ui/dom";
+import { profileNameProblem } from "../ui/text";
 import { StepLengthPanel } from "./steplength";
 
 class ScatterLayer implements Layer {
@@ -221,6 +222,8 @@ export class CalibrationView {
     const compass = this.compassSettings();
     if (!compass) return notify("Nothing fitted yet.", "error");
     const name = this.profileName.value.trim();
+    const badName = profileNameProblem(name);
+    if (badName) return notify(badName, "error");
     // a profile of that name keeps its other settings and takes the new calibration
     const existing = this.ctx.profiles.find((p) => p.name === name);
     if (existing && !window.confirm(`Replace the compass calibration of the saved profile ${name} with this fit? Its other settings stay as they are; give another name to keep it as it is.`)) return;

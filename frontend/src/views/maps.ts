@@ -364,7 +364,7 @@ export class MapsView {
 
   private refuseZone(): void {
     this.strength.focus();
-    notify(`Not drawn: the zone strength ${this.fieldErrors.get(this.strength)!.textContent}; correct it first.`, "error");
+    notify(`Not drawn: the zone strength is not valid (${this.fieldErrors.get(this.strength)!.textContent}); correct it first.`, "error");
   }
 
   /** The circle zone whose centre was clicked, out to the edge clicked at ``edge``. A radius
@@ -424,6 +424,7 @@ export class MapsView {
     const doc = this.doc;
     if (!doc) return;
     const points = this.polygon.map((p) => fromPixel(doc, p[0], p[1]));
+    if (!points.length) return notify("Click the shape's corners on the map first: two or more for a wall, three or more for a polygon zone.", "error");
     // the shape whose corners were clicked, whichever tool is chosen now
     if (this.shapeKind === "wall") {
       if (points.length < 2) return notify("A wall needs at least two clicked points.", "error");
@@ -446,7 +447,7 @@ export class MapsView {
     else if (this.circleCentre) this.circleCentre = null;
     else {
       const before = this.drawn.pop();
-      if (!before) return notify("Nothing drawn since the map was opened.");
+      if (!before) return notify("Nothing to undo: nothing was drawn since the map was opened or last saved.");
       this.choose(null);
       this.doc = this.plan.doc = before;
       this.dirty = this.drawn.length > 0;

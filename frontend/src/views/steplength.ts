@@ -4,6 +4,7 @@
 import type { StepLengthFit } from "../api/client";
 import { type Context, defaultRecording } from "../context";
 import { button, describe, h, labelled, markField, notify, options } from "../ui/dom";
+import { profileNameProblem } from "../ui/text";
 import { checkNumber, type NumberRange } from "../ui/number";
 import { withValue } from "../state/settings";
 import { profileOptions } from "./common";
@@ -108,7 +109,8 @@ export class StepLengthPanel {
     if (!this.fitted) return notify("Fit k on a walk first.", "error");
     const { fit: fitted, base } = this.fitted;
     const name = this.profileName.value.trim();
-    if (!name) return notify("Give the profile a name first.", "error");
+    const badName = profileNameProblem(name);
+    if (badName) return notify(badName, "error");
     // a profile of that name keeps its other settings and takes the new k; a new one is the
     // profile the walk was analysed with (its mounting and step detection gave the k) and k
     const existing = this.ctx.profiles.find((p) => p.name === name);

@@ -11,6 +11,7 @@ import { type Context, defaultRecording } from "../context";
 import { trackFromSteps } from "../map/layers";
 import { checkValue, fieldProblems, leaves, metricDeltas, type Overridden, overlay, overridden, rangeText, type SettingField, settingsFields, valueAt, withoutValue, withValue } from "../state/settings";
 import { button, describe, fmt, h, labelled, markField, notify, options } from "../ui/dom";
+import { profileNameProblem } from "../ui/text";
 import { legend, MapPane, mapPicker } from "./common";
 import { startOf } from "./replay";
 
@@ -440,7 +441,8 @@ export class TuningView {
 
   private async save(): Promise<void> {
     const name = this.profileName.value.trim();
-    if (!name) return notify("Give the profile a name first.", "error");
+    const badName = profileNameProblem(name);
+    if (badName) return notify(badName, "error");
     if (!this.baseline) return notify("Nothing to save yet: pick a recording.", "error");
     // the tree holds the last valid value of a refused field: saving it would save what
     // the operator no longer sees

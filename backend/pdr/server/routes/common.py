@@ -9,6 +9,7 @@ from typing import Annotated
 from fastapi import Path as PathParam
 from fastapi import UploadFile
 
+from ..limits import size_text
 from ..problems import ApiError
 from ..store import is_id
 
@@ -42,8 +43,8 @@ async def save_upload(upload: UploadFile, target: Path, limit: int, field: str) 
             while block := await upload.read(_CHUNK):
                 size += len(block)
                 if size > limit:
-                    raise ApiError(413, f"the upload is larger than the limit of {limit} "
-                                   "bytes")
+                    raise ApiError(413, "the upload is larger than the limit of "
+                                   f"{size_text(limit)}")
                 out.write(block)
     except OSError as error:
         if error.errno not in (errno.ENOSPC, errno.EDQUOT):
