@@ -588,3 +588,20 @@ def test_a_checkpoint_is_moved_and_renamed_as_part_of_the_drawing(
         expect(page.get_by_role("status").filter(has_text="already named stairs")).to_be_visible()
         expect(save).to_be_disabled()
     assert page_errors == []
+
+
+def test_the_plan_stays_in_view_while_a_tool_below_the_fold_is_chosen(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    """The tools that ask for a click on the plan sit low in the side column: choosing one
+    scrolled the plan away, and the click landed beside it."""
+    page.set_viewport_size({"width": 1400, "height": 900})
+    open_dashboard(page, server, "maps")
+    view = page.get_by_role("region", name="Maps")
+    tool = view.get_by_role("radio", name="Wall")
+    tool.scroll_into_view_if_needed()
+    tool.check()
+    assert page.evaluate("window.scrollY") > 300  # the side column is taller than the window
+    canvas = view.locator("canvas").first
+    box = canvas.bounding_box()
+    assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= 900, box
+    assert page_errors == []

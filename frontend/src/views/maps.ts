@@ -169,7 +169,7 @@ export class MapsView {
       ),
     );
     const pane = h("div", { className: "map-pane" }, host, zoomControls(this.view, () => this.fit()));
-    this.element = h("section", { className: "view two-col", "aria-label": "Maps" }, side, h("div", { className: "main" }, h("h2", {}, "Maps"), pane));
+    this.element = h("section", { className: "view two-col maps", "aria-label": "Maps" }, side, h("div", { className: "main" }, h("h2", {}, "Maps"), pane));
   }
 
   show(): void {
