@@ -257,7 +257,11 @@ def test_an_edit_the_site_overrides_is_marked_not_claimed(
     title = next(m["title"] for m in server.api("GET", "/api/maps") if m["name"] == "ascom-campus")
     view = open_tuning(page, server, "demo-synthetic-walk.csv", map_label=title)
     row = setting_row(view, "tracking.north_deg")
-    # the map declares north 20°: an edit of it does nothing, and the view says so
+    # the map declares north 20°: the row says so before any edit, ...
+    expect(row).to_contain_text("set by the map: 20 (an edit here is kept for a profile, not "
+                                "used on this recording)")
+    expect(setting_row(view, "steps.min_amplitude")).not_to_contain_text("set by")
+    # ... an edit of it does nothing, and the view says so
     set_setting(view, "tracking.north_deg", "45")
     expect(run_status(view)).to_have_text(
         "Re-run, but none of the changes took effect. Not used: tracking.north_deg (set by the "

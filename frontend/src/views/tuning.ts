@@ -18,6 +18,8 @@ import { startOf } from "./replay";
 const RERUN_DELAY_MS = 350;
 /** What a georeferenced map imposes over the settings (backend/pdr/maps.py site_settings). */
 const SET_BY_MAP = new Set(["tracking.north_deg", "compass.declination_deg"]);
+/** ... and what a simulated walk's ground truth sets besides: how the board was worn. */
+const SET_BY_TRUTH = new Set([...SET_BY_MAP, "mounting.preset", "mounting.matrix"]);
 
 export class TuningView {
   readonly element: HTMLElement;
@@ -27,6 +29,8 @@ export class TuningView {
   private tuned: Analysis | null = null;
   /** The edits the last re-run said the site overrode (a saved profile still holds them). */
   private ignored: readonly Imposed[] = [];
+  /** The settings the baseline's site holds whatever is typed (its map's, its truth's). */
+  private imposed: readonly Imposed[] = [];
   /** The operator's edits: a partial tree over whatever baseline is loaded. */
   private edits: SettingsTree = {};
   private inputs = new Map<string, HTMLInputElement | HTMLSelectElement>();
@@ -193,6 +197,7 @@ export class TuningView {
       this.loading = false;
       this.baseline = a;
       this.tuned = a;
+      this.imposed = imposedOn(this.baseRequest(), a);
       this.fillForm();
       this.draw(true);
       this.showDeltas();
@@ -370,10 +375,15 @@ export class TuningView {
     }
   }
 
-  /** Mark the edits the site overrode (and keep them, for the save note). */
+  /** Mark the edits the site overrode (and keep them, for the save note), and before any
+   * edit the values the site sets on this recording. */
   private showOverridden(ignored: readonly Imposed[]): void {
     this.ignored = ignored;
     for (const note of this.notes.values()) note.textContent = "";
+    for (const o of this.imposed) {
+      const note = this.notes.get(o.path);
+      if (note) note.textContent = `${imposedText(o)} (an edit here is kept for a profile, not used on this recording)`;
+    }
     for (const o of ignored) {
       const note = this.notes.get(o.path);
       if (note) note.textContent = imposedText(o);
@@ -511,6 +521,16 @@ interface Imposed extends Overridden {
 function imposedBy(path: string, request: AnalysisRequest, a: Analysis): string {
   if (request.map && SET_BY_MAP.has(path)) return "the map";
   return a.truth ? "the ground truth" : "the server";
+}
+
+/** The values the site of the baseline ``a`` sets, whatever the request's settings: the
+ * map's north and declination, a ground truth's site and mounting. */
+function imposedOn(request: AnalysisRequest, a: Analysis): Imposed[] {
+  const paths = a.truth ? SET_BY_TRUTH : request.map ? SET_BY_MAP : new Set<string>();
+  return [...paths].flatMap((path) => {
+    const effective = valueAt(a.settings, path);
+    return effective === undefined || effective === null ? [] : [{ path, requested: effective, effective, by: imposedBy(path, request, a) }];
+  });
 }
 
 function imposedText(o: Imposed): string {
