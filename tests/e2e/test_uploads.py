@@ -193,3 +193,42 @@ def test_a_wrong_operator_token_is_found_when_it_is_set(
     page.get_by_role("button", name="Save operator token").click()
     expect(state).to_have_text("not set")
     assert page_errors == []
+
+
+def test_the_same_file_twice_is_said_and_a_recording_can_be_deleted(
+        page: Any, server: Server, tmp_path: Path, page_errors: list[str]) -> None:
+    content = b"# note: e2e twice\n" + DEMO_WALK.read_bytes()  # not the bundled file's
+    first = tmp_path / "e2e-twice.csv"
+    first.write_bytes(content)
+    open_dashboard(page, server)
+    view = page.get_by_role("region", name="Replay and analysis")
+    status = page.locator("#status-region")
+    _upload(view, first)
+    expect(status).to_have_text("Uploaded e2e-twice.csv")
+    again = tmp_path / "e2e-twice-again.csv"
+    again.write_bytes(content)
+    _upload(view, again)
+    expect(status).to_have_text("Uploaded e2e-twice-again.csv: the same file as e2e-twice.csv, "
+                                "stored before; both are kept (Delete recording removes the "
+                                "one shown).")
+    ids = [r["id"] for r in server.api("GET", "/api/recordings")
+           if r["name"] in ("e2e-twice.csv", "e2e-twice-again.csv")]
+    assert len(ids) == 2
+    # the one shown (the last upload) is deleted after the operator confirms
+    recordings = view.get_by_role("list", name="Recordings")
+    deletes: list[str] = []  # the page's DELETE requests
+    page.on("request", lambda r: deletes.append(r.url) if r.method == "DELETE" else None)
+    asked: list[str] = []
+    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    view.get_by_role("button", name="Delete the recording shown").click()
+    assert len(asked) == 1 and "e2e-twice-again.csv" in asked[0], asked
+    page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
+    view.get_by_role("button", name="Delete the recording shown").click()
+    expect(status).to_have_text("Deleted the recording e2e-twice-again.csv")
+    expect(recordings.get_by_role("button", name=re.compile(r"^e2e-twice-again\.csv"))
+           ).to_have_count(0)
+    names = [r["name"] for r in server.api("GET", "/api/recordings")]
+    assert "e2e-twice-again.csv" not in names and "e2e-twice.csv" in names
+    assert len(deletes) == 1, deletes  # the declined one sent none
+    server.api("DELETE", f"/api/recordings/{server.recording_id('e2e-twice.csv')}")
+    assert page_errors == []

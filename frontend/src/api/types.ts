@@ -101,6 +101,8 @@ export interface RecordingRow {
   /** upload, bundled or live */
   readonly origin?: string;
   readonly size_bytes?: number;
+  /** The file's SHA-256 (hex): the same file uploaded twice has the same. */
+  readonly sha256?: string;
   readonly created_at?: number;
   readonly t0?: number;
   readonly duration_s?: number;

@@ -64,8 +64,9 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
       };
       const row = await ctx.client.uploadRecording(file, onProgress, format.value);
       progressText.textContent = `Uploaded ${row.name}.`;
-      notify(`Uploaded ${row.name}`);
       await ctx.refreshRecordings();
+      const same = ctx.recordings.find((r) => r.id !== row.id && r.sha256 && r.sha256 === row.sha256);
+      notify(same ? `Uploaded ${row.name}: the same file as ${same.name}, stored before; both are kept (Delete recording removes the one shown).` : `Uploaded ${row.name}`);
       onSelect(row.id);
     } catch (e) {
       progressText.textContent = "";
@@ -99,10 +100,22 @@ export function recordingsPanel(ctx: Context, onSelect: (id: string) => void): H
     const file = e.dataTransfer?.files[0];
     if (file) void upload(file);
   });
+  const remove = async (): Promise<void> => {
+    const r = ctx.recording();
+    if (!r) return notify("Pick a recording to delete.", "error");
+    if (!window.confirm(`Delete the recording ${r.name}? Its file and its analyses go; maps and profiles stay.`)) return;
+    try {
+      await ctx.client.deleteRecording(r.id);
+      await ctx.refreshRecordings();
+      notify(`Deleted the recording ${r.name}`);
+    } catch (e) {
+      notify(`The recording was not deleted: ${describe(e)}`, "error");
+    }
+  };
   ctx.on("recordings", render);
   ctx.on("selection", render);
   render();
-  return h("section", { className: "panel", "aria-label": "Recordings panel" }, h("h2", {}, "Recordings"), list, labelled("Format", format, "automatic: told from the file's content"), drop, input, progress, progressText, error);
+  return h("section", { className: "panel", "aria-label": "Recordings panel" }, h("h2", {}, "Recordings"), list, button("Delete recording", () => void remove(), { "aria-label": "Delete the recording shown" }), labelled("Format", format, "automatic: told from the file's content"), drop, input, progress, progressText, error);
 }
 
 /** The format an upload is read as: automatic, or one the server lists. */
