@@ -56,7 +56,7 @@ export class CanvasView {
     this.canvas.setAttribute("aria-label", options.label);
     this.canvas.className = "map-canvas";
     if (options.onClick) {
-      // the crosshair where Enter clicks shows while the view has the focus
+      // the crosshair where Enter clicks shows while the view has the keyboard's focus
       this.canvas.setAttribute("aria-keyshortcuts", "Enter");
       this.canvas.title = "Arrows pan, + and − zoom, 0 fits; Enter clicks at the centre";
       this.canvas.addEventListener("focus", () => this.invalidate());
@@ -95,7 +95,9 @@ export class CanvasView {
       layer.draw(ctx, vp);
       ctx.restore();
     }
-    if (this.options.onClick && document.activeElement === this.canvas) this.drawCrosshair();
+    // the keyboard's focus only: after a mouse click the mark at the centre looked like a
+    // position the click had set
+    if (this.options.onClick && this.canvas.matches(":focus-visible")) this.drawCrosshair();
     this.lastDrawMs = performance.now() - start;
     this.draws++;
     // the view, for tests and tools that click on map points: CSS px = centre + (p − c)·ppm

@@ -12,6 +12,8 @@ describe("the page's address", () => {
     expect(parseAddress("#/monitor")).toEqual({ view: "monitor", recording: null, map: undefined });
     // a map the operator did not choose stays out of the address: it follows the recording
     expect(formatAddress("replay", "0123456789abcdef", undefined)).toBe("#/replay?recording=0123456789abcdef");
+    expect(formatAddress("maps", null, undefined)).toBe("#/maps"); // no bare "?"
+    expect(parseAddress("#/maps")).toEqual({ view: "maps", recording: null, map: undefined });
   });
   it("ignores what is not a view address", () => {
     expect(parseAddress("")).toEqual({ view: null, recording: null, map: undefined });

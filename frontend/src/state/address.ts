@@ -22,5 +22,6 @@ export function formatAddress(view: string, recording: string | null, map: strin
   const query = new URLSearchParams();
   if (recording) query.set("recording", recording);
   if (map !== undefined) query.set("map", map ?? "");
-  return `#/${view}?${query.toString()}`;
+  const text = query.toString();
+  return text ? `#/${view}?${text}` : `#/${view}`;
 }
