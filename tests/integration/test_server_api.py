@@ -241,6 +241,17 @@ def test_profiles_crud(client: TestClient, auth: dict[str, str], demo_id: str) -
         spaced = client.post("/api/profiles", headers=auth, json={"name": alike})
         assert spaced.status_code == 422 and spaced.json()["field"] == "body.name", alike
     assert client.post("/api/profiles", headers=auth, json={"name": "A"}).status_code == 201
+    # names differing only in case read as one in every list: refused, naming the other
+    for alike in ("anna", "ANNA"):
+        cased = client.post("/api/profiles", headers=auth, json={"name": alike})
+        assert cased.status_code == 409 and cased.json()["field"] == "name", cased.text
+        assert "'Anna' exists already, which differs from" in cased.json()["detail"]
+    other = client.post("/api/profiles", headers=auth, json={"name": "Bob"}).json()["id"]
+    assert client.put(f"/api/profiles/{other}", headers=auth,
+                      json={"name": "anna"}).status_code == 409
+    # a profile may change the case of its own name
+    assert client.put(f"/api/profiles/{other}", headers=auth,
+                      json={"name": "BOB"}).status_code == 200
     changed = client.put(f"/api/profiles/{pid}", headers=auth, json={
         "name": "Anna B", "settings": {"preset": "thesis"}}).json()
     assert changed["name"] == "Anna B" and changed["settings"]["preset"] == "thesis"

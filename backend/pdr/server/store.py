@@ -377,6 +377,7 @@ class Store:
         row = ProfileRow(new_id(), name, settings, now, now)
         try:
             with self._tx() as db:
+                _profile_name_free(db, name, row.id)
                 db.execute("INSERT INTO profiles VALUES (?, ?, ?, ?, ?)",
                            (row.id, row.name, json.dumps(settings), now, now))
         except sqlite3.IntegrityError:
@@ -394,6 +395,7 @@ class Store:
                        ) -> ProfileRow | None:
         try:
             with self._tx() as db:
+                _profile_name_free(db, name, profile_id)
                 changed = db.execute(
                     "UPDATE profiles SET name = ?, settings = ?, updated_at = ? WHERE id = ?",
                     (name, json.dumps(settings), time.time(), profile_id)).rowcount
@@ -404,6 +406,16 @@ class Store:
     def delete_profile(self, profile_id: str) -> bool:
         with self._tx() as db:
             return db.execute("DELETE FROM profiles WHERE id = ?", (profile_id,)).rowcount > 0
+
+
+def _profile_name_free(db: sqlite3.Connection, name: str, own_id: str) -> None:
+    """StoreConflict when another profile's name is ``name`` but for case ("Anna" beside
+    "anna" read as the same profile in every list)."""
+    taken = db.execute("SELECT name FROM profiles WHERE lower(name) = lower(?) AND id != ? "
+                       "AND name != ?", (name, own_id, name)).fetchone()
+    if taken is not None:
+        raise StoreConflict(f"a profile named {taken[0]!r} exists already, which differs from "
+                            f"{name!r} only in case")
 
 
 def _checked(ident: str) -> str:
