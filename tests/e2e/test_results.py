@@ -93,3 +93,39 @@ def test_one_choice_for_every_walk_re_runs_them_all(
     assert shown(plain[3], expected["estimated_distance_m"], "m"), plain
     assert plain[3] != with_walker[3]  # the walker's k is not the default's
     assert page_errors == []
+
+
+def test_on_the_walks_own_map_the_rows_are_map_matched(
+        page: Any, server: Server, page_errors: list[str]) -> None:
+    from pdr.settings import with_changes
+    from pdr.simulate.demo import EXPERIMENTS as walks
+
+    open_dashboard(page, server, "results")
+    view = page.get_by_role("region", name="Results")
+    state = view.get_by_label("Results state", exact=True)
+    expect(state).to_have_text(re.compile(r"walks scored\.$"), timeout=60_000)
+    view.get_by_label(re.compile("^On the walk's own map")).check()
+    first = walks[0]
+    name = f"{first.name}.txt"
+    row = row_of(view, server, name)
+    expect(row.locator("td").first).to_have_text(f"profile: {first.profile}, on ascom-campus")
+    expect(state).to_have_text(re.compile(r"walks scored\.$"), timeout=120_000)
+    # as `pdr analyze --map maps/ascom-campus.json` scores it
+    from pdr import maps, settings
+    from pdr.formats import read_recording
+    from pdr.pipeline.analyze import analyze
+    from pdr.simulate.score import score, site_settings, start_of
+    from pdr.simulate.truth import load_truth, truth_path
+
+    recording = ROOT / "recordings" / name
+    truth = load_truth(truth_path(recording))
+    campus = maps.load_map(ROOT / "maps" / "ascom-campus.json")
+    used = with_changes(settings.load(ROOT / "recordings" / "profiles" / f"{first.profile}.json"),
+                        site_settings(truth))
+    used = with_changes(used, maps.site_settings(campus))
+    start, heading = start_of(truth)
+    result = analyze(read_recording(recording), used, start=start, heading_deg=heading,
+                     walls=maps.wall_segments(campus))
+    matched = score(result, truth).table
+    assert shown(cells(row)[5], matched["max_position_error_m"], "m"), cells(row)
+    assert page_errors == []

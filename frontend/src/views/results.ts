@@ -25,6 +25,7 @@ interface Line {
 export class ResultsView {
   readonly element: HTMLElement;
   private choice = h("select", {});
+  private onMap = h("input", { type: "checkbox" });
   private body = h("tbody", {});
   private foot = h("tfoot", {});
   private state = h("p", { className: "muted small", "aria-live": "polite", "aria-label": "Results state" });
@@ -55,6 +56,10 @@ export class ResultsView {
       this.chosen = this.choice.value;
       void this.refresh();
     });
+    this.onMap.addEventListener("change", () => void this.refresh());
+    ctx.on("maps", () => {
+      if (!this.element.hidden && this.onMap.checked) void this.refresh();
+    });
     const head = h(
       "thead",
       {},
@@ -73,6 +78,7 @@ export class ResultsView {
         h("h2", {}, "Settings"),
         h("p", { className: "muted small" }, "Each walk is analysed by the server, as `pdr analyze` would: with its walker's profile (the thesis fitted k per walker), or with one profile or the default preset for all."),
         labelled("Analyse with", this.choice),
+        h("label", { className: "check" }, this.onMap, "On the walk's own map: matched to its walls (map matching), with its north"),
         this.state,
         button("Export CSV", () => this.exportCsv()),
       ),
@@ -97,6 +103,11 @@ export class ResultsView {
 
   hide(): void {}
 
+  /** The map a walk runs on: its own (its truth's site), when map matching is asked for. */
+  private mapFor(id: string): string | null {
+    return this.onMap.checked ? this.ctx.siteMap(id) : null;
+  }
+
   /** The profile a walk runs with: its walker's, the one chosen, or none (the preset). */
   private profileFor(walker: string | null | undefined): { id: string | null; label: string } {
     const v = this.choice.value;
@@ -111,13 +122,15 @@ export class ResultsView {
   /** Analyse every scored walk with the settings chosen (unless that is what is shown). */
   private async refresh(): Promise<void> {
     const walks = scoredRecordings(this.ctx.recordings);
-    const key = `${this.choice.value}|${walks.map((r) => r.id).join(",")}|${this.ctx.profiles.map((p) => p.id).join(",")}`;
+    const key = `${this.choice.value}|${this.onMap.checked}|${walks.map((r) => `${r.id}:${this.mapFor(r.id) ?? ""}`).join(",")}|${this.ctx.profiles.map((p) => p.id).join(",")}`;
     if (key === this.shown) return;
     this.shown = key;
     const run = ++this.run;
     this.lines = walks.map((r) => {
       const profile = this.profileFor(r.walker);
-      return { id: r.id, walk: r.name, settings: profile.label, row: null, problem: null, done: false };
+      const map = this.mapFor(r.id);
+      const label = map ? `${profile.label}, on ${this.ctx.maps.find((m) => m.id === map)?.name ?? "its map"}` : profile.label;
+      return { id: r.id, walk: r.name, settings: label, row: null, problem: null, done: false };
     });
     this.render();
     if (!walks.length) {
@@ -129,7 +142,8 @@ export class ResultsView {
       const line = this.lines[i]!;
       const profile = this.profileFor(r.walker);
       try {
-        const analysis = await this.ctx.client.analysis(r.id, profile.id ? { profile: profile.id } : {});
+        const map = this.mapFor(r.id);
+        const analysis = await this.ctx.client.analysis(r.id, { ...(profile.id ? { profile: profile.id } : {}), ...(map ? { map } : {}) });
         if (run !== this.run) return;
         line.row = resultRow(analysis);
         if (!line.row) line.problem = "no Table 4.2 (no truth to score against)";
