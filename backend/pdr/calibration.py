@@ -12,7 +12,7 @@ from .formats import read_recording
 from .pipeline import compass
 from .pipeline.analyze import analyze
 from .pipeline.step_length import fit_k_to_sums
-from .samples import Recording
+from .samples import FloatArray, Recording
 from .settings import MAX_K, Settings
 
 #: The shortest mean step a walk of known length may give (m): shuffling steps on the spot
@@ -76,12 +76,20 @@ def fit_compass(recording: Recording, method: str, *, name: str = "the recording
     if method not in compass.FITS:
         raise PipelineError(f"unknown compass fit {method!r}; one of "
                             f"{', '.join(sorted(compass.FITS))}")
-    if recording.mag is None:
-        raise PipelineError(f"{name}: the recording has no magnetometer")
+    mag = magnetometer(recording, name)
     try:
-        return compass.FITS[method](recording.mag)
+        return compass.FITS[method](mag)
     except PipelineError as error:
         raise PipelineError(f"{name}: {error}") from None
+
+
+def magnetometer(recording: Recording, name: str = "the recording") -> FloatArray:
+    """The recording's field samples, to fit a compass calibration on; PipelineError
+    naming ``name`` when it has none."""
+    if recording.mag is None:
+        raise PipelineError(f"{name} has no magnetometer: a compass calibration is a "
+                            "recording of its field while the device turns")
+    return recording.mag
 
 
 def calibrate_compass(path: str | Path, method: str, base: Settings,

@@ -288,9 +288,9 @@ class DefaultsShown(argparse.HelpFormatter):
         return text
 
 
-#: The help of the ``--preset`` options.
 #: ``pdr calibrate --method`` (pdr.pipeline.compass.FITS, not imported for a fast start).
 COMPASS_FITS = ("caruso", "ellipse", "ellipsoid")
+#: The help of the ``--preset`` options.
 PRESET_HELP = "settings preset: 'default' (beyond the thesis) or 'thesis' (its choices)"
 #: The help of the ``--format`` options.
 FORMAT_HELP = f"recording format: auto (found from the content) or one of " \

@@ -76,3 +76,14 @@ describe("the profile a recording fits", () => {
     expect(ctx.walkerProfile("live")).toBeNull();
   });
 });
+
+describe("profileNamed", () => {
+  it("finds the saved profile a name would replace, whatever its case", async () => {
+    const client = { profiles: () => Promise.resolve([{ id: "p1", name: "Anna", settings: {} }]) } as unknown as Client;
+    const ctx = new Context(client);
+    await ctx.refreshProfiles();
+    expect(ctx.profileNamed("anna")?.id).toBe("p1");
+    expect(ctx.profileNamed("ANNA")?.id).toBe("p1");
+    expect(ctx.profileNamed("Anna B")).toBeUndefined();
+  });
+});

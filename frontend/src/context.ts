@@ -107,6 +107,13 @@ export class Context {
     return walker ? (this.profiles.find((p) => p.name === walker)?.id ?? null) : null;
   }
 
+  /** The saved profile a name given for a new one would replace: the server takes names
+   * that differ only in case for one. */
+  profileNamed(name: string): ProfileRow | undefined {
+    const wanted = name.toLowerCase();
+    return this.profiles.find((p) => p.name.toLowerCase() === wanted);
+  }
+
   recording(id: string | null = this.recordingId): RecordingRow | null {
     return this.recordings.find((r) => r.id === id) ?? null;
   }

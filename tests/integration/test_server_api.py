@@ -659,7 +659,7 @@ def test_a_kept_live_log_names_the_profile_it_ran_with(tmp_path: Path) -> None:
                               profile="0123456789abcdef")
     assert row is not None, why
     out = RecordingOut.of(row)
-    assert out.profile == "0123456789abcdef" and out.start == (45.5, 34.0)
+    assert out.profile == "0123456789abcdef" and out.start == [45.5, 34.0]
     assert out.site_map is None and out.fixes == 0
 
 
@@ -853,8 +853,13 @@ def test_the_compass_is_fitted_on_a_stored_turn_as_pdr_calibrate_fits_it(
         shown = np.array(fit["raw_uT"])
         assert 0 < len(shown) <= 4000 and shown[0] == pytest.approx(recording.mag[0], abs=1e-3)
         assert np.array(fit["calibrated_uT"]) == pytest.approx(expected.apply(shown), abs=2e-3)
-    # ellipsoid by default
+    # ellipsoid by default; the route offers the fits there are
     assert client.post(f"/api/recordings/{turn}/compass-fit").json()["method"] == "ellipsoid"
+    from typing import get_args
+
+    from pdr.server.routes.analysis import CompassFitBody
+
+    assert set(get_args(CompassFitBody.model_fields["method"].annotation)) == set(compass.FITS)
     # a walk is no calibration: the fit is refused with the reason, the samples still shown
     walk_id = uploaded(client, auth, demo_path.name, demo_path.read_bytes())
     walk = client.post(f"/api/recordings/{walk_id}/compass-fit",
@@ -889,3 +894,16 @@ def test_analysis_numbers_written_as_strings_or_booleans_are_refused(
     fine = {k: [[1.0, 2.0, 3.0]] if k == "fixes" else [1, 2] if k == "start" else 90
             for k in body}
     assert client.post(f"/api/recordings/{demo_id}/analysis", json=fine).status_code == 200
+
+
+def test_profiles_an_older_server_let_differ_in_case_can_still_be_saved(tmp_path: Path) -> None:
+    from pdr.server.store import Store, StoreConflict
+
+    store = Store(tmp_path / "data")
+    anna = store.add_profile("Anna", {})
+    with store._tx() as db:  # as an older server, which checked exact names only, let it
+        db.execute("INSERT INTO profiles VALUES ('0123456789abcdef', 'anna', '{}', 0, 0)")
+    assert store.update_profile(anna.id, "Anna", {"step_length": {"k": 0.5}}) is not None
+    assert store.update_profile("0123456789abcdef", "anna", {}) is not None
+    with pytest.raises(StoreConflict, match="differs from 'ANNA' only in case"):
+        store.update_profile(anna.id, "ANNA", {})  # a new name must be free of both

@@ -316,7 +316,7 @@ def _waypoints_left_out(rows: list[dict[str, Any]], ks: list[float], k: float) -
     (``ks[j]`` for ``rows[j]``). Their tracks are dead reckoning from the first waypoint,
     so another k scales every position's offset from it by the ratio of the two."""
     errors: list[float] = []
-    for row, k_j in zip(rows, ks, strict=False):
+    for row, k_j in zip(rows, ks[:len(rows)], strict=True):
         track = np.asarray(row["detail"]["track"], dtype=float).reshape(-1, 3)
         waypoints = np.asarray(row["detail"]["waypoints"], dtype=float)
         track = track[track[:, 0] >= waypoints[0, 0]]

@@ -198,7 +198,7 @@ def fit_warnings(mag: FloatArray, fit: IronCalibration) -> list[str]:
     if narrowest < MIN_DIRECTION_SPREAD:
         out.append("the device was not turned through enough orientations for an ellipsoid "
                    "(level only?): turn it on its side and on its end too, or fit the level "
-                   "turn with caruso")
+                   "turn with ellipse or caruso")
     return out
 
 

@@ -66,12 +66,15 @@ class AnalysisBody(BaseModel):
     settings: dict[str, Any] | None = Field(default=None, description="Partial settings tree.")
     profile: StoreId | None = Field(default=None, description="Profile to start from.")
     start: tuple[Finite, Finite] | None = Field(default=None, description="Start (x, y) in "
-                                                "metres; default: the first waypoint the "
-                                                "recording declares, or its ground truth's "
-                                                "start, else (0, 0).")
+                                                "metres; default: where a live handset's "
+                                                "recording was connected, else the first "
+                                                "waypoint the recording declares, or its "
+                                                "ground truth's start, else (0, 0).")
     heading_deg: Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-360.0,
                                                   le=360.0)] | None = \
-        Field(default=None, description="Initial heading, degrees clockwise from +y.")
+        Field(default=None, description="Initial heading, degrees clockwise from +y; default: "
+              "a live handset's recording's (if it was given one), the ground truth's, else "
+              "the compass's.")
     map: StoreId | None = Field(default=None, description="Map whose north, declination and "
                                 "walls apply.")
     truth: StrictBool = Field(default=True, description="Use the recording's ground truth "
@@ -145,7 +148,8 @@ def truth_of(path: Path) -> GroundTruth | None:
 
 
 #: Raise when the analysis's output changes without a settings change (10: notes on values the
-#: site replaced and on fixes that moved nothing, steps before the truth's start unscored).
+#: site replaced and on fixes that moved nothing, steps before the truth's start unscored;
+#: 11: a live handset's recording starts where the handset was connected).
 ANALYSIS_REVISION = 11
 _PRESET_SETTINGS = {name: preset(name).model_dump(mode="json") for name in sorted(PRESETS)}
 

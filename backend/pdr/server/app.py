@@ -68,8 +68,9 @@ def create_app(config: ServerConfig | None = None, *, broker: Broker | None = No
         try:
             yield
         finally:
-            for facts in await services.live.close():
-                await asyncio.to_thread(live_logs.keep, services.catalog, facts)
+            for facts, profile in await services.live.close():
+                await asyncio.to_thread(live_logs.keep, services.catalog, facts,
+                                        profile=profile)
             services.store.close()
 
     app = FastAPI(title="PDR console", version=__version__, description=DESCRIPTION,

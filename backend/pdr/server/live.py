@@ -276,9 +276,9 @@ class LiveManager:
     async def start(self) -> None:
         self._monitor = asyncio.get_running_loop().create_task(self._watch())
 
-    async def close(self) -> list[HandsetFacts]:
+    async def close(self) -> list[tuple[HandsetFacts, str | None]]:
         """Disconnect every handset and stop the workers; returns the handsets' last facts
-        (their logs are to be kept: :mod:`.live_logs`)."""
+        and the saved profile each ran with (their logs are to be kept: :mod:`.live_logs`)."""
         if self._monitor is not None:
             self._monitor.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -286,7 +286,8 @@ class LiveManager:
         closed = []
         for name in list(self._watched):
             with contextlib.suppress(ApiError, WorkerError, TimeoutError):
-                closed.append((await self.disconnect(name))[1])
+                state, facts = await self.disconnect(name)
+                closed.append((facts, state.profile))
         for link in self._links:
             await asyncio.to_thread(link.close)
         self._unsubscribe()

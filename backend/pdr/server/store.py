@@ -410,7 +410,11 @@ class Store:
 
 def _profile_name_free(db: sqlite3.Connection, name: str, own_id: str) -> None:
     """StoreConflict when another profile's name is ``name`` but for case ("Anna" beside
-    "anna" read as the same profile in every list)."""
+    "anna" read as the same profile in every list). A profile keeping its own name is not
+    refused, though an older server let another take it in another case."""
+    own = db.execute("SELECT name FROM profiles WHERE id = ?", (own_id,)).fetchone()
+    if own is not None and own[0] == name:
+        return
     taken = db.execute("SELECT name FROM profiles WHERE lower(name) = lower(?) AND id != ? "
                        "AND name != ?", (name, own_id, name)).fetchone()
     if taken is not None:

@@ -47,7 +47,6 @@ export function options(select: HTMLSelectElement, items: { value: string; label
 /** How long a notice stays (ms): errors longer, to be read. */
 const NOTICE_MS = { info: 6000, error: 12000 } as const;
 
-/** Announce a message in the page's status line (polite) or as an alert. */
 /** Mark ``control`` invalid with ``message`` in ``note`` (its text beside it), or, with
  * null, valid and the note empty. */
 export function markField(control: Element | undefined, note: Element | undefined, message: string | null): void {
@@ -56,6 +55,7 @@ export function markField(control: Element | undefined, note: Element | undefine
   if (note) note.textContent = message ?? "";
 }
 
+/** Announce a message in the page's status line (polite) or as an alert. */
 export function notify(text: string, kind: "info" | "error" = "info"): void {
   const region = document.getElementById(kind === "error" ? "alert-region" : "status-region") as (HTMLElement & { _t?: number }) | null;
   if (!region) return;

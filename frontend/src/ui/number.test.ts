@@ -27,6 +27,8 @@ describe("checkNumber", () => {
     expect(checkNumber("1000", strength)).toEqual({ ok: false, error: "must be at most 500 µT" });
     expect(checkNumber("abc", strength)).toMatchObject({ ok: false, error: expect.stringMatching(/^enter a number/) });
     expect(checkNumber("1e2", strength)).toEqual({ ok: false, error: "write it without an exponent (digits, a '.' and a sign)" });
+    // 400 digits are no number a field takes, and have no exponent to blame
+    expect(checkNumber("9".repeat(400), strength)).toEqual({ ok: false, error: "enter a number (digits, a '.' and a sign)" });
   });
   it("words inclusive and exclusive bounds", () => {
     const range = { min: -360, minExclusive: false, max: 360, maxExclusive: true, unit: "" };

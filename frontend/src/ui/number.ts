@@ -36,7 +36,8 @@ export function outOfRange(value: number, range: NumberRange): string | null {
 /** Why a number typed with an exponent ("1e9") is not taken where plain decimals are,
  * or (with ``exponent``) why it is none at all ("1e400"), else null. */
 export function exponentProblem(text: string, exponent: boolean): string | null {
-  if (!WITH_EXPONENT.test(text.trim())) return null;
+  const trimmed = text.trim();
+  if (!/e/i.test(trimmed) || !WITH_EXPONENT.test(trimmed)) return null;
   return exponent ? "is too large a number for any setting" : "write it without an exponent (digits, a '.' and a sign)";
 }
 

@@ -94,7 +94,11 @@ export class CalibrationView {
       { value: "caruso", label: "Caruso (thesis eqs. 2.11-2.14)" },
     ]);
     const fill = (): void => options(this.recording, ctx.recordings.filter((r) => !r.sensors || r.sensors.includes("magnetometer")).map((r) => ({ value: r.id, label: r.name })));
-    ctx.on("recordings", fill);
+    ctx.on("recordings", () => {
+      fill();
+      // the recording shown may have gone: the list chose another, without a change event
+      if (!this.element.hidden) void this.load();
+    });
     fill();
     this.recording.addEventListener("change", () => void this.load());
     this.method.addEventListener("change", () => void this.load());
@@ -153,6 +157,10 @@ export class CalibrationView {
     const key = `${id}|${method}`;
     if (!id || key === this.shown) return;
     this.shown = key;
+    // the fit shown is of another recording or method from now on: none to save meanwhile
+    this.fit = null;
+    this.error.textContent = "";
+    this.draw();
     let pending = this.fits.get(key);
     if (!pending) {
       pending = this.ctx.client.compassFit(id, method);
@@ -225,7 +233,7 @@ export class CalibrationView {
     const badName = profileNameProblem(name);
     if (badName) return notify(badName, "error");
     // a profile of that name keeps its other settings and takes the new calibration
-    const existing = this.ctx.profiles.find((p) => p.name === name);
+    const existing = this.ctx.profileNamed(name);
     if (existing && !window.confirm(`Replace the compass calibration of the saved profile ${name} with this fit? Its other settings stay as they are; give another name to keep it as it is.`)) return;
     try {
       const settings = existing ? { ...existing.settings, compass: { ...(existing.settings.compass as object | undefined), ...compass } } : { preset: "default", compass };

@@ -237,15 +237,15 @@ export class MonitorView {
     await this.fixAt(name, { checkpoint, map });
   }
 
-  /** The settings panel's profile: the one the chosen handset's state says it runs with,
-   * else the default preset; the operator's pick stays while the same handset stays chosen
-   * and its state names the same profile. */
   /** How a handset's card names the profile it runs with (one deleted since: so). */
   private profileLabel(id: string): string {
     const saved = this.ctx.profiles.find((p) => p.id === id);
     return saved ? `profile ${saved.name}` : "a deleted profile (its settings still run)";
   }
 
+  /** The settings panel's profile: the one the chosen handset's state says it runs with,
+   * else the default preset; the operator's pick stays while the same handset stays chosen
+   * and its state names the same profile. */
   private showHandsetProfile(force = false): void {
     const name = this.settingsHandset.value;
     const runs = this.store.state.handsets[name]?.state.profile ?? "";

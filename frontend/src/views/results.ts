@@ -108,26 +108,26 @@ export class ResultsView {
     return this.onMap.checked ? this.ctx.siteMap(id) : null;
   }
 
-  /** The profile a walk runs with: its walker's, the one chosen, or none (the preset). */
-  private profileFor(walker: string | null | undefined): { id: string | null; label: string } {
+  /** The profile a walk runs with: the one it fits (its walker's, or a live session's:
+   * ``ctx.walkerProfile``), the one chosen, or none (the preset). */
+  private profileFor(recordingId: string): { id: string | null; label: string } {
     const v = this.choice.value;
-    if (v === EACH_WALKER) {
-      const own = walker ? this.ctx.profiles.find((p) => p.name === walker) : undefined;
-      return own ? { id: own.id, label: `profile: ${own.name}` } : { id: null, label: "(default preset)" };
-    }
-    const p = this.ctx.profiles.find((q) => q.id === v);
+    const id = v === EACH_WALKER ? this.ctx.walkerProfile(recordingId) : v;
+    const p = this.ctx.profiles.find((q) => q.id === id);
     return p ? { id: p.id, label: `profile: ${p.name}` } : { id: null, label: "(default preset)" };
   }
 
   /** Analyse every scored walk with the settings chosen (unless that is what is shown). */
   private async refresh(): Promise<void> {
     const walks = scoredRecordings(this.ctx.recordings);
-    const key = `${this.choice.value}|${this.onMap.checked}|${walks.map((r) => `${r.id}:${this.mapFor(r.id) ?? ""}`).join(",")}|${this.ctx.profiles.map((p) => p.id).join(",")}`;
+    // the walks, each with its profile's contents and its map's revision: a profile saved
+    // again (a new k) or a map edited is another table
+    const key = `${this.choice.value}|${walks.map((r) => { const map = this.mapFor(r.id); return `${r.id}:${this.ctx.profileKey(this.profileFor(r.id).id)}:${map ?? ""}:${this.ctx.mapRevision(map)}`; }).join(",")}`;
     if (key === this.shown) return;
     this.shown = key;
     const run = ++this.run;
     this.lines = walks.map((r) => {
-      const profile = this.profileFor(r.walker);
+      const profile = this.profileFor(r.id);
       const map = this.mapFor(r.id);
       const label = map ? `${profile.label}, on ${this.ctx.maps.find((m) => m.id === map)?.name ?? "its map"}` : profile.label;
       return { id: r.id, walk: r.name, settings: label, row: null, problem: null, done: false };
@@ -140,16 +140,18 @@ export class ResultsView {
     for (const [i, r] of walks.entries()) {
       this.state.textContent = `Analysing ${i + 1} of ${walks.length}…`;
       const line = this.lines[i]!;
-      const profile = this.profileFor(r.walker);
+      const profile = this.profileFor(r.id);
       try {
         const map = this.mapFor(r.id);
-        const analysis = await this.ctx.client.analysis(r.id, { ...(profile.id ? { profile: profile.id } : {}), ...(map ? { map } : {}) });
+        // through the page's cache, which knows a profile's contents and a map's revision
+        const analysis = await this.ctx.analysis(r.id, { ...(profile.id ? { profile: profile.id } : {}), ...(map ? { map } : {}) });
         if (run !== this.run) return;
         line.row = resultRow(analysis);
         if (!line.row) line.problem = "no Table 4.2 (no truth to score against)";
       } catch (e) {
         if (run !== this.run) return;
         line.problem = `not analysed: ${describe(e)}`;
+        this.shown = ""; // asked again when the view is shown or the choice changes
       }
       line.done = true;
       this.render();

@@ -113,7 +113,7 @@ export class StepLengthPanel {
     if (badName) return notify(badName, "error");
     // a profile of that name keeps its other settings and takes the new k; a new one is the
     // profile the walk was analysed with (its mounting and step detection gave the k) and k
-    const existing = this.ctx.profiles.find((p) => p.name === name);
+    const existing = this.ctx.profileNamed(name);
     const from = existing ?? this.ctx.profiles.find((p) => p.id === base);
     if (existing && !window.confirm(`Change k of the saved profile ${name} to ${fitted.k.toFixed(4)}? Its other settings stay as they are; give another name to keep it as it is.`)) return;
     try {

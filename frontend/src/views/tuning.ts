@@ -463,7 +463,7 @@ export class TuningView {
     }
     const settings = this.profileSettings();
     if (!settings) return notify("Not saved: the profile this started from is gone; pick a preset or a profile.", "error");
-    const existing = this.ctx.profiles.find((p) => p.name === name);
+    const existing = this.ctx.profileNamed(name);
     if (existing && !window.confirm(`Replace the saved profile ${name} with these settings? What it holds now (a walker's calibration, a site's settings) is lost; give another name to keep it.`)) {
       return notify(`Not saved: the profile ${name} is kept as it was.`, "info");
     }

@@ -11,6 +11,7 @@ from fastapi import APIRouter, Body
 from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat
 
+from ...calibration import magnetometer
 from ...errors import PipelineError
 from ...pipeline import compass
 from ...samples import FloatArray
@@ -146,10 +147,7 @@ def _points(rows: FloatArray) -> list[list[float]]:
 def compass_fit_of(catalog: Catalog, rec_id: str, method: str) -> CompassFitOut:
     """The fit of ``pdr calibrate --compass --method METHOD`` on a stored recording."""
     row, recording = catalog.load(rec_id)
-    mag = recording.mag
-    if mag is None:
-        raise PipelineError(f"{row.name} has no magnetometer: a compass calibration is a "
-                            "recording of its field while the device turns")
+    mag = magnetometer(recording, row.name)
     shown = mag[::max(1, math.ceil(len(mag) / PLOT_SAMPLES))]
     try:
         fitted = compass.FITS[method](mag)

@@ -23,7 +23,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, status
 from fastapi.responses import Response
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, model_validator
 
 from ... import maps
 from ...analysis_inputs import Inputs, analysis_json
@@ -64,6 +64,13 @@ class SerialPortOut(BaseModel):
     hwid: str
 
 
+def _json_integer(value: object) -> object:
+    """``value`` if it is a JSON integer (lax validation took ``true`` for 1)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError("must be a whole JSON number, one of 1, 10, 25, 30, 50, 100, 400")
+    return value
+
+
 class ConnectBody(AnalysisBody):
     """A board to connect: on ``port``, or an emulator playing the recording ``emulate``."""
 
@@ -75,7 +82,8 @@ class ConnectBody(AnalysisBody):
     emulate: StoreId | None = Field(default=None, description="Recording to play on an "
                                     "emulated board instead of a port; a simulated walk "
                                     "starts where it started unless ``start`` says.")
-    rate_hz: Literal[1, 10, 25, 30, 50, 100, 400] = Field(default=50)
+    rate_hz: Annotated[Literal[1, 10, 25, 30, 50, 100, 400],
+                       BeforeValidator(_json_integer)] = Field(default=50)
     mounting: str = Field(default="inemo-waist", max_length=40,
                           description=f"One of {', '.join(sorted(MOUNTINGS))}.")
     record: StrictBool = Field(default=True, description="Record to a GUI log.")

@@ -48,9 +48,10 @@ class RecordingOut(BaseModel):
                        "which its analyses take unless told otherwise.")
     profile: str | None = Field(default=None, description="The saved profile a live "
                                 "handset's session ran with last (its id), which fits it.")
-    start: tuple[float, float] | None = Field(default=None, description="Where a live "
-                                              "handset's track began (m), which its "
-                                              "analyses start from unless told otherwise.")
+    # a list, not a tuple: the tuple's OpenAPI prefixItems trips schemathesis's response check
+    start: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
+        default=None, description="Where a live handset's track began [x, y] (m), which its "
+        "analyses start from unless told otherwise.")
 
     @classmethod
     def of(cls, row: RecordingRow) -> RecordingOut:
@@ -69,7 +70,7 @@ def _session_facts(info: dict[str, Any]) -> dict[str, Any]:
     session = info.get("session") or {}
     start = session.get("start")
     return {"profile": session.get("profile"),
-            "start": None if start is None else (float(start[0]), float(start[1]))}
+            "start": None if start is None else [float(start[0]), float(start[1])]}
 
 
 FormatName = Annotated[str, Form(description=f"auto, or one of {', '.join(FORMAT_NAMES)}.",
