@@ -629,6 +629,7 @@ def test_a_log_recovered_after_a_crash_keeps_its_mounting_and_fixes(tmp_path: Pa
                     log)
     # as the handset wrote them before the server died
     fix_log.write_session(log, "flu", start=(30.0, 8.0), heading_deg=90.0, map_id="gone")
+    fix_log.note_profile(log, "0123456789abcdef")
     fix_log.append(log, (12.0, 30.0, 8.0))
     catalog = Catalog(Store(tmp_path / "data"))
     assert live_logs.recover(catalog, tmp_path / "data" / "live") == [
@@ -636,7 +637,7 @@ def test_a_log_recovered_after_a_crash_keeps_its_mounting_and_fixes(tmp_path: Pa
     (row,) = catalog.store.recordings()
     assert row.info["mounting"] == "flu" and row.info["fixes"] == [[12.0, 30.0, 8.0]]
     assert row.info["session"] == {"start": [30.0, 8.0], "heading_deg": 90.0,
-                                   "map_id": "gone", "profile": None}
+                                   "map_id": "gone", "profile": "0123456789abcdef"}
     assert row.info.get("site_map") is None  # no map of that id any more
     assert catalog.load(row.id)[1].meta["mounting"] == "flu"
     assert list(log.parent.iterdir()) == []  # nothing is left beside the log

@@ -480,6 +480,30 @@ def test_a_handsets_state_names_the_profile_it_runs_with(
     assert client.delete("/api/devices/guard", headers=auth).status_code == 200
 
 
+def test_the_profile_a_handset_runs_with_is_noted_beside_its_log(
+        client: Any, demo_id: str, auth: dict[str, str]) -> None:
+    """So that a log kept at the next start, after the server died, knows it too."""
+    from pdr.server import fix_log
+
+    man, woman = (client.post("/api/profiles", headers=auth, json={
+        "name": name, "settings": {}}).json() for name in ("man", "woman"))
+    made = client.post("/api/devices", headers=auth, json={
+        "name": "guard", "emulate": demo_id, "profile": man["id"]})
+    assert made.status_code == 201, made.text
+    log = client.app.state.services.live.facts("guard").log_path  # type: ignore[attr-defined]
+    assert log is not None and fix_log.read_session(log)["profile"] == man["id"]
+    assert client.put("/api/devices/guard/settings", headers=auth,
+                      json={"profile": woman["id"]}).status_code == 200
+    session = fix_log.read_session(log)
+    assert session["profile"] == woman["id"] and "start" in session  # the rest stays
+    deadline = time.monotonic() + 10.0
+    while client.get("/api/devices/guard").json()["samples"] < 20:  # a log worth keeping
+        assert time.monotonic() < deadline, "the emulated board sent no samples"
+        time.sleep(0.05)
+    gone = client.delete("/api/devices/guard", headers=auth).json()
+    assert gone["recording"]["profile"] == woman["id"], gone
+
+
 def test_a_fix_sent_again_under_its_id_is_taken_once(
         client: Any, demo_id: str, auth: dict[str, str]) -> None:
     emulated(client, auth, demo_id)

@@ -73,7 +73,26 @@ def read_session(log_path: str | Path) -> dict[str, object]:
         out["heading_deg"] = float(heading)
     if isinstance(data.get("map_id"), str):
         out["map_id"] = data["map_id"]
+    if isinstance(data.get("profile"), str):
+        out["profile"] = data["profile"]
     return out
+
+
+def note_profile(log_path: str | Path, profile: str | None) -> None:
+    """Note in the session the saved profile the handset runs with from now on (a failure
+    is logged), so a log kept after a crash knows it too."""
+    path = _session_path(log_path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict):
+            data = {}
+    except (OSError, ValueError):
+        data = {}
+    data["profile"] = profile
+    try:
+        path.write_text(json.dumps(data), encoding="utf-8")
+    except OSError as error:
+        log.warning("the profile of %s was not noted: %s", Path(log_path).name, error)
 
 
 def forget(log_path: str | Path) -> None:

@@ -30,6 +30,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from ..inemo.emulator import Emulator
+from . import fix_log
 from .config import ServerConfig
 from .handset import HandsetFacts, HandsetSetup, log_name
 from .hub import Envelope, Hub
@@ -341,6 +342,7 @@ class LiveManager:
         watch = _Watch(HandsetFacts(**facts), emulator=emulator,
                        reported_settings=facts["settings"], profile=profile)
         self._watched[name] = watch
+        self._note_profile(watch)
         self._publish_state(watch, time.time())
         return _state(watch)
 
@@ -373,8 +375,16 @@ class LiveManager:
             raise ApiError(404, f"no handset named {name!r}")
         watch.facts.settings = settings
         watch.profile = profile
+        self._note_profile(watch)
         self._publish_state(watch, time.time())
         return run
+
+    @staticmethod
+    def _note_profile(watch: _Watch) -> None:
+        """Beside the handset's log, the profile it runs with (for a log kept at the next
+        start, should the server die)."""
+        if watch.facts.log_path is not None:
+            fix_log.note_profile(watch.facts.log_path, watch.profile)
 
     async def fix(self, name: str, x: float, y: float, checkpoint: str | None,
                   fix_id: str | None = None) -> HandsetState:

@@ -62,8 +62,11 @@ def _import(catalog: Catalog, path: Path, handset: str,
     """The log of ``handset`` at ``path``, stored as ``<handset>-<log file name>``, with
     its ``session`` (else what the session file beside it says) and its position fixes
     (else those kept beside it); or None and why not."""
-    extra = _info(catalog, session if session is not None else fix_log.read_session(path),
-                  profile)
+    if session is None:  # a log left by a server that died: what its session file says
+        session = fix_log.read_session(path)
+        found = session.get("profile")
+        profile = found if isinstance(found, str) else None
+    extra = _info(catalog, session, profile)
     if fixes is not None:  # the server's own list: beside the log too, should it stay
         fix_log.rewrite(path, fixes)
     else:
