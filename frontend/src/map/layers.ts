@@ -400,6 +400,9 @@ export interface HandsetMark {
 
 export const STATUS_COLOURS: Record<string, string> = { online: "#107a57", stale: "#e69a00", offline: "#6b7280", connecting: "#1f6fb2", closed: "#9ca3af" };
 
+/** The longest handset name drawn on the map in full (the card shows the whole). */
+const NAME_CHARS = 20;
+
 export class HandsetLayer implements Layer {
   handsets: HandsetMark[] = [];
 
@@ -411,11 +414,29 @@ export class HandsetLayer implements Layer {
       addTrack(batch, { alpha: 0.8, width: 2 * vp.dpr, dash: "", join: "round" }, { xs: h.trail.xs, ys: h.trail.ys, colour }, affine, vp.width * vp.dpr, vp.height * vp.dpr, 0, h.trail.xs.length, vp.dpr, 0.5);
       batch.flush();
       drawMarker(ctx, vp, h.x, h.y, h.heading, colour, h.followed ? 9 : 7, h.alarm || h.followed);
-      const [px, py] = toDevice(vp, h.x, h.y);
-      ctx.font = `${12 * vp.dpr}px system-ui, sans-serif`;
-      ctx.fillStyle = "#111827";
-      ctx.fillText(h.name, px + 11 * vp.dpr, py - 9 * vp.dpr);
     }
+    this.drawNames(ctx, vp);
+  }
+
+  /** Each handset's name beside it, none over another (a crowded one left out until zoomed
+   * in; the cards name them all), those in alarm and the followed one placed first; a long
+   * name shortened. */
+  private drawNames(ctx: CanvasRenderingContext2D, vp: Viewport): void {
+    ctx.font = `${12 * vp.dpr}px system-ui, sans-serif`;
+    const first = (h: HandsetMark): number => (h.alarm ? 0 : h.followed ? 1 : 2);
+    const marks = [...this.handsets].sort((a, b) => first(a) - first(b)).map((h) => {
+      const [x, y] = toDevice(vp, h.x, h.y);
+      const name = h.name.length > NAME_CHARS ? `${h.name.slice(0, NAME_CHARS - 1)}…` : h.name;
+      return { name, x, y, w: ctx.measureText(name).width, h: 12 * vp.dpr };
+    });
+    const spots = placeLabels(marks, 9 * vp.dpr, { area: { w: vp.width * vp.dpr, h: vp.height * vp.dpr }, clearance: 9 * vp.dpr });
+    ctx.fillStyle = "#111827";
+    ctx.textBaseline = "top";
+    marks.forEach((m, i) => {
+      const spot = spots[i];
+      if (spot) ctx.fillText(m.name, spot.x, spot.y);
+    });
+    ctx.textBaseline = "alphabetic";
   }
 }
 
