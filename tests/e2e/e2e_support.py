@@ -120,3 +120,24 @@ def pdr_analyze(path: Path, *args: str) -> dict[str, Any]:
     out = subprocess.run([pdr, "analyze", str(path), "--json", *args], capture_output=True,
                          text=True, check=True)
     return dict(json.loads(out.stdout))
+
+
+def answer_next_dialog(page: Any, asked: list[str], *, accept: bool) -> None:
+    """The page's next dialog (a confirm) is answered, its message kept in ``asked``."""
+    def answer(dialog: Any) -> None:
+        asked.append(dialog.message)
+        if accept:
+            dialog.accept()
+        else:
+            dialog.dismiss()
+
+    page.once("dialog", answer)
+
+
+def requests_sent(page: Any, methods: set[str], containing: str = "") -> list[tuple[str, str]]:
+    """From now on, every request of ``methods`` the page sends (whose URL holds
+    ``containing``), as (method, URL) in order: what a declined confirm must not send."""
+    sent: list[tuple[str, str]] = []
+    page.on("request", lambda r: sent.append((r.method, r.url))
+            if r.method in methods and containing in r.url else None)
+    return sent

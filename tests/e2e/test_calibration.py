@@ -7,7 +7,14 @@ from typing import Any
 
 import numpy as np
 import pytest
-from e2e_support import ROOT, Server, canvas_stats, open_dashboard
+from e2e_support import (
+    ROOT,
+    Server,
+    answer_next_dialog,
+    canvas_stats,
+    open_dashboard,
+    requests_sent,
+)
 from playwright.sync_api import expect
 
 from pdr.formats import read_recording
@@ -87,18 +94,18 @@ def test_the_turn_is_fitted_like_the_backend_every_plane_fits_and_the_fit_is_sav
     # saved again under the same name (after a fit by another method): asked first, declined
     # nothing changes; accepted, the profile is updated
     view.get_by_label("Method", exact=True).select_option("caruso")
+    expect(view.get_by_text("; caruso")).to_be_visible()  # fitted (none to save before)
     asked: list[str] = []
-    saves: list[str] = []  # every profile write the page sends
-    page.on("request", lambda r: saves.append(r.method) if "/api/profiles" in r.url
-            and r.method in ("POST", "PUT") else None)
-    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    saves = requests_sent(page, {"POST", "PUT"}, "/api/profiles")  # every profile write
+    answer_next_dialog(page, asked, accept=False)
     view.get_by_role("button", name="Save as profile").click()
     assert len(asked) == 1 and "e2e compass" in asked[0], asked
-    page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
+    answer_next_dialog(page, asked, accept=True)
     view.get_by_role("button", name="Save as profile").click()
     expect(page.get_by_role("status").filter(
         has_text="Updated the compass calibration of profile e2e compass")).to_be_visible()
-    assert len(asked) == 2 and saves == ["PUT"], (asked, saves)  # the declined one sent none
+    # the declined one sent none
+    assert len(asked) == 2 and [method for method, _ in saves] == ["PUT"], (asked, saves)
     again = [p for p in server.api("GET", "/api/profiles") if p["name"] == "e2e compass"]
     assert [p["id"] for p in again] == [saved[0]["id"]]
     assert not np.allclose(again[0]["settings"]["compass"]["hard_iron_uT"],

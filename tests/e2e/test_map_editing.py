@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from e2e_support import Server, canvas_stats, open_dashboard
+from e2e_support import Server, answer_next_dialog, canvas_stats, open_dashboard, requests_sent
 from playwright.sync_api import expect
 
 PLAN = """<svg xmlns="http://www.w3.org/2000/svg" width="800" height="400" viewBox="0 0 800 400">
@@ -303,7 +303,7 @@ def test_a_floor_plan_is_georeferenced_by_two_points(page: Any, server: Server, 
     click_image_pixel(page, 200, 200)
     expect(scale).to_contain_text("2 checkpoints")
     asked: list[str] = []
-    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    answer_next_dialog(page, asked, accept=False)
     picker = view.get_by_label("Map to edit", exact=True)
     picker.select_option("")
     expect(scale).to_contain_text("2 checkpoints")
@@ -465,29 +465,21 @@ def test_a_map_is_deleted_after_the_operator_confirms(
         name = server.api("GET", f"/api/maps/{map_id}")["name"]
         expect(map_options(page, map_id)).to_have_count(4)  # Monitor, Replay, Tuning, Maps
         asked: list[str] = []
-
-        def answer(accept: bool) -> None:
-            def handle(dialog: Any) -> None:
-                asked.append(dialog.message)
-                dialog.accept() if accept else dialog.dismiss()
-            page.once("dialog", handle)
-
-        deletes: list[str] = []  # every DELETE the page sends, in order
-        page.on("request", lambda r: deletes.append(r.url) if r.method == "DELETE" else None)
+        deletes = requests_sent(page, {"DELETE"})  # every DELETE the page sends, in order
         delete = view.get_by_role("button", name="Delete map")
-        answer(False)
+        answer_next_dialog(page, asked, accept=False)
         delete.click()  # returns once the dialog was answered
         assert len(asked) == 1 and name in asked[0], asked
         # declined: the map stays on the server and in the lists, and no deletion is said
         assert any(m["id"] == map_id for m in server.api("GET", "/api/maps"))
         expect(map_options(page, map_id)).to_have_count(4)
         expect(page.get_by_role("status").filter(has_text="Deleted the map")).to_have_count(0)
-        answer(True)
+        answer_next_dialog(page, asked, accept=True)
         delete.click()
         expect(page.get_by_role("status").filter(has_text=f"Deleted the map {name}")) \
             .to_be_visible()
         # one DELETE, the confirmed one's: the declined click sent none, even late
-        assert [url.rsplit("/", 1)[-1] for url in deletes] == [map_id], deletes
+        assert [url.rsplit("/", 1)[-1] for _, url in deletes] == [map_id], deletes
         assert len(asked) == 2 and name in asked[1], asked
         assert "Recordings are not affected" in asked[1], asked
         assert "new data folder" in asked[1], asked

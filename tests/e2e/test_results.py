@@ -16,6 +16,15 @@ from playwright.sync_api import expect
 from pdr.simulate.demo import EXPERIMENTS, score_walk
 
 
+def open_results(page: Any, server: Server) -> tuple[Any, Any]:
+    """The Results view and its state line, once its first table is scored."""
+    open_dashboard(page, server, "results")
+    view = page.get_by_role("region", name="Results")
+    state = view.get_by_label("Results state", exact=True)
+    expect(state).to_have_text(re.compile(r"^\d+ of \d+ walks scored\.$"), timeout=60_000)
+    return view, state
+
+
 def row_of(view: Any, server: Server, name: str) -> Any:
     table = view.get_by_role("table", name="Table 4.2 of every walk with ground truth")
     return table.locator(f'tr[data-recording="{server.recording_id(name)}"]')
@@ -34,11 +43,8 @@ def shown(text: str, value: float, unit: str) -> bool:
 
 def test_every_simulated_walk_has_its_table_4_2_row_as_the_command_line_scores_it(
         page: Any, server: Server, shot: Any, page_errors: list[str]) -> None:
-    open_dashboard(page, server, "results")
-    view = page.get_by_role("region", name="Results")
+    view, _ = open_results(page, server)
     expect(view.get_by_label("Analyse with", exact=True)).to_have_value("@walker")
-    state = view.get_by_label("Results state", exact=True)
-    expect(state).to_have_text(re.compile(r"^\d+ of \d+ walks scored\.$"), timeout=60_000)
     for spec in EXPERIMENTS:
         recording = ROOT / "recordings" / f"{spec.name}.txt"
         score = score_walk(recording, ROOT / "recordings" / "profiles" / f"{spec.profile}.json")
@@ -77,10 +83,7 @@ def test_one_choice_for_every_walk_re_runs_them_all(
         page: Any, server: Server, page_errors: list[str]) -> None:
     from pdr.simulate.demo import score_walk as scored
 
-    open_dashboard(page, server, "results")
-    view = page.get_by_role("region", name="Results")
-    state = view.get_by_label("Results state", exact=True)
-    expect(state).to_have_text(re.compile(r"walks scored\.$"), timeout=60_000)
+    view, state = open_results(page, server)
     first = EXPERIMENTS[0]
     name = f"{first.name}.txt"
     with_walker = cells(row_of(view, server, name))
@@ -100,10 +103,7 @@ def test_on_the_walks_own_map_the_rows_are_map_matched(
     from pdr.settings import with_changes
     from pdr.simulate.demo import EXPERIMENTS as walks
 
-    open_dashboard(page, server, "results")
-    view = page.get_by_role("region", name="Results")
-    state = view.get_by_label("Results state", exact=True)
-    expect(state).to_have_text(re.compile(r"walks scored\.$"), timeout=60_000)
+    view, state = open_results(page, server)
     view.get_by_label(re.compile("^On the walk's own map")).check()
     first = walks[0]
     name = f"{first.name}.txt"

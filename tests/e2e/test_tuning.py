@@ -7,7 +7,7 @@ import re
 from typing import Any
 
 import pytest
-from e2e_support import Server, canvas_stats, open_dashboard
+from e2e_support import Server, answer_next_dialog, canvas_stats, open_dashboard, requests_sent
 from playwright.sync_api import expect
 
 
@@ -318,7 +318,7 @@ def test_saving_over_a_profile_asks_first_and_keeps_it_when_declined(
     set_setting(view, "disturbance.rate_threshold_dps", "5")
     expect(run_status(view)).to_contain_text("Re-run with", timeout=15_000)
     asked: list[str] = []
-    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    answer_next_dialog(page, asked, accept=False)
     view.get_by_role("button", name="Save profile").click()
     expect(page.get_by_role("status").filter(
         has_text="Not saved: the profile man-waist is kept as it was.")).to_be_visible()
@@ -335,16 +335,15 @@ def test_saving_over_a_profile_asks_first_and_keeps_it_when_declined(
             if p["name"] == "e2e man-waist touchy detector"]
     assert len(made) == 1
     # deleting it (the view runs on it now) asks too: declined, it stays
-    deletes: list[str] = []
-    page.on("request", lambda r: deletes.append(r.url) if r.method == "DELETE" else None)
-    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    deletes = requests_sent(page, {"DELETE"})
+    answer_next_dialog(page, asked, accept=False)
     view.get_by_role("button", name="Delete profile").click()
     assert len(asked) == 2 and "e2e man-waist touchy detector" in asked[1], asked
-    page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
+    answer_next_dialog(page, asked, accept=True)
     view.get_by_role("button", name="Delete profile").click()
     expect(page.get_by_role("status").filter(
         has_text="Deleted profile e2e man-waist touchy detector")).to_be_visible()
-    assert [url.rsplit("/", 1)[-1] for url in deletes] == [made[0]["id"]], deletes
+    assert [url.rsplit("/", 1)[-1] for _, url in deletes] == [made[0]["id"]], deletes
 
 
 def test_at_800_px_the_controls_and_deltas_come_before_the_settings_table(

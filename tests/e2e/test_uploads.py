@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from e2e_support import Server, open_dashboard
+from e2e_support import Server, answer_next_dialog, open_dashboard, requests_sent
 from playwright.sync_api import expect
 
 DEMO_WALK = Path(__file__).resolve().parents[2] / "recordings" / "demo-synthetic-walk.csv"
@@ -216,13 +216,12 @@ def test_the_same_file_twice_is_said_and_a_recording_can_be_deleted(
     assert len(ids) == 2
     # the one shown (the last upload) is deleted after the operator confirms
     recordings = view.get_by_role("list", name="Recordings")
-    deletes: list[str] = []  # the page's DELETE requests
-    page.on("request", lambda r: deletes.append(r.url) if r.method == "DELETE" else None)
+    deletes = requests_sent(page, {"DELETE"})
     asked: list[str] = []
-    page.once("dialog", lambda d: (asked.append(d.message), d.dismiss()))
+    answer_next_dialog(page, asked, accept=False)
     view.get_by_role("button", name="Delete the recording shown").click()
     assert len(asked) == 1 and "e2e-twice-again.csv" in asked[0], asked
-    page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
+    answer_next_dialog(page, asked, accept=True)
     view.get_by_role("button", name="Delete the recording shown").click()
     expect(status).to_have_text("Deleted the recording e2e-twice-again.csv")
     expect(recordings.get_by_role("button", name=re.compile(r"^e2e-twice-again\.csv"))

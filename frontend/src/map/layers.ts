@@ -321,18 +321,7 @@ export class FloorPlanLayer implements Layer {
       ctx.closePath();
       ctx.fill();
     }
-    // names beside their marks, none over another name or mark, inside the view (a crowded
-    // one is left out until zoomed in)
-    const size = 11 * vp.dpr;
-    const area = { w: vp.width * vp.dpr, h: vp.height * vp.dpr };
-    const spots = placeLabels(marks.map((m) => ({ x: m.x, y: m.y, w: ctx.measureText(m.name).width, h: size })), 6 * vp.dpr, { area, clearance: 12 * vp.dpr });
-    ctx.fillStyle = "#064e3b";
-    ctx.textBaseline = "top";
-    marks.forEach((m, i) => {
-      const spot = spots[i];
-      if (spot) ctx.fillText(m.name, spot.x, spot.y);
-    });
-    ctx.textBaseline = "alphabetic";
+    drawNames(ctx, vp, marks, { size: 11, gap: 6, clearance: 12, colour: "#064e3b" });
   }
 }
 
@@ -418,26 +407,33 @@ export class HandsetLayer implements Layer {
     this.drawNames(ctx, vp);
   }
 
-  /** Each handset's name beside it, none over another (a crowded one left out until zoomed
-   * in; the cards name them all), those in alarm and the followed one placed first; a long
-   * name shortened. */
+  /** Each handset's name beside it (the cards name them all), those in alarm and the
+   * followed one placed first; a long name shortened. */
   private drawNames(ctx: CanvasRenderingContext2D, vp: Viewport): void {
     ctx.font = `${12 * vp.dpr}px system-ui, sans-serif`;
     const first = (h: HandsetMark): number => (h.alarm ? 0 : h.followed ? 1 : 2);
     const marks = [...this.handsets].sort((a, b) => first(a) - first(b)).map((h) => {
       const [x, y] = toDevice(vp, h.x, h.y);
-      const name = h.name.length > NAME_CHARS ? `${h.name.slice(0, NAME_CHARS - 1)}…` : h.name;
-      return { name, x, y, w: ctx.measureText(name).width, h: 12 * vp.dpr };
+      return { name: h.name.length > NAME_CHARS ? `${h.name.slice(0, NAME_CHARS - 1)}…` : h.name, x, y };
     });
-    const spots = placeLabels(marks, 9 * vp.dpr, { area: { w: vp.width * vp.dpr, h: vp.height * vp.dpr }, clearance: 9 * vp.dpr });
-    ctx.fillStyle = "#111827";
-    ctx.textBaseline = "top";
-    marks.forEach((m, i) => {
-      const spot = spots[i];
-      if (spot) ctx.fillText(m.name, spot.x, spot.y);
-    });
-    ctx.textBaseline = "alphabetic";
+    drawNames(ctx, vp, marks, { size: 12, gap: 9, clearance: 9, colour: "#111827" });
   }
+}
+
+/** Names beside their marks (device pixels, in the context's font of ``size`` CSS px), none
+ * over another name or mark, inside the view; a crowded one is left out until zoomed in, the
+ * first ones placed first. */
+function drawNames(ctx: CanvasRenderingContext2D, vp: Viewport, marks: readonly { name: string; x: number; y: number }[], o: { size: number; gap: number; clearance: number; colour: string }): void {
+  const area = { w: vp.width * vp.dpr, h: vp.height * vp.dpr };
+  const boxes = marks.map((m) => ({ x: m.x, y: m.y, w: ctx.measureText(m.name).width, h: o.size * vp.dpr }));
+  const spots = placeLabels(boxes, o.gap * vp.dpr, { area, clearance: o.clearance * vp.dpr });
+  ctx.fillStyle = o.colour;
+  ctx.textBaseline = "top";
+  marks.forEach((m, i) => {
+    const spot = spots[i];
+    if (spot) ctx.fillText(m.name, spot.x, spot.y);
+  });
+  ctx.textBaseline = "alphabetic";
 }
 
 /** A "+" of half-size ``half`` at device pixel (x, y), in the current stroke style. */

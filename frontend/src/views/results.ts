@@ -119,30 +119,26 @@ export class ResultsView {
 
   /** Analyse every scored walk with the settings chosen (unless that is what is shown). */
   private async refresh(): Promise<void> {
-    const walks = scoredRecordings(this.ctx.recordings);
-    // the walks, each with its profile's contents and its map's revision: a profile saved
-    // again (a new k) or a map edited is another table
-    const key = `${this.choice.value}|${walks.map((r) => { const map = this.mapFor(r.id); return `${r.id}:${this.ctx.profileKey(this.profileFor(r.id).id)}:${map ?? ""}:${this.ctx.mapRevision(map)}`; }).join(",")}`;
+    // each walk with the profile and the map it runs with, decided once for the run
+    const plans = scoredRecordings(this.ctx.recordings).map((r) => ({ r, profile: this.profileFor(r.id), map: this.mapFor(r.id) }));
+    // a profile saved again (a new k) or a map edited is another table
+    const key = `${this.choice.value}|${plans.map(({ r, profile, map }) => `${r.id}:${this.ctx.profileKey(profile.id)}:${map ?? ""}:${this.ctx.mapRevision(map)}`).join(",")}`;
     if (key === this.shown) return;
     this.shown = key;
     const run = ++this.run;
-    this.lines = walks.map((r) => {
-      const profile = this.profileFor(r.id);
-      const map = this.mapFor(r.id);
+    this.lines = plans.map(({ r, profile, map }) => {
       const label = map ? `${profile.label}, on ${this.ctx.maps.find((m) => m.id === map)?.name ?? "its map"}` : profile.label;
       return { id: r.id, walk: r.name, settings: label, row: null, problem: null, done: false };
     });
     this.render();
-    if (!walks.length) {
+    if (!plans.length) {
       this.state.textContent = "No stored walk has ground truth: upload a simulated walk with its truth, or a recording that declares waypoints.";
       return;
     }
-    for (const [i, r] of walks.entries()) {
-      this.state.textContent = `Analysing ${i + 1} of ${walks.length}…`;
+    for (const [i, { r, profile, map }] of plans.entries()) {
+      this.state.textContent = `Analysing ${i + 1} of ${plans.length}…`;
       const line = this.lines[i]!;
-      const profile = this.profileFor(r.id);
       try {
-        const map = this.mapFor(r.id);
         // through the page's cache, which knows a profile's contents and a map's revision
         const analysis = await this.ctx.analysis(r.id, { ...(profile.id ? { profile: profile.id } : {}), ...(map ? { map } : {}) });
         if (run !== this.run) return;
@@ -157,7 +153,7 @@ export class ResultsView {
       this.render();
     }
     const scored = this.lines.filter((l) => l.row).length;
-    this.state.textContent = `${scored} of ${walks.length} walks scored.`;
+    this.state.textContent = `${scored} of ${plans.length} walks scored.`;
   }
 
   private render(): void {

@@ -149,14 +149,13 @@ def compass_fit_of(catalog: Catalog, rec_id: str, method: str) -> CompassFitOut:
     row, recording = catalog.load(rec_id)
     mag = magnetometer(recording, row.name)
     shown = mag[::max(1, math.ceil(len(mag) / PLOT_SAMPLES))]
+    samples = {"method": method, "samples": len(mag), "raw_uT": _points(shown)}
     try:
         fitted = compass.FITS[method](mag)
     except PipelineError as error:
-        return CompassFitOut(method=method, samples=len(mag), raw_uT=_points(shown),
-                             calibrated_uT=None, hard_iron_uT=None, soft_iron=None,
+        return CompassFitOut(**samples, calibrated_uT=None, hard_iron_uT=None, soft_iron=None,
                              field_uT=None, warnings=[], refused=str(error))
-    return CompassFitOut(method=method, samples=len(mag), raw_uT=_points(shown),
-                         calibrated_uT=_points(fitted.apply(shown)),
+    return CompassFitOut(**samples, calibrated_uT=_points(fitted.apply(shown)),
                          hard_iron_uT=list(fitted.hard_iron_uT),
                          soft_iron=[list(row) for row in fitted.soft_iron],
                          field_uT=fitted.field_uT,
